@@ -1,0 +1,1 @@
+"""One module per ``coupler`` sub-command; each defines ``register(subparsers)``."""

@@ -1,0 +1,1 @@
+"""LAMMPS side: creating instances with the ``floc`` plugin, building particle systems."""

@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.20)
+project(flocplugin LANGUAGES CXX)
+
+# Build the LAMMPS plugin against the installed PyPI wheel (headers + liblammps.so) and the
+# MPI headers of its mpich wheel. See find_lammps.py for why LAMMPSConfig.cmake is not used.
+find_package(Python COMPONENTS Interpreter REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/find_lammps.py"
+  OUTPUT_VARIABLE _paths RESULT_VARIABLE _rc ERROR_VARIABLE _err
+  OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(NOT _rc EQUAL 0)
+  message(FATAL_ERROR "cannot locate the LAMMPS wheel: ${_err}")
+endif()
+string(REPLACE "\n" ";" _paths "${_paths}")
+list(GET _paths 0 LAMMPS_INCLUDE_DIR)
+list(GET _paths 1 MPI_INCLUDE_DIR)
+list(GET _paths 2 LAMMPS_LIBRARY)
+message(STATUS "LAMMPS headers: ${LAMMPS_INCLUDE_DIR}")
+message(STATUS "MPI headers:    ${MPI_INCLUDE_DIR}")
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+add_library(flocplugin MODULE plugin.cpp pair_floc.cpp fix_floc_history.cpp)
+target_include_directories(flocplugin PRIVATE "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
+# The wheel uses the default integer sizes (LAMMPS_SMALLBIG: 32-bit tags, 64-bit bigint).
+target_compile_options(flocplugin PRIVATE -O2 -Wall -Wextra -Wno-unused-parameter)
+# LAMMPS resolves the plugin's references into liblammps when it dlopen()s it; linking
+# against the same soname (liblammps.so.0) makes that explicit and lets the dynamic loader
+# reuse the copy that is already loaded.
+target_link_libraries(flocplugin PRIVATE "${LAMMPS_LIBRARY}")
+set_target_properties(flocplugin PROPERTIES PREFIX "" OUTPUT_NAME flocplugin SUFFIX ".so"
+  INSTALL_RPATH "$ORIGIN/../lammps")
+install(TARGETS flocplugin LIBRARY DESTINATION floc_plugin)
