@@ -15,8 +15,10 @@ string(REPLACE "\n" ";" _paths "${_paths}")
 list(GET _paths 0 LAMMPS_INCLUDE_DIR)
 list(GET _paths 1 MPI_INCLUDE_DIR)
 list(GET _paths 2 LAMMPS_LIBRARY)
+list(GET _paths 3 LAMMPS_VERSION_STRING)
 message(STATUS "LAMMPS headers: ${LAMMPS_INCLUDE_DIR}")
 message(STATUS "MPI headers:    ${MPI_INCLUDE_DIR}")
+message(STATUS "LAMMPS version: ${LAMMPS_VERSION_STRING}")
 
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
@@ -27,6 +29,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_library(flocplugin MODULE plugin.cpp pair_floc.cpp fix_floc_history.cpp)
 target_include_directories(flocplugin PRIVATE "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
 # The wheel uses the default integer sizes (LAMMPS_SMALLBIG: 32-bit tags, 64-bit bigint).
+target_compile_definitions(flocplugin PRIVATE FLOC_LAMMPS_VERSION="${LAMMPS_VERSION_STRING}")
 target_compile_options(flocplugin PRIVATE -O2 -Wall -Wextra -Wno-unused-parameter)
 # LAMMPS resolves the plugin's references into liblammps when it dlopen()s it; linking
 # against the same soname (liblammps.so.0) makes that explicit and lets the dynamic loader

@@ -1,14 +1,15 @@
 """Print, for CMake, where the installed LAMMPS wheel keeps what the plugin builds against.
 
-Output: three lines -- the LAMMPS include directory, the directory holding ``mpi.h``
-(shipped by the ``mpich`` wheel) and the full path of ``liblammps.so``. The wheel's own
-CMake package config is incomplete, so it is not used.
+Output: four lines -- the LAMMPS include directory, the directory holding ``mpi.h``
+(shipped by the ``mpich`` wheel), the full path of ``liblammps.so`` and the LAMMPS version
+string (e.g. ``22 Jul 2025``) that the plugin loader compares with its own. The wheel's
+CMake package config is incomplete and it ships no ``version.h``, so neither is used.
 """
+import datetime
 import importlib.metadata as md
+import importlib.util
 import os
 import sys
-
-import importlib.util
 
 spec = importlib.util.find_spec("lammps")
 if spec is None or spec.origin is None:
@@ -20,7 +21,7 @@ mpi_include = ""
 try:
     for f in md.files("mpich") or []:
         if str(f).endswith("include/mpi.h"):
-            mpi_include = os.path.dirname(str(f.locate()))
+            mpi_include = os.path.normpath(os.path.dirname(str(f.locate())))
             break
 except md.PackageNotFoundError:
     pass
@@ -31,3 +32,6 @@ for path, what in ((include, "LAMMPS headers"), (library, "liblammps.so"),
 print(include)
 print(mpi_include)
 print(library)
+# Wheel versions are YEAR.MONTH.DAY.UPDATE.x; LAMMPS spells its version "22 Jul 2025".
+year, month, day = (int(v) for v in md.version("lammps").split(".")[:3])
+print(datetime.date(year, month, day).strftime("%-d %b %Y"))
