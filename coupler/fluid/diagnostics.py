@@ -1,0 +1,96 @@
+"""Box-averaged turbulence statistics and one-dimensional spectra (paper section 3,
+table tab:single-phase turbulence simulations; SPEC.md section 3).
+
+Sums over Fourier modes use Parseval with the half-space weights of
+:mod:`coupler.fluid.wavenumbers`. Work arrays are borrowed from the solver (its RK
+scratch, free between steps), so sampling allocates no full-size array.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from mpi4py import MPI
+
+STAT_KEYS = ("t", "step", "dt", "cfl", "k", "epsilon", "power", "eta", "u_rms",
+             "lambda", "Re_lambda", "G", "k_max_eta", "mean_abs_u", "mean_abs_v",
+             "mean_abs_w")
+"""Names of the quantities returned by :func:`statistics`, in output order."""
+
+
+def derived(k: float, epsilon: float, re: float) -> dict:
+    """Paper's derived quantities from k (U0^2) and epsilon (U0^3/L0) at Reynolds re:
+    eta = (Re^3 eps)^(-1/4) (L0), u_rms = (2k/3)^(1/2) (U0),
+    lambda = sqrt(15) u_rms / (Re eps)^(1/2) (L0), Re_lambda = lambda u_rms Re,
+    G = 1 / (Re eta^2) (1/T0) (eq. defination_G)."""
+    if epsilon <= 0.0:
+        nan = float("nan")
+        return {"eta": nan, "u_rms": math.sqrt(2 * k / 3), "lambda": nan,
+                "Re_lambda": nan, "G": nan}
+    eta = (re ** 3 * epsilon) ** -0.25
+    u_rms = math.sqrt(2.0 * k / 3.0)
+    lam = math.sqrt(15.0) * u_rms / math.sqrt(re * epsilon)
+    return {"eta": eta, "u_rms": u_rms, "lambda": lam, "Re_lambda": lam * u_rms * re,
+            "G": 1.0 / (re * eta ** 2)}
+
+
+def _mode_energy(solver) -> np.ndarray:
+    """|u_hat|^2 per stored mode and component, shape (3, N, nyl, nzh) (float view of
+    solver scratch)."""
+    sq = solver._stage.view(np.float64)
+    np.square(solver.u_hat.view(np.float64), out=sq)
+    sq = sq.reshape(solver.u_hat.shape + (2,))
+    out = solver._acc.view(np.float64)[..., ::2]  # (3, N, nyl, nzh) strided scratch
+    np.add(sq[..., 0], sq[..., 1], out=out)
+    return out
+
+
+def statistics(solver) -> dict:
+    """Instantaneous box averages at ``solver.time`` (same on every rank).
+
+    k = <|u|^2>/2, epsilon = nu <|grad u|^2> = nu sum k^2 |u_hat|^2, power = <u.F_tur>,
+    the :func:`derived` quantities, k_max eta and <|u|>, <|v|>, <|w|>.
+    """
+    wn, comm = solver.wn, solver.comm
+    e = _mode_energy(solver)
+    tot = solver._e1
+    np.sum(e, axis=0, out=tot)                                # sum over components
+    k_loc = 0.5 * (2.0 * float(tot.sum()) - float(tot[..., 0].sum()))
+    tmp = solver._e2  # RK scratch, free between steps
+    np.multiply(tot, wn.k2, out=tmp)
+    eps_loc = solver.nu * (2.0 * float(tmp.sum()) - float(tmp[..., 0].sum()))
+    u = solver.velocity()
+    scratch = solver.fft.phys  # free between steps
+    mean_abs_loc = [float(np.abs(u[i], out=scratch[i]).sum()) for i in range(3)]
+    k, eps = comm.allreduce(k_loc), comm.allreduce(eps_loc)
+    mean_abs = np.array(comm.allreduce(np.array(mean_abs_loc), op=MPI.SUM)) / solver.n ** 3
+    out = {"t": solver.time, "step": solver.step_count, "dt": solver.dt,
+           "cfl": solver.cfl, "k": k, "epsilon": eps, "power": solver.injected_power()}
+    out.update(derived(k, eps, solver.re))
+    out["k_max_eta"] = wn.k_max * out["eta"]
+    out["mean_abs_u"], out["mean_abs_v"], out["mean_abs_w"] = (float(v) for v in mean_abs)
+    return out
+
+
+def spectra(solver) -> dict:
+    """One-dimensional longitudinal spectra E_11(k_1), E_22(k_2), E_33(k_3) and the
+    shell spectrum E(k), at wavenumbers k = 2 pi n, n = 0..N/2 (spectral densities per
+    unit k: sum_n E_ii(k_n) 2 pi = <u_i^2>, sum_n E(k_n) 2 pi = k). Same on every rank.
+    """
+    wn, n = solver.wn, solver.n
+    e = _mode_energy(solver)
+    w = wn.weight
+    nbin = n // 2 + 1
+    full = e.shape[1:]
+    shell = np.rint(np.sqrt(wn.k2) / (2 * np.pi)).astype(np.intp)
+    shell = np.minimum(shell, nbin)                          # beyond N/2: dropped bin
+    res = {}
+    for i, (name, ni) in enumerate((("E11", wn.nx), ("E22", wn.ny), ("E33", wn.nz))):
+        idx = np.broadcast_to(np.abs(ni), full).ravel()
+        res[name] = np.bincount(idx, weights=(e[i] * w).ravel(), minlength=nbin)[:nbin]
+    res["E"] = 0.5 * np.bincount(shell.ravel(), weights=(e.sum(axis=0) * w).ravel(),
+                                 minlength=nbin + 1)[:nbin]
+    for key in res:
+        res[key] = solver.comm.allreduce(res[key]) / (2 * np.pi)
+    res["k"] = 2 * np.pi * np.arange(nbin)
+    return res

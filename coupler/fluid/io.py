@@ -1,0 +1,264 @@
+"""Fluid I/O with h5py: checkpoints, statistics time series, velocity snapshots with an
+XDMF sidecar.
+
+* Checkpoint (``*.h5``): the global spectral state ``u_hat`` (3, N, N, N/2+1) complex128
+  (Fourier coefficients, :mod:`coupler.fluid.wavenumbers`), the OU forcing amplitudes
+  ``forcing_b`` (M, 3), and attributes time, step, dt, the RNG state (JSON) and the
+  parameters. Written atomically by rank 0 (temporary file, fsync, ``os.replace``), so
+  a killed run leaves the previous checkpoint intact. Loadable on any rank count.
+* Statistics (``stats.h5``): one resizable 1-D dataset per quantity of
+  :data:`coupler.fluid.diagnostics.STAT_KEYS` in group ``series``.
+* Snapshot (``snapshot_NNNN.h5`` + ``.xmf``): point data ``velocity`` (N^3, 3) and
+  ``vorticity_magnitude`` (N^3) at the grid nodes, points in C order of (i, j, k) with
+  node (i, j, k) at (i h, j h, k h). The grid (node coordinates and hexahedra between
+  neighbouring nodes, the periodic wrap excluded) is written once per run directory
+  to ``grid_N.h5``; the XDMF file (unstructured, XYZ geometry) opens in ParaView and
+  in meshio.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+
+import h5py
+import numpy as np
+
+CHECKPOINT_FORMAT = 1
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that cannot be read or does not belong to this run."""
+
+
+def _atomic_h5(path: str, fill) -> None:
+    """Write an HDF5 file atomically: fill a temporary file, fsync, rename."""
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=os.path.basename(path) + ".", suffix=".tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            fill(f)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def gather_spectral(solver) -> np.ndarray | None:
+    """The global spectral state (3, N, N, N/2+1) on rank 0 (None elsewhere)."""
+    comm, uh = solver.comm, solver.u_hat
+    if comm.size == 1:
+        return uh.copy()
+    recv = np.empty((comm.size,) + uh.shape, uh.dtype) if comm.rank == 0 else None
+    comm.Gather(uh, recv, root=0)
+    if comm.rank:
+        return None
+    return recv.transpose(1, 2, 0, 3, 4).reshape(3, solver.n, solver.n, -1)
+
+
+def gather_physical(solver, field: np.ndarray) -> np.ndarray | None:
+    """A physical-space field (c, nx_local, N, N) gathered to (c, N, N, N) on rank 0."""
+    comm = solver.comm
+    field = np.ascontiguousarray(field)
+    if comm.size == 1:
+        return field.copy()
+    recv = np.empty((comm.size,) + field.shape, field.dtype) if comm.rank == 0 else None
+    comm.Gather(field, recv, root=0)
+    if comm.rank:
+        return None
+    return recv.transpose(1, 0, 2, 3, 4).reshape(field.shape[0], solver.n, solver.n,
+                                                  solver.n)
+
+
+_PARAMS = ("n", "re", "d_s", "t_l", "k_f", "seed")
+
+
+def save_checkpoint(solver, path: str) -> None:
+    """Write the fluid state, time, step, forcing amplitudes and RNG state to ``path``
+    atomically (collective: call on every rank)."""
+    uh = gather_spectral(solver)
+    if solver.comm.rank == 0:
+        def fill(f):
+            f.create_dataset("u_hat", data=uh)
+            f.create_dataset("forcing_b", data=solver.forcing.b)
+            f.attrs["format"] = CHECKPOINT_FORMAT
+            f.attrs["time"] = solver.time
+            f.attrs["step"] = solver.step_count
+            f.attrs["dt"] = solver.dt
+            f.attrs["cfl"] = solver.cfl
+            f.attrs["rng_state"] = solver.forcing.rng_state_json()
+            for name in _PARAMS:
+                f.attrs[name] = getattr(solver, name)
+        _atomic_h5(path, fill)
+    solver.comm.Barrier()
+
+
+def load_checkpoint(solver, path: str) -> None:
+    """Restore a state written by :func:`save_checkpoint` (any rank count). Raises
+    :class:`CheckpointError` naming the problem (missing, truncated, other run)."""
+    comm = solver.comm
+    err, payload = None, None
+    if comm.rank == 0:
+        try:
+            with h5py.File(path, "r") as f:
+                if f.attrs.get("format") != CHECKPOINT_FORMAT:
+                    raise CheckpointError(f"{path}: not a fluid checkpoint (format)")
+                for name in _PARAMS:
+                    if not np.isclose(f.attrs[name], getattr(solver, name), rtol=1e-12):
+                        raise CheckpointError(
+                            f"{path}: checkpoint has {name} = {f.attrs[name]}, this run "
+                            f"{getattr(solver, name)}")
+                uh = f["u_hat"][...]
+                payload = {key: f.attrs[key] for key in ("time", "step", "dt", "cfl",
+                                                         "rng_state")}
+                payload["b"] = f["forcing_b"][...]
+        except CheckpointError as exc:
+            err = str(exc)
+        except (OSError, KeyError) as exc:
+            err = f"{path}: unreadable or truncated checkpoint ({exc})"
+    err = comm.bcast(err, root=0)
+    if err:
+        raise CheckpointError(err)
+    payload = comm.bcast(payload, root=0)
+    if comm.size == 1:
+        np.copyto(solver.u_hat, uh)
+    else:
+        send = None
+        if comm.rank == 0:
+            send = np.ascontiguousarray(
+                uh.reshape(3, solver.n, comm.size, -1, uh.shape[-1]).transpose(2, 0, 1, 3, 4))
+        comm.Scatter(send, solver.u_hat, root=0)
+    solver.time = float(payload["time"])
+    solver.step_count = int(payload["step"])
+    solver.dt = float(payload["dt"])
+    solver.cfl = float(payload["cfl"])
+    solver.forcing.b[...] = payload["b"]
+    solver.forcing.set_rng_state_json(str(payload["rng_state"]))
+    solver._f_local = solver.forcing.local_values()
+    solver._u_is_current = False
+
+
+class StatsWriter:
+    """Append statistics rows to ``path`` (rank 0 only; other ranks may call it as a
+    no-op). ``resume_time``: drop rows after this time (a run resumed from a checkpoint
+    continues its series without duplicates)."""
+
+    def __init__(self, path: str, keys, comm, resume_time: float | None = None):
+        self.keys, self.rank, self.path = tuple(keys), comm.rank, path
+        if self.rank:
+            return
+        self.file = h5py.File(path, "a" if resume_time is not None else "w")
+        g = self.file.require_group("series")
+        for key in self.keys:
+            if key not in g:
+                g.create_dataset(key, shape=(0,), maxshape=(None,), dtype="f8",
+                                 chunks=(1024,))
+        if resume_time is not None and len(g["t"]):
+            keep = int(np.searchsorted(g["t"][...], resume_time, side="right"))
+            for key in self.keys:
+                g[key].resize((keep,))
+
+    def append(self, row: dict) -> None:
+        """Add one sample (dict with every key)."""
+        if self.rank:
+            return
+        g = self.file["series"]
+        for key in self.keys:
+            d = g[key]
+            d.resize((d.shape[0] + 1,))
+            d[-1] = row[key]
+        self.file.flush()
+
+    def read(self) -> dict:
+        """All rows so far as arrays (rank 0)."""
+        return {key: self.file["series"][key][...] for key in self.keys}
+
+    def write_group(self, name: str, arrays: dict, attrs: dict | None = None) -> None:
+        """Store extra arrays (e.g. window-averaged spectra) in group ``name``."""
+        if self.rank:
+            return
+        if name in self.file:
+            del self.file[name]
+        g = self.file.create_group(name)
+        for key, val in arrays.items():
+            g.create_dataset(key, data=val)
+        for key, val in (attrs or {}).items():
+            g.attrs[key] = val
+        self.file.flush()
+
+    def close(self) -> None:
+        if not self.rank:
+            self.file.close()
+
+
+def _write_grid(path: str, n: int) -> None:
+    h = 1.0 / n
+    i = np.arange(n)
+    pts = np.stack(np.meshgrid(i, i, i, indexing="ij"), axis=-1).reshape(-1, 3) * h
+    c = np.arange(n - 1)
+    base = ((c[:, None, None] * n + c[None, :, None]) * n + c[None, None, :]).ravel()
+    dx, dy, dz = n * n, n, 1
+    # VTK hexahedron order: bottom face counter-clockwise, then top face
+    offs = np.array([0, dx, dx + dy, dy, dz, dx + dz, dx + dy + dz, dy + dz])
+    hexa = base[:, None] + offs[None, :]
+
+    def fill(f):
+        f.create_dataset("points", data=pts)
+        f.create_dataset("hexahedra", data=hexa.astype(np.int64))
+    _atomic_h5(path, fill)
+
+
+_XDMF = """<?xml version="1.0" ?>
+<Xdmf Version="3.0">
+  <Domain>
+    <Grid Name="fluid" GridType="Uniform">
+      <Time Value="{time!r}"/>
+      <Topology TopologyType="Hexahedron" NumberOfElements="{ncell}">
+        <DataItem Dimensions="{ncell} 8" NumberType="Int" Precision="8" Format="HDF">{grid}:/hexahedra</DataItem>
+      </Topology>
+      <Geometry GeometryType="XYZ">
+        <DataItem Dimensions="{npts} 3" NumberType="Float" Precision="8" Format="HDF">{grid}:/points</DataItem>
+      </Geometry>
+      <Attribute Name="velocity" AttributeType="Vector" Center="Node">
+        <DataItem Dimensions="{npts} 3" NumberType="Float" Precision="8" Format="HDF">{data}:/velocity</DataItem>
+      </Attribute>
+      <Attribute Name="vorticity_magnitude" AttributeType="Scalar" Center="Node">
+        <DataItem Dimensions="{npts}" NumberType="Float" Precision="8" Format="HDF">{data}:/vorticity_magnitude</DataItem>
+      </Attribute>
+    </Grid>
+  </Domain>
+</Xdmf>
+"""
+
+
+def write_snapshot(solver, directory: str, index: int) -> str | None:
+    """Write the velocity and vorticity modulus at ``solver.time`` as
+    ``snapshot_{index:04d}.h5`` with its XDMF sidecar (collective). Returns the .xmf
+    path on rank 0."""
+    n = solver.n
+    u = gather_physical(solver, solver.velocity())
+    w = solver.vorticity()
+    np.square(w, out=w)
+    wmag = gather_physical(solver, np.sqrt(w.sum(axis=0))[None])
+    if solver.comm.rank:
+        return None
+    grid = f"grid_{n}.h5"
+    if not os.path.exists(os.path.join(directory, grid)):
+        _write_grid(os.path.join(directory, grid), n)
+    stem = f"snapshot_{index:04d}"
+
+    def fill(f):
+        f.create_dataset("velocity", data=u.reshape(3, -1).T)
+        f.create_dataset("vorticity_magnitude", data=wmag.reshape(-1))
+        f.attrs["time"] = solver.time
+        f.attrs["step"] = solver.step_count
+    _atomic_h5(os.path.join(directory, stem + ".h5"), fill)
+    xmf = os.path.join(directory, stem + ".xmf")
+    with open(xmf, "w") as fh:
+        fh.write(_XDMF.format(time=solver.time, ncell=(n - 1) ** 3, npts=n ** 3,
+                              grid=grid, data=stem + ".h5"))
+    return xmf

@@ -1,0 +1,301 @@
+"""Pseudo-spectral Navier-Stokes in the periodic unit box with Eswaran-Pope forcing.
+
+    du/dt = P[ u x omega ] + nu lap u + F_tur,     div u = 0
+(paper eqs. fluid mass/momentum conservation in rotational form; P projects onto
+divergence-free fields and absorbs the pressure and the gradient of |u|^2/2).
+
+* Nonlinear term: rotational form u x omega evaluated in physical space, 2/3-rule
+  dealiasing (cubic truncation) of the product, exact projection.
+* Time: Heun's third-order Runge-Kutta (c = 0, 1/3, 2/3; b = 1/4, 0, 3/4) with the exact
+  integrating factor exp(-nu k^2 t) for the viscous term; all stage exponentials are
+  powers of e = exp(-nu k^2 dt/3), one exp per step. The forcing is held at its value at
+  the start of the step and the OU amplitudes advance once per step.
+* dt from CFL = dt max(|u|+|v|+|w|) / h <= cfl (paper: 0.5), capped by dt_max.
+
+A step costs 27 scalar 3-D FFTs (3 stages x [3 for u, 3 for omega back, 3 for the
+product forth]); if :meth:`TurbulenceSolver.velocity` was called at the current time
+the first stage reuses that transform.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .fft import SlabFFT
+from .forcing import EswaranPopeForcing
+from . import io as fluid_io
+from .wavenumbers import Wavenumbers
+
+RK3_STABLE_CFL = math.sqrt(3.0)
+"""Heun RK3 is stable on the imaginary axis up to |lambda dt| = sqrt(3)."""
+
+
+class FluidBlowUp(RuntimeError):
+    """The fluid state became non-finite or its energy exploded (CFL violated)."""
+
+
+def _default_threads(comm) -> int:
+    """Cores per rank (threads = 0)."""
+    return max(1, (os.cpu_count() or 1) // comm.size)
+
+
+class TurbulenceSolver:
+    """Forced homogeneous isotropic turbulence on an N^3 grid, x-slab MPI decomposition.
+
+    Parameters (the paper's dimensionless units, SPEC.md section 2):
+    ``n`` grid nodes per edge; ``re`` Reynolds number (nu = 1/re); ``d_s`` forcing
+    parameter D_s (0: unforced); ``comm`` mpi4py communicator (default COMM_WORLD);
+    ``t_l`` OU time scale (T0); ``k_f`` forcing cut-off (units of k_0 = 2 pi); ``cfl``
+    target CFL number; ``dt_max`` step cap (T0); ``dt_fixed`` fixed step instead of
+    the CFL rule; ``seed`` RNG seed; ``init`` "rest" or "random" (solenoidal field of
+    rms ``init_urms`` peaked at |n| = 2); ``threads`` FFTW threads on this rank (0: cores
+    per rank); ``effort`` FFTW planner flag.
+    """
+
+    def __init__(self, n: int, re: float, d_s: float, *, comm=None, t_l: float = 1.0,
+                 k_f: float = 2.3, cfl: float = 0.5, dt_max: float = 0.05,
+                 dt_fixed: float | None = None, seed: int = 12345, init: str = "rest",
+                 init_urms: float = 0.01, threads: int = 1, effort: str = "FFTW_MEASURE"):
+        if comm is None:
+            from mpi4py import MPI
+            comm = MPI.COMM_WORLD
+        if re <= 0 or d_s < 0 or cfl <= 0 or dt_max <= 0:
+            raise ValueError("need re > 0, d_s >= 0, cfl > 0, dt_max > 0")
+        self.comm = comm
+        self.n, self.re, self.nu, self.d_s = n, float(re), 1.0 / re, float(d_s)
+        self.cfl_target, self.dt_max, self.dt_fixed = cfl, dt_max, dt_fixed
+        self.t_l, self.k_f, self.seed = t_l, k_f, seed
+        self.h = 1.0 / n
+        self.fft = SlabFFT(n, comm, threads or _default_threads(comm), effort)
+        nxl = self.fft.nxl
+        self.x_slab = (comm.rank * nxl, (comm.rank + 1) * nxl)
+        """Global x-index range [start, stop) of the physical slab held by this rank."""
+        self.wn = Wavenumbers(n, comm.rank * self.fft.nyl, self.fft.nyl)
+        self.forcing = EswaranPopeForcing(re, d_s, t_l, k_f, seed, self.wn)
+        self._f_local = self.forcing.local_values()
+        self.time, self.step_count, self.dt, self.cfl = 0.0, 0, 0.0, 0.0
+
+        # operators with the 1/N^3 of the unnormalised forward FFT folded in
+        wn, scale = self.wn, 1.0 / n ** 3
+        self._mask_scaled = wn.dealias * scale
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._mask_over_k2 = np.where(wn.k2 > 0, wn.dealias * scale / wn.k2, 0.0)
+        self._ik = (1j * wn.kx, 1j * wn.ky, 1j * wn.kz)
+        self._k = (wn.kx, wn.ky, wn.kz)
+        self._nu_k2 = self.nu * wn.k2
+
+        # state and work arrays, allocated once
+        f = self.fft
+        self.u_hat = f.empty_spec()
+        self._acc, self._stage, self._rhs = f.empty_spec(), f.empty_spec(), f.empty_spec()
+        self._ctmp = np.empty(f.spec_shape[1:], dtype=np.complex128)
+        self._e1 = np.empty(f.spec_shape[1:], dtype=np.float64)
+        self._e2 = np.empty(f.spec_shape[1:], dtype=np.float64)
+        self._u = f.empty_phys()
+        self._w = f.empty_phys()
+        self._rtmp = np.empty(f.phys.shape[1:], dtype=np.float64)
+        self._u_is_current = False  # does self._u hold u(self.time)?
+        self.u_hat[...] = 0.0
+        if init == "random":
+            self._random_initial_field(init_urms)
+        elif init != "rest":
+            raise ValueError(f"init = {init!r}: must be 'rest' or 'random'")
+
+    @classmethod
+    def from_case(cls, case, comm=None, **kw) -> "TurbulenceSolver":
+        """Build from a validated case (:func:`coupler.cases.load_case`), table [fluid]."""
+        fl = case["fluid"]
+        threads = case.get("run", {}).get("threads", 0)
+        kw.setdefault("threads", threads)
+        return cls(fl["grid"], fl["Re"], fl["D_s"], comm=comm, t_l=fl["T_L"],
+                   k_f=fl["k_f"], cfl=fl["cfl"], dt_max=fl["dt_max"],
+                   dt_fixed=fl["dt_fixed"], seed=fl["seed"], init=fl["init"],
+                   init_urms=fl["init_urms"], **kw)
+
+    # -- state access ---------------------------------------------------------------
+    def velocity(self) -> np.ndarray:
+        """Physical-space velocity u(x, t) at :attr:`time` (U0), read-only view of shape
+        (3, nx_local, N, N), [component, x, y, z]; node (i, j, k) is at (i, j, k) h with
+        i global in :attr:`x_slab`. Valid until the next :meth:`step`."""
+        if not self._u_is_current:
+            np.copyto(self.fft.spec, self.u_hat)
+            self.fft.backward(self._u)
+            self._u_is_current = True
+        view = self._u.view()
+        view.flags.writeable = False
+        return view
+
+    def vorticity(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Physical-space vorticity omega = curl u at :attr:`time` (1/T0), shape
+        (3, nx_local, N, N); written into ``out`` if given."""
+        out = self.fft.empty_phys() if out is None else out
+        self._curl_into_spec(self.u_hat)
+        return self.fft.backward(out)
+
+    def set_velocity(self, u: np.ndarray) -> None:
+        """Set the state from a physical-space velocity (3, nx_local, N, N) (U0); it is
+        dealiased and projected onto divergence-free fields, the mean is removed."""
+        spec = self.fft.forward(np.ascontiguousarray(u, dtype=np.float64))
+        self._project(spec, self.u_hat)
+        self._u_is_current = False
+
+    def save_checkpoint(self, path: str) -> None:
+        """Write state, time, step, forcing and RNG state to ``path`` atomically
+        (collective; :func:`coupler.fluid.io.save_checkpoint`)."""
+        fluid_io.save_checkpoint(self, path)
+
+    def load_checkpoint(self, path: str) -> None:
+        """Restore a checkpoint written by :meth:`save_checkpoint` (any rank count)."""
+        fluid_io.load_checkpoint(self, path)
+
+    # -- the right-hand side --------------------------------------------------------
+    def _curl_into_spec(self, uh: np.ndarray) -> None:
+        s, (ikx, iky, ikz), t = self.fft.spec, self._ik, self._ctmp
+        np.multiply(iky, uh[2], out=s[0]); np.multiply(ikz, uh[1], out=t); s[0] -= t
+        np.multiply(ikz, uh[0], out=s[1]); np.multiply(ikx, uh[2], out=t); s[1] -= t
+        np.multiply(ikx, uh[1], out=s[2]); np.multiply(iky, uh[0], out=t); s[2] -= t
+
+    def _project(self, nh: np.ndarray, out: np.ndarray) -> None:
+        """out = dealias * (nh - k (k.nh)/k^2) / N^3; ``nh`` is used as scratch."""
+        kx, ky, kz = self._k
+        s = self._ctmp
+        np.multiply(kx, nh[0], out=s)
+        np.multiply(ky, nh[1], out=out[0]); s += out[0]
+        np.multiply(kz, nh[2], out=out[0]); s += out[0]
+        s *= self._mask_over_k2
+        for i, ki in enumerate(self._k):
+            np.multiply(nh[i], self._mask_scaled, out=out[i])
+            np.multiply(ki, s, out=nh[i])
+            out[i] -= nh[i]
+
+    def _nonlinear(self, uh: np.ndarray, out: np.ndarray, u_known: bool = False) -> None:
+        """out = P[u x omega] + F_tur (spectral), from the spectral state ``uh``."""
+        u, w, x, t = self._u, self._w, self.fft.phys, self._rtmp
+        if not u_known:
+            np.copyto(self.fft.spec, uh)
+            self.fft.backward(u)
+        self._curl_into_spec(uh)
+        self.fft.backward(w)
+        np.multiply(u[1], w[2], out=x[0]); np.multiply(u[2], w[1], out=t); x[0] -= t
+        np.multiply(u[2], w[0], out=x[1]); np.multiply(u[0], w[2], out=t); x[1] -= t
+        np.multiply(u[0], w[1], out=x[2]); np.multiply(u[1], w[0], out=t); x[2] -= t
+        self._project(self.fft.forward(x), out)
+        out[(slice(None),) + self.forcing.index] += self._f_local
+
+    def _max_speed_sum(self) -> float:
+        """max over the box of |u|+|v|+|w| at the current time (U0), all ranks."""
+        from mpi4py import MPI
+        u, x = self._u, self.fft.phys
+        np.abs(u[0], out=x[0]); np.abs(u[1], out=x[1]); x[0] += x[1]
+        np.abs(u[2], out=x[1]); x[0] += x[1]
+        return self.comm.allreduce(float(x[0].max()), op=MPI.MAX)
+
+    # -- time stepping --------------------------------------------------------------
+    def step(self, max_dt: float | None = None) -> float:
+        """Advance one RK3 step; returns dt (T0). The step is the CFL step (or
+        ``dt_fixed``), shortened to ``max_dt`` if given (to land on output times).
+        Raises :class:`FluidBlowUp` if the new state is non-finite or its energy grew
+        faster than the forcing can supply; the state is then left unusable."""
+        uh, acc, stage, k = self.u_hat, self._acc, self._stage, self._rhs
+        self.velocity()
+        speed = self._max_speed_sum()
+        if not math.isfinite(speed):
+            raise FluidBlowUp(f"non-finite velocity at t = {self.time:.6g} "
+                              f"(step {self.step_count}); CFL condition violated?")
+        if self.dt_fixed is not None:
+            dt = self.dt_fixed
+        else:
+            dt = self.dt_max if speed == 0.0 else min(self.dt_max,
+                                                      self.cfl_target * self.h / speed)
+        if max_dt is not None:
+            dt = min(dt, max_dt)
+        self.cfl = dt * speed / self.h
+        rms_before = math.sqrt(2.0 * self._energy())
+        force_rms = math.sqrt(self._force_square())
+
+        np.multiply(self._nu_k2, -dt / 3.0, out=self._e1)       # e = exp(-nu k^2 dt/3)
+        np.exp(self._e1, out=self._e1)
+        np.multiply(self._e1, self._e1, out=self._e2)            # e^2
+        e1, e2 = self._e1, self._e2
+
+        # stage 1 at t_n (the physical velocity is already in self._u)
+        self._nonlinear(uh, k, u_known=True)
+        np.multiply(k, dt / 4.0, out=acc); acc += uh; acc *= e2  # E(2h/3)(u + h/4 k1)
+        np.multiply(k, dt / 3.0, out=stage); stage += uh; stage *= e1
+        # stage 2 at t_n + dt/3
+        self._nonlinear(stage, k)
+        np.multiply(k, e1, out=stage); stage *= 2.0 * dt / 3.0
+        np.multiply(uh, e2, out=k); stage += k                   # E(2h/3)u + 2h/3 E(h/3)k2
+        # stage 3 at t_n + 2 dt/3
+        self._nonlinear(stage, k)
+        k *= 0.75 * dt; k += acc
+        np.multiply(k, e1, out=uh)                               # E(h/3)[acc + 3h/4 k3]
+        self._u_is_current = False
+
+        self.forcing.advance(dt)
+        self._f_local = self.forcing.local_values()
+        self.time += dt
+        self.step_count += 1
+        self.dt = dt
+        self._check_blow_up(rms_before, force_rms, dt)
+        return dt
+
+    def _check_blow_up(self, rms_before: float, force_rms: float, dt: float) -> None:
+        # sqrt(<|u|^2>) can grow at most by dt sqrt(<|F|^2>) per step: the dealiased
+        # nonlinear term conserves energy and viscosity dissipates it. 1% slack covers
+        # the RK3 time-discretisation error at stable CFL numbers.
+        energy = self._energy()
+        rms_after = math.sqrt(energy) if energy >= 0 else float("nan")
+        rms_after *= math.sqrt(2.0)
+        bound = 1.01 * (rms_before + dt * force_rms) + 1e-300
+        if not math.isfinite(energy) or rms_after > bound:
+            what = "non-finite velocity" if not math.isfinite(energy) else (
+                f"energy explosion (rms velocity {rms_before:.3e} -> {rms_after:.3e}, "
+                f"more than the forcing can supply)")
+            raise FluidBlowUp(
+                f"{what} at t = {self.time:.6g} (step {self.step_count}, dt = {dt:.3e}): "
+                f"CFL = {self.cfl:.3f} exceeds the stable limit (use CFL <= 0.5; RK3 "
+                f"is unstable beyond ~{RK3_STABLE_CFL:.2f})")
+
+    # -- cheap global sums (Parseval, wavenumbers.py) --------------------------------
+    def _energy(self) -> float:
+        """Kinetic energy k = <|u|^2>/2 (U0^2), all ranks. Ufunc sums, not BLAS dot
+        products: a threaded BLAS stalls on a loaded machine."""
+        uh = self.u_hat
+        sq = np.square(uh.view(np.float64), out=self._stage.view(np.float64))
+        sq = sq.reshape(uh.shape[:-1] + (-1,))
+        local = float(sq.sum()) - 0.5 * float(sq[..., :2].sum())  # kz = 0 counted once
+        return self.comm.allreduce(local)
+
+    def _force_square(self) -> float:
+        return self.comm.allreduce(self.forcing.local_force_square(self._f_local))
+
+    def injected_power(self) -> float:
+        """Power injected by the forcing, <u . F_tur> at the current time (U0^3/L0)."""
+        return self.comm.allreduce(self.forcing.local_power(self.u_hat, self._f_local))
+
+    # -- initial condition ----------------------------------------------------------
+    def _random_initial_field(self, urms: float) -> None:
+        """Solenoidal random field, E(k) ~ k^4 exp(-2 (k/k_p)^2), k_p = 2 k_0, rms
+        ``urms``; drawn from a generator seeded with ``seed + 1`` over the global
+        low-mode cube, so it is the same for any rank count."""
+        wn, m = self.wn, min(6, self.n // 3 - 1)
+        rng = np.random.Generator(np.random.PCG64(self.seed + 1))
+        a = rng.standard_normal((3, 2 * m + 1, 2 * m + 1, 2 * m + 1, 2))
+        a = a[..., 0] + 1j * a[..., 1]
+        # Hermitian: c(n) = a(n) + conj(a(-n)) makes the field real
+        c = a + np.conj(a[:, ::-1, ::-1, ::-1])
+        nx, ny, nz = np.broadcast_arrays(wn.nx, wn.ny, wn.nz)
+        sel = (np.abs(nx) <= m) & (np.abs(ny) <= m) & (nz <= m)
+        idx = np.nonzero(sel)
+        nmag = np.sqrt(nx[idx] ** 2 + ny[idx] ** 2 + nz[idx] ** 2)
+        amp = np.where(nmag > 0, nmag * np.exp(-(nmag / 2.0) ** 2), 0.0)
+        # E ~ n^4 exp(-2 (n/2)^2) spread over a shell of area ~ n^2: |u_hat| ~ n e^{-.}
+        vals = c[:, nx[idx] + m, ny[idx] + m, nz[idx] + m] * amp
+        spec = self.fft.spec
+        spec[...] = 0.0
+        spec[(slice(None),) + idx] = vals * self.n ** 3  # _project divides by N^3
+        self._project(spec, self.u_hat)
+        self.u_hat *= urms / math.sqrt(2.0 * self._energy() / 3.0)
