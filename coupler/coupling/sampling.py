@@ -1,0 +1,289 @@
+"""Sampling a slab-decomposed fluid velocity at particle positions.
+
+Decomposition (team preamble): the grid has ``N^3`` nodes, ``h = 1/N``; rank ``r`` of ``P``
+holds the x planes ``[r N/P, (r+1) N/P)`` as an array ``(3, N/P, N, N)``, ``[component, x,
+y, z]``. Serial runs are ``P = 1`` on the same code path.
+
+Assumption on the particle side: LAMMPS runs with ``processors P 1 1`` and a box
+``[0,1)^3``, so rank ``r`` owns the atoms with ``x`` in the same slab ``[r/P, (r+1)/P)``
+(up to the drift allowed between re-neighbourings, at most half the neighbour skin). Then
+each rank samples its own atoms from its own planes plus ``g`` ghost planes copied from each
+x neighbour (periodic), ``g`` set from the largest stencil half-width plus ``margin``
+(:func:`ghost_width`). Atoms whose stencil still leaves the slab+ghosts (a different
+processor grid, a large drift) are not an error: :class:`SlabSampler` routes them to the
+rank whose slab holds them and routes the sampled velocity back (exact, only slower).
+
+Cost: the stencil (node indices and weights) is built once per fluid step by
+:meth:`SlabSampler.prepare`; :meth:`SlabSampler.sample` then gathers all three components
+with one fancy index and one weighted sum per stencil group.
+"""
+from __future__ import annotations
+
+import numpy as np
+from mpi4py import MPI
+
+from .stencils import METHODS, VOLUME, build_stencil, check_diameters, choose_methods, \
+    stencil_extent, stencil_half_width, volume_stencil_widths
+
+
+def slab_range(n_grid: int, rank: int, size: int) -> tuple[int, int]:
+    """First global x index and number of x planes of ``rank``'s slab (``N % P == 0``)."""
+    if n_grid % size:
+        raise ValueError(f"grid N = {n_grid} is not a multiple of the number of ranks "
+                         f"P = {size} (x slabs need N % P == 0)")
+    nx = n_grid // size
+    return rank * nx, nx
+
+
+def ghost_width(half_width: float, margin: float) -> int:
+    """Ghost planes on each side for stencils whose nodes lie within ``half_width`` nodes
+    of a particle that may sit up to ``margin`` nodes outside its slab (at least 1)."""
+    return max(1, int(np.ceil(half_width + margin)))
+
+
+def exchange_ghost_planes(u_local: np.ndarray, g: int, comm) -> np.ndarray:
+    """Ghost planes of a slab field from its periodic x neighbours.
+
+    Parameters
+    ----------
+    u_local : (C, nx, N, N) this rank's planes (any units).
+    g : planes wanted on each side, ``1 <= g <= nx``.
+    comm : the slab communicator (``P = 1`` exchanges with itself: periodic wrap).
+
+    Returns ``(C, 2g, N, N)``: ``[:, :g]`` the g planes just below the slab (global x indices
+    ``x_start-g .. x_start-1``, mod N), ``[:, g:]`` the g planes just above it.
+    Collective over ``comm``.
+    """
+    c, nx = u_local.shape[:2]
+    if not 1 <= g <= nx:
+        raise ValueError(f"ghost width g = {g} needs 1 <= g <= planes per rank = {nx}: "
+                         f"use fewer ranks or a finer grid for this stencil")
+    rank, size = comm.Get_rank(), comm.Get_size()
+    lo, hi = (rank - 1) % size, (rank + 1) % size
+    ghost = np.empty((c, 2 * g) + u_local.shape[2:], dtype=u_local.dtype)
+    recv = np.empty((c, g) + u_local.shape[2:], dtype=u_local.dtype)
+    # my top planes go up (they are the lower ghosts of rank+1), mine come from rank-1
+    comm.Sendrecv(np.ascontiguousarray(u_local[:, nx - g:]), dest=hi, sendtag=11,
+                  recvbuf=recv, source=lo, recvtag=11)
+    ghost[:, :g] = recv
+    comm.Sendrecv(np.ascontiguousarray(u_local[:, :g]), dest=lo, sendtag=12,
+                  recvbuf=recv, source=hi, recvtag=12)
+    ghost[:, g:] = recv
+    return ghost
+
+
+class _Group:
+    """One stencil kind for a set of particles: flat gather indices and weights."""
+
+    def __init__(self, rows, flat, weights, ghost_cols, ghost_flat, ghost_mask):
+        self.rows = rows              # (k,) rows of the combined particle list
+        self.flat = flat              # (k, S) indices into the flattened local slab
+        self.weights = weights        # (k, S)
+        self.ghost_cols = ghost_cols  # (kg,) particles (of k) touching ghost planes
+        self.ghost_flat = ghost_flat  # (kg, S) indices into the flattened ghost buffer
+        self.ghost_mask = ghost_mask  # (kg, S) True where the node is a ghost node
+
+
+class SlabSampler:
+    """Fluid velocity at particles from an x-slab decomposed grid (collective over comm).
+
+    Usage, once per fluid step (all ranks)::
+
+        sampler.prepare(positions, diameters)   # stencils for this rank's particles
+        uf = sampler.sample(u_local)             # (n, 3), same order as positions
+
+    Parameters
+    ----------
+    n_grid : nodes per direction ``N`` (``h = 1/N``, box edge 1).
+    comm : slab communicator (default ``MPI.COMM_WORLD``); ``N % P == 0``.
+    method : ``"auto"`` (volume average where ``D_p >= h``, trilinear otherwise),
+        ``"volume"``, ``"trilinear"`` or ``"nearest"``; see :mod:`coupler.coupling.stencils`.
+    margin : how far (length units) a particle may sit outside its rank's slab and still be
+        sampled from the ghost planes (LAMMPS: half the neighbour skin). Particles further
+        out are routed to their owner rank, so this tunes speed, not correctness.
+    """
+
+    def __init__(self, n_grid: int, comm=None, method: str = "auto", margin: float = 0.0):
+        self.comm = MPI.COMM_WORLD if comm is None else comm
+        self.rank, self.size = self.comm.Get_rank(), self.comm.Get_size()
+        self.n = int(n_grid)
+        if self.n < 2:
+            raise ValueError(f"grid N = {n_grid} must be at least 2")
+        self.h = 1.0 / self.n
+        self.x_start, self.nx = slab_range(self.n, self.rank, self.size)
+        if method not in METHODS:
+            raise ValueError(f"unknown sampling method {method!r}; choose one of {METHODS}")
+        self.method = method
+        if not margin >= 0:
+            raise ValueError(f"margin = {margin!r} must be >= 0 (length units)")
+        self.margin = float(margin)
+        self._prepared = False
+
+    # ------------------------------------------------------------------ prepare
+    def prepare(self, positions: np.ndarray, diameters) -> None:
+        """Build the stencils of this rank's particles (collective).
+
+        ``positions`` : (n, 3) particle centres (length units; any periodic image).
+        ``diameters`` : (n,) or scalar ``D_p`` (length units).
+        """
+        pos = np.asarray(positions, dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(pos)):
+            i = int(np.flatnonzero(~np.isfinite(pos).all(axis=1))[0])
+            raise ValueError(f"particle {i} has a non-finite position {pos[i]} "
+                             f"(particle integration blew up?)")
+        d = np.asarray(diameters, dtype=float)
+        if d.ndim and d.shape != (pos.shape[0],):
+            raise ValueError(f"diameters have shape {d.shape}; expected a scalar or "
+                             f"({pos.shape[0]},), one per particle")
+        d = check_diameters(np.broadcast_to(d, (pos.shape[0],)))
+        methods = choose_methods(d, self.h, self.method)
+        rho = 0.5 * d / self.h
+        half = stencil_half_width(methods, rho).max(initial=0.5)
+        g_local = ghost_width(half, self.margin / self.h)
+        self.g = int(self.comm.allreduce(g_local, op=MPI.MAX))
+        if self.g > self.nx:
+            raise ValueError(
+                f"stencils reach {self.g} planes but each rank holds only {self.nx} "
+                f"(N = {self.n}, P = {self.size}): use fewer ranks, a finer grid or a "
+                f"smaller margin")
+
+        xi = self._relative_node_coords(pos)
+        fits = self._fits(xi, methods, rho)
+        foreign = np.flatnonzero(~fits)
+        self._n_local = pos.shape[0]
+        self._foreign = foreign
+        self._routing = bool(self.comm.allreduce(foreign.size, op=MPI.SUM))
+        if self._routing:
+            owner = self._owner(pos[foreign])
+            if np.any(owner == self.rank):
+                raise RuntimeError("a particle in this rank's slab does not fit its ghost "
+                                   "planes: ghost width computed too small (bug)")
+            order = np.argsort(owner, kind="stable")
+            self._foreign = foreign[order]
+            counts = np.bincount(owner[order], minlength=self.size)
+            splits = np.cumsum(counts)[:-1]
+            out_pos = np.split(pos[self._foreign], splits)
+            out_d = np.split(d[self._foreign], splits)
+            got = self.comm.alltoall(list(zip(out_pos, out_d)))
+            self._recv_counts = [p.shape[0] for p, _ in got]
+            rpos = np.concatenate([p for p, _ in got]).reshape(-1, 3)
+            rd = np.concatenate([q for _, q in got])
+            rmethods = choose_methods(rd, self.h, self.method)
+            rxi = self._relative_node_coords(rpos)
+            if not np.all(self._fits(rxi, rmethods, 0.5 * rd / self.h)):
+                raise RuntimeError("a routed particle does not fit its owner's slab (bug)")
+            keep = np.flatnonzero(fits)
+            xi = np.concatenate([xi[:, keep], rxi], axis=1)
+            methods = np.concatenate([methods[keep], rmethods])
+            rho = np.concatenate([rho[keep], 0.5 * rd / self.h])
+            self._rows_local = keep
+        else:
+            self._rows_local = np.arange(pos.shape[0])
+        self._n_rows = xi.shape[1]
+        self._groups = self._build_groups(xi, methods, rho)
+        self._prepared = True
+
+    def _relative_node_coords(self, pos: np.ndarray) -> np.ndarray:
+        """(3, n) node coordinates; x relative to this slab's first plane, taken in the
+        periodic image closest to the slab's centre; y, z wrapped into [0, N)."""
+        xi = (pos / self.h).T.copy()
+        c = 0.5 * self.nx - 0.5 * self.n
+        xi[0] = np.mod(xi[0] - self.x_start - c, self.n) + c
+        xi[1:] = np.mod(xi[1:], self.n)
+        return xi
+
+    def _fits(self, xi, methods, rho) -> np.ndarray:
+        """True where a particle's stencil stays inside the slab plus ghost planes."""
+        first, last = stencil_extent(methods, xi[0], rho)
+        return (first >= -self.g) & (last <= self.nx - 1 + self.g)
+
+    def _owner(self, pos: np.ndarray) -> np.ndarray:
+        """Rank whose slab holds each position (periodic)."""
+        ix = np.floor(np.mod(pos[:, 0], 1.0) * self.n).astype(np.int64)
+        return np.minimum(ix // self.nx, self.size - 1)
+
+    def _build_groups(self, xi, methods, rho) -> list[_Group]:
+        """Stencils grouped by method and, for the volume average, by widths (mx, my, mz):
+        at D_p/h = 1.024 most spheres meet 2 x 2 x 2 cells, a few 3 along some axis."""
+        groups = []
+        for m in np.unique(methods):
+            sel = np.flatnonzero(methods == m)
+            if m == VOLUME:
+                widths = volume_stencil_widths(xi[:, sel], rho[sel])
+                base = widths.max() + 1
+                key = (widths[0] * base + widths[1]) * base + widths[2]
+                parts = [(sel[key == kv], tuple(widths[:, np.argmax(key == kv)]))
+                         for kv in np.unique(key)]
+            else:
+                parts = [(sel, None)]
+            for rows, widths in parts:
+                start, w = build_stencil(m, xi[:, rows], rho[rows], widths)
+                groups.append(self._gather_plan(rows, start, w))
+        return groups
+
+    def _gather_plan(self, rows, start, w) -> _Group:
+        """Flat node indices (k, S), rows sorted by address: the gather then walks the
+        slab in memory order (about 2x faster than random order at 128^3)."""
+        mx, my, mz, k = w.shape
+        n, nx, g = self.n, self.nx, self.g
+        ex = start[0][None, :] + np.arange(mx)[:, None]                   # (mx, k)
+        iy = np.mod(start[1][None, :] + np.arange(my)[:, None], n)        # (my, k)
+        iz = np.mod(start[2][None, :] + np.arange(mz)[:, None], n)
+        yz = (iy[:, None, :] * n + iz[None, :, :])                        # (my, mz, k)
+        ghost_x = (ex < 0) | (ex >= nx)
+        lx = np.where(ghost_x, 0, ex)
+        flat = (lx[:, None, None, :] * n * n + yz[None]).reshape(-1, k)    # (S, k)
+        order = np.argsort(flat[0], kind="stable")
+        ex, ghost_x, yz = ex[:, order], ghost_x[:, order], yz[..., order]
+        flat = np.ascontiguousarray(flat[:, order].T)                      # (k, S)
+        weights = np.ascontiguousarray(w.reshape(-1, k)[:, order].T)
+        cols = np.flatnonzero(ghost_x.any(axis=0))
+        gx = ex[:, cols]
+        gp = np.where(ghost_x[:, cols], np.where(gx < 0, gx + g, gx - nx + g), 0)
+        ghost_flat = (gp[:, None, None, :] * n * n + yz[None][..., cols]).reshape(mx * my * mz, -1)
+        ghost_mask = np.broadcast_to(ghost_x[:, cols][:, None, None, :],
+                                     (mx, my, mz, cols.size)).reshape(mx * my * mz, -1)
+        return _Group(rows[order], flat, weights, cols, np.ascontiguousarray(ghost_flat.T),
+                      np.ascontiguousarray(ghost_mask.T))
+
+    # ------------------------------------------------------------------ sample
+    def sample(self, u_local: np.ndarray) -> np.ndarray:
+        """Fluid velocity at this rank's particles (collective).
+
+        ``u_local`` : (3, nx, N, N) float64 slab of the velocity (velocity units).
+        Returns (n, 3) velocities in the order of the positions given to :meth:`prepare`.
+        """
+        if not self._prepared:
+            raise RuntimeError("SlabSampler.sample called before prepare()")
+        expect = (3, self.nx, self.n, self.n)
+        if u_local.shape != expect:
+            raise ValueError(f"velocity slab has shape {u_local.shape}, expected {expect} "
+                             f"([component, x, y, z] with N/P x planes)")
+        uf = np.ascontiguousarray(u_local, dtype=float).reshape(3, -1)
+        ghost = exchange_ghost_planes(u_local, self.g, self.comm).reshape(3, -1)
+        vals = np.empty((3, self._n_rows))
+        for grp in self._groups:
+            v = np.take(uf, grp.flat, axis=1)                             # (3, k, S)
+            if grp.ghost_cols.size:
+                v[:, grp.ghost_cols] = np.where(grp.ghost_mask,
+                                                np.take(ghost, grp.ghost_flat, axis=1),
+                                                v[:, grp.ghost_cols])
+            vals[:, grp.rows] = np.einsum("cks,ks->ck", v, grp.weights)
+        out = np.empty((self._n_local, 3))
+        nkeep = self._rows_local.size
+        out[self._rows_local] = vals[:, :nkeep].T
+        if self._routing:
+            back = np.split(vals[:, nkeep:].T, np.cumsum(self._recv_counts)[:-1])
+            got = self.comm.alltoall(back)
+            out[self._foreign] = np.concatenate(got).reshape(-1, 3)
+        return out
+
+
+def sample_velocity(u: np.ndarray, positions, diameters, method: str = "auto") -> np.ndarray:
+    """Serial convenience: sample a whole-domain field ``u`` (3, N, N, N) at positions.
+
+    Units as :class:`SlabSampler`; returns (n, 3).
+    """
+    sampler = SlabSampler(u.shape[1], comm=MPI.COMM_SELF, method=method)
+    sampler.prepare(positions, diameters)
+    return sampler.sample(u)
