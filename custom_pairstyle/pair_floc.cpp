@@ -267,7 +267,8 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double mag_new = std::sqrt(dot3(zt, zt));
   if (mag_new > 0.0)
     for (int d = 0; d < 3; d++) zt[d] *= mag_old / mag_new;
-  const double dt = update->dt;
+  // the force evaluation of a run's setup repeats the last step's: accumulate nothing then
+  const double dt = update->setupflag ? 0.0 : update->dt;
   for (int d = 0; d < 3; d++) zt[d] += gt[d] * dt;
 
   double kt, dt_damp;
