@@ -18,6 +18,7 @@ Regenerate the documentation with ``python -m coupler.cases > docs/case_format.m
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -191,6 +192,23 @@ def load_case(path: str, *, n_ranks: int = 1, require: tuple[str, ...] = (),
     case = validate(data, n_ranks=n_ranks, require=require, source=path)
     case.path = path
     return case
+
+
+def dump_case(case: Case) -> str:
+    """The validated case (defaults filled in) as TOML text, for the run directory."""
+    lines = [f"# case as run (from {case.path})" if case.path else "# case as run"]
+    for table, values in case.items():
+        lines.append(f"\n[{table}]")
+        for key, val in values.items():
+            if val is None:
+                continue
+            if isinstance(val, str):
+                lines.append(f"{key} = {json.dumps(val)}")  # a valid TOML basic string
+            elif isinstance(val, bool):
+                lines.append(f"{key} = {'true' if val else 'false'}")
+            else:
+                lines.append(f"{key} = {val!r}")
+    return "\n".join(lines) + "\n"
 
 
 def schema_markdown() -> str:

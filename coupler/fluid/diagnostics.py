@@ -73,9 +73,10 @@ def statistics(solver) -> dict:
 
 
 def spectra(solver) -> dict:
-    """One-dimensional longitudinal spectra E_11(k_1), E_22(k_2), E_33(k_3) and the
-    shell spectrum E(k), at wavenumbers k = 2 pi n, n = 0..N/2 (spectral densities per
-    unit k: sum_n E_ii(k_n) 2 pi = <u_i^2>, sum_n E(k_n) 2 pi = k). Same on every rank.
+    """One-dimensional longitudinal spectra E_11(k_1), E_22(k_2), E_33(k_3) at
+    ``k`` = 2 pi n, n = 0..N/2, and the shell spectrum E at ``k_shell`` = 2 pi n, n up to
+    the corner of the dealiased cube; spectral densities per unit k:
+    sum_n E_ii 2 pi = <u_i^2>, sum_n E 2 pi = k (U0^2 L0). Same on every rank.
     """
     wn, n = solver.wn, solver.n
     e = _mode_energy(solver)
@@ -83,14 +84,15 @@ def spectra(solver) -> dict:
     nbin = n // 2 + 1
     full = e.shape[1:]
     shell = np.rint(np.sqrt(wn.k2) / (2 * np.pi)).astype(np.intp)
-    shell = np.minimum(shell, nbin)                          # beyond N/2: dropped bin
+    nshell = int(np.ceil(np.sqrt(3.0) * (n // 2))) + 1
     res = {}
     for i, (name, ni) in enumerate((("E11", wn.nx), ("E22", wn.ny), ("E33", wn.nz))):
         idx = np.broadcast_to(np.abs(ni), full).ravel()
         res[name] = np.bincount(idx, weights=(e[i] * w).ravel(), minlength=nbin)[:nbin]
     res["E"] = 0.5 * np.bincount(shell.ravel(), weights=(e.sum(axis=0) * w).ravel(),
-                                 minlength=nbin + 1)[:nbin]
+                                 minlength=nshell)[:nshell]
     for key in res:
         res[key] = solver.comm.allreduce(res[key]) / (2 * np.pi)
     res["k"] = 2 * np.pi * np.arange(nbin)
+    res["k_shell"] = 2 * np.pi * np.arange(nshell)
     return res

@@ -13,7 +13,7 @@ XDMF sidecar.
   node (i, j, k) at (i h, j h, k h). The grid (node coordinates and hexahedra between
   neighbouring nodes, the periodic wrap excluded) is written once per run directory
   to ``grid_N.h5``; the XDMF file (unstructured, XYZ geometry) opens in ParaView and
-  in meshio.
+  in meshio; ``snapshots.xmf`` is the temporal collection of all of them.
 """
 from __future__ import annotations
 
@@ -143,9 +143,12 @@ def load_checkpoint(solver, path: str) -> None:
 
 
 class StatsWriter:
-    """Append statistics rows to ``path`` (rank 0 only; other ranks may call it as a
-    no-op). ``resume_time``: drop rows after this time (a run resumed from a checkpoint
-    continues its series without duplicates)."""
+    """Statistics file (rank 0 writes; on other ranks every method is a no-op).
+
+    Group ``series``: one 1-D dataset per key. Group ``spectra``: ``t`` and one 2-D
+    dataset (sample, bin) per spectrum. ``resume_time``: keep the file and drop samples
+    after this time (a run resumed from a checkpoint continues without duplicates).
+    """
 
     def __init__(self, path: str, keys, comm, resume_time: float | None = None):
         self.keys, self.rank, self.path = tuple(keys), comm.rank, path
@@ -157,10 +160,13 @@ class StatsWriter:
             if key not in g:
                 g.create_dataset(key, shape=(0,), maxshape=(None,), dtype="f8",
                                  chunks=(1024,))
-        if resume_time is not None and len(g["t"]):
-            keep = int(np.searchsorted(g["t"][...], resume_time, side="right"))
-            for key in self.keys:
-                g[key].resize((keep,))
+        if resume_time is not None:
+            for grp in (self.file["series"], self.file.get("spectra")):
+                if grp is None or "t" not in grp:
+                    continue
+                keep = int(np.searchsorted(grp["t"][...], resume_time, side="right"))
+                for d in grp.values():
+                    d.resize((keep,) + d.shape[1:])
 
     def append(self, row: dict) -> None:
         """Add one sample (dict with every key)."""
@@ -173,24 +179,39 @@ class StatsWriter:
             d[-1] = row[key]
         self.file.flush()
 
-    def read(self) -> dict:
-        """All rows so far as arrays (rank 0)."""
-        return {key: self.file["series"][key][...] for key in self.keys}
-
-    def write_group(self, name: str, arrays: dict, attrs: dict | None = None) -> None:
-        """Store extra arrays (e.g. window-averaged spectra) in group ``name``."""
+    def append_spectra(self, t: float, spec: dict) -> None:
+        """Add the spectra of :func:`coupler.fluid.diagnostics.spectra` at time ``t``."""
         if self.rank:
             return
-        if name in self.file:
-            del self.file[name]
-        g = self.file.create_group(name)
-        for key, val in arrays.items():
-            g.create_dataset(key, data=val)
-        for key, val in (attrs or {}).items():
-            g.attrs[key] = val
+        g = self.file.require_group("spectra")
+        for key in ("k", "k_shell"):
+            if key not in g.attrs:
+                g.attrs[key] = spec[key]
+        for key, val in [("t", np.array(t))] + [(k, spec[k]) for k in
+                                               ("E11", "E22", "E33", "E")]:
+            if key not in g:
+                g.create_dataset(key, shape=(0,) + val.shape, maxshape=(None,) + val.shape,
+                                 dtype="f8")
+            d = g[key]
+            d.resize((d.shape[0] + 1,) + d.shape[1:])
+            d[-1] = val
         self.file.flush()
 
+    def read(self) -> dict:
+        """All samples of ``series`` as arrays (rank 0)."""
+        return {key: self.file["series"][key][...] for key in self.keys}
+
+    def read_spectra(self) -> dict:
+        """All spectra samples: ``t`` (m,), ``E11`` ... (m, bins), ``k``, ``k_shell``."""
+        g = self.file.get("spectra")
+        if g is None:
+            return {}
+        out = {key: g[key][...] for key in g}
+        out.update({key: g.attrs[key] for key in ("k", "k_shell")})
+        return out
+
     def close(self) -> None:
+        """Close the file (rank 0)."""
         if not self.rank:
             self.file.close()
 
@@ -212,11 +233,7 @@ def _write_grid(path: str, n: int) -> None:
     _atomic_h5(path, fill)
 
 
-_XDMF = """<?xml version="1.0" ?>
-<Xdmf Version="3.0">
-  <Domain>
-    <Grid Name="fluid" GridType="Uniform">
-      <Time Value="{time!r}"/>
+_GRID_XML = """    <Grid Name="fluid" GridType="Uniform">{time}
       <Topology TopologyType="Hexahedron" NumberOfElements="{ncell}">
         <DataItem Dimensions="{ncell} 8" NumberType="Int" Precision="8" Format="HDF">{grid}:/hexahedra</DataItem>
       </Topology>
@@ -230,15 +247,20 @@ _XDMF = """<?xml version="1.0" ?>
         <DataItem Dimensions="{npts}" NumberType="Float" Precision="8" Format="HDF">{data}:/vorticity_magnitude</DataItem>
       </Attribute>
     </Grid>
-  </Domain>
-</Xdmf>
 """
+
+
+def _xdmf(grids: str) -> str:
+    return ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n' + grids
+            + "  </Domain>\n</Xdmf>\n")
 
 
 def write_snapshot(solver, directory: str, index: int) -> str | None:
     """Write the velocity and vorticity modulus at ``solver.time`` as
-    ``snapshot_{index:04d}.h5`` with its XDMF sidecar (collective). Returns the .xmf
-    path on rank 0."""
+    ``snapshot_{index:04d}.h5`` with its XDMF sidecar ``.xmf`` (collective), and
+    rewrite ``snapshots.xmf``, the temporal collection of all snapshots of the
+    directory (open that one in ParaView for an animation). Returns the .xmf path on
+    rank 0."""
     n = solver.n
     u = gather_physical(solver, solver.velocity())
     w = solver.vorticity()
@@ -257,8 +279,19 @@ def write_snapshot(solver, directory: str, index: int) -> str | None:
         f.attrs["time"] = solver.time
         f.attrs["step"] = solver.step_count
     _atomic_h5(os.path.join(directory, stem + ".h5"), fill)
+    fmt = dict(ncell=(n - 1) ** 3, npts=n ** 3, grid=grid)
     xmf = os.path.join(directory, stem + ".xmf")
-    with open(xmf, "w") as fh:
-        fh.write(_XDMF.format(time=solver.time, ncell=(n - 1) ** 3, npts=n ** 3,
-                              grid=grid, data=stem + ".h5"))
+    with open(xmf, "w") as fh:  # a single grid without <Time>: meshio reads it
+        fh.write(_xdmf(_GRID_XML.format(time="", data=stem + ".h5", **fmt)))
+    grids = []
+    for name in sorted(os.listdir(directory)):
+        if name.startswith("snapshot_") and name.endswith(".h5"):
+            with h5py.File(os.path.join(directory, name), "r") as f:
+                t = float(f.attrs["time"])
+            grids.append(_GRID_XML.format(time=f'\n      <Time Value="{t!r}"/>',
+                                          data=name, **fmt))
+    body = ('    <Grid Name="snapshots" GridType="Collection" CollectionType="Temporal">\n'
+            + "".join(grids) + "    </Grid>\n")
+    with open(os.path.join(directory, "snapshots.xmf"), "w") as fh:
+        fh.write(_xdmf(body))
     return xmf

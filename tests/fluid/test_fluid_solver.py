@@ -1,0 +1,176 @@
+"""Correctness of the spectral solver: invariants, analytic solutions, budgets."""
+import math
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from coupler.fluid import FluidBlowUp, TurbulenceSolver, spectra, statistics
+
+COMM = MPI.COMM_SELF
+
+
+def solver(n=16, re=2000.0, d_s=5.5e4, **kw):
+    kw.setdefault("init", "random")
+    kw.setdefault("init_urms", 0.05)
+    return TurbulenceSolver(n, re, d_s, comm=COMM, **kw)
+
+
+def test_divergence_free_to_round_off():
+    s = solver()
+    for _ in range(10):
+        s.step()
+    wn, uh = s.wn, s.u_hat
+    div = wn.kx * uh[0] + wn.ky * uh[1] + wn.kz * uh[2]
+    scale = np.sqrt(wn.k2) * np.sqrt((np.abs(uh) ** 2).sum(axis=0))
+    assert np.max(np.abs(div)) <= 1e-13 * np.max(scale)
+
+
+def test_forcing_only_in_forced_band_solenoidal_and_real():
+    s = solver(n=16)
+    f = np.zeros_like(s.u_hat)
+    f[(slice(None),) + s.forcing.index] = s._f_local
+    wn = s.wn
+    nmag2 = np.broadcast_to(wn.nx ** 2 + wn.ny ** 2 + wn.nz ** 2, wn.k2.shape)
+    band = (nmag2 > 0) & (nmag2 <= 2.3 ** 2)
+    nonzero = np.any(f != 0, axis=0)
+    assert np.all(band[nonzero]) and np.all(nonzero[band])
+    # 28 half-space modes: 28 - 4 with nz = 0 stored once more as -n (conjugate)
+    n_zero_plane = int(np.sum(s.forcing.modes[:, 2] == 0))
+    assert nonzero.sum() == len(s.forcing.modes) + n_zero_plane
+    assert np.max(np.abs(wn.kx * f[0] + wn.ky * f[1] + wn.kz * f[2])) < 1e-12 * np.abs(f).max()
+    # the stored kz = 0 plane is Hermitian, so F_tur(x) is real: f(-n) = conj f(n)
+    plane = f[..., 0]
+    mirrored = np.roll(plane[:, ::-1, ::-1], 1, axis=(1, 2))
+    assert np.allclose(plane, np.conj(mirrored), rtol=0, atol=1e-15)
+
+
+def test_forcing_variance_matches_convention():
+    s = solver(n=16, re=5000.0, d_s=5e4)
+    acc, m = 0.0, 0
+    for i in range(4000):
+        s.forcing.advance(0.05)
+        if i >= 100:
+            acc += np.mean(np.abs(s.forcing.b) ** 2)
+            m += 1
+    # <|b_j|^2> = 2 sigma^2, sigma^2 = D_s / Re^3 (SPEC.md section 3); 3900 correlated
+    # samples of 84 processes: the mean is good to a few percent
+    assert acc / m == pytest.approx(2.0 * 5e4 / 5000.0 ** 3, rel=0.05)
+
+
+def taylor_green(s, amplitude):
+    i0, i1 = s.x_slab
+    x = np.arange(i0, i1)[:, None, None] / s.n
+    y = np.arange(s.n)[None, :, None] / s.n
+    z = np.arange(s.n)[None, None, :] / s.n
+    c = 2 * np.pi
+    u = np.zeros((3, i1 - i0, s.n, s.n))
+    u[0] = amplitude * np.sin(c * x) * np.cos(c * y) * np.cos(c * z)
+    u[1] = -amplitude * np.cos(c * x) * np.sin(c * y) * np.cos(c * z)
+    return u
+
+
+def test_taylor_green_low_re_decays_as_analytic():
+    # Low Re: nu = 1, amplitude A = 0.01. The viscous decay exp(-3 nu (2 pi)^2 t) of the
+    # Taylor-Green mode is integrated exactly by the integrating factor; the nonlinear
+    # term feeds other modes at first order (bounded by A |k| t relative, Picard) and the
+    # Taylor-Green mode itself only at second order, (A |k| t)^2 ~ 5e-6.
+    s = TurbulenceSolver(16, 1.0, 0.0, comm=COMM, dt_max=0.002)
+    a0 = 0.01
+    u0 = taylor_green(s, a0)
+    s.set_velocity(u0)
+    while s.time < 0.02 - 1e-12:
+        s.step(max_dt=0.02 - s.time)
+    assert s.time == pytest.approx(0.02, rel=1e-14)
+    u = s.velocity()
+    amp = np.sum(u * u0) / np.sum(u0 * u0)
+    decay = math.exp(-3.0 * (2 * np.pi) ** 2 * s.time)
+    first_order = a0 * 2 * np.pi * math.sqrt(3.0) * s.time
+    assert abs(amp / decay - 1.0) < first_order ** 2
+    rest = np.max(np.abs(u - amp * u0)) / (a0 * decay)
+    assert 0 < rest < first_order
+
+
+def test_inviscid_taylor_green_conserves_energy():
+    # Re = 1e9: the dealiased rotational nonlinear term conserves energy exactly; what is
+    # left is the RK3 error, O((CFL)^4) per step, ~1e-7 over this run at CFL 0.5.
+    s = TurbulenceSolver(32, 1e9, 0.0, comm=COMM)
+    s.set_velocity(taylor_green(s, 1.0))
+    k0 = statistics(s)["k"]
+    assert k0 == pytest.approx(1.0 / 8.0, rel=1e-12)  # <u^2 + v^2>/2 of Taylor-Green
+    while s.time < 0.5:
+        s.step()
+    st = statistics(s)
+    assert abs(st["k"] / k0 - 1.0) < 1e-5
+    # vortex stretching: the enstrophy (epsilon / nu) grows from its initial
+    # 3 (2 pi)^2 2 k0 (2.6x by t = 0.5 here); a broken nonlinear term leaves it constant
+    assert st["epsilon"] / s.nu > 2.0 * 3 * (2 * np.pi) ** 2 * 2 * k0
+
+
+def test_energy_budget_closes():
+    # dk/dt = P - epsilon (paper eq. fluid momentum conservation dotted with u). The
+    # force is constant over a step, so integrate P(t) = <u(t).F_n> and epsilon over each
+    # step with the trapezoidal rule; with dt = 2e-3 its error is ~1e-5 of the terms.
+    s = solver(n=16, re=500.0, d_s=5.5e4, dt_fixed=2e-3, init_urms=0.1)
+    st = statistics(s)
+    k_start, integral, eps_int = st["k"], 0.0, 0.0
+    for _ in range(150):
+        f_old = s._f_local.copy()
+        p0, e0 = st["power"], st["epsilon"]
+        dt = s.step()
+        st = statistics(s)
+        p1 = s.comm.allreduce(s.forcing.local_power(s.u_hat, f_old))
+        integral += 0.5 * dt * ((p0 - e0) + (p1 - st["epsilon"]))
+        eps_int += 0.5 * dt * (e0 + st["epsilon"])
+    assert abs((st["k"] - k_start) - integral) < 1e-3 * eps_int
+
+
+def test_statistics_consistent_with_spectra_and_definitions():
+    s = solver(n=16)
+    for _ in range(5):
+        s.step()
+    st, sp = statistics(s), spectra(s)
+    dk = 2 * np.pi
+    assert np.sum(sp["E"]) * dk == pytest.approx(st["k"], rel=1e-12)
+    assert (np.sum(sp["E11"]) + np.sum(sp["E22"]) + np.sum(sp["E33"])) * dk / 2 == \
+        pytest.approx(st["k"], rel=1e-12)
+    eps_shell = 2 * s.nu * np.sum(sp["k_shell"] ** 2 * sp["E"]) * dk  # shell-centre k: approximate
+    assert eps_shell == pytest.approx(st["epsilon"], rel=0.2)
+    u = s.velocity()
+    assert st["k"] == pytest.approx(0.5 * np.mean(np.sum(u ** 2, axis=0)), rel=1e-12)
+    assert st["mean_abs_u"] == pytest.approx(np.mean(np.abs(u[0])), rel=1e-12)
+    assert st["eta"] == pytest.approx((s.re ** 3 * st["epsilon"]) ** -0.25)
+    assert st["Re_lambda"] == pytest.approx(
+        math.sqrt(15.0) * st["u_rms"] ** 2 * math.sqrt(s.re / st["epsilon"]))
+    assert st["G"] == pytest.approx(1 / (s.re * st["eta"] ** 2))
+
+
+def test_cfl_adaptive_dt():
+    s = solver(n=16, init_urms=0.5)
+    s.step()
+    assert s.cfl == pytest.approx(0.5, rel=1e-12)
+    assert s.dt < s.dt_max
+
+
+def test_fixed_dt_far_above_cfl_is_detected():
+    s = solver(n=16, init_urms=1.0, dt_fixed=0.05, re=1e5)  # CFL ~ 4
+    with pytest.raises(FluidBlowUp, match="CFL"):
+        for _ in range(300):
+            s.step()
+
+
+def test_checkpoint_resume_is_bit_for_bit(tmp_path):
+    a = solver(n=16)
+    for _ in range(12):
+        a.step()
+    b = solver(n=16)
+    for _ in range(6):
+        b.step()
+    b.save_checkpoint(str(tmp_path / "c.h5"))
+    c = solver(n=16, seed=12345, init="rest")
+    c.load_checkpoint(str(tmp_path / "c.h5"))
+    for _ in range(6):
+        c.step()
+    assert c.time == a.time and c.step_count == a.step_count
+    assert np.array_equal(c.u_hat, a.u_hat)
+    assert np.array_equal(c.forcing.b, a.forcing.b)
