@@ -390,7 +390,7 @@ void PairFloc::compute(int eflag, int vflag)
         }
       }
 
-      if (fn == 0.0 && ft[0] == 0.0 && ft[1] == 0.0 && ft[2] == 0.0) continue;
+      if (fn == 0.0 && ft[0] == 0.0 && ft[1] == 0.0 && ft[2] == 0.0 && energy == 0.0) continue;
       double fa[3];
       for (int d = 0; d < 3; d++) fa[d] = fn * n[d] + ft[d];
       const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;

@@ -10,16 +10,18 @@ D_P = 0.008      # the paper's particle diameter
 RHO_S = 2.65     # the paper's density ratio
 
 
-def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, **pair_kw):
+def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, gap0=None,
+            until_gap=0.0, max_steps=None, **pair_kw):
     """Two spheres meeting with normal (x) relative speed u_n and tangential (y) relative
-    speed u_t in their centre-of-mass frame. Steps until they separate and returns the
+    speed u_t in their centre-of-mass frame, starting at surface gap ``gap0`` (default: 3.5
+    steps of travel). Steps until they separate beyond ``until_gap`` and returns the
     velocities before/after, the contact duration (gap zero crossings, interpolated), and
     per contact step the force on sphere 1 and the unit normal from 2 to 1."""
     pair_kw.setdefault("mu", 0.0)
     pair = FlocPairStyle(tc=tc, **pair_kw)
     dt = tc / nsub
     m = sphere_mass(np.array(d), np.array(rho))
-    gap0 = 3.5 * u_n * dt
+    gap0 = 3.5 * u_n * dt if gap0 is None else gap0
     x = [[0.3, 0.5, 0.5], [0.3 + 0.5 * (d[0] + d[1]) + gap0, 0.5, 0.5]]
     w = np.array([m[1], -m[0]]) / m.sum()          # centre-of-mass frame weights
     v = [[w[0] * u_n, w[0] * u_t, 0.0], [w[1] * u_n, w[1] * u_t, 0.0]]
@@ -30,7 +32,7 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
     gaps, forces, normals = [], [], []
     t, started, ended = 0.0, None, None
     gap_prev = gap0
-    for step in range(1, 20 * nsub):
+    for step in range(1, max_steps or 20 * nsub):
         lmp.command("run 1 pre no post no")
         t = step * dt
         xs = gather_by_id(lmp, "x")
@@ -44,7 +46,7 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
             ended = t - dt * gap / (gap - gap_prev)
         gaps.append(gap)
         gap_prev = gap
-        if ended is not None and t > ended + 2 * dt:
+        if ended is not None and t > ended + 2 * dt and gap > until_gap:
             break
     out = dict(v=gather_by_id(lmp, "v"), omega=gather_by_id(lmp, "omega"), x=gather_by_id(lmp, "x"),
                duration=None if ended is None else ended - started, dt=dt, m=m, d=np.array(d),

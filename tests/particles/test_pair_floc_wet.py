@@ -1,0 +1,148 @@
+"""Cohesion and lubrication of pair_style floc (SPEC.md section 4; issue 3)."""
+import numpy as np
+import pytest
+
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.lammps_instance import new_lammps
+from floc_scenes import D_P, RHO_S, collide
+
+MU = 1 / 5000          # Flo9: Re = 5000
+DT_P = 0.003           # Flo9 particle time step (SPEC.md stability table)
+
+
+def pair_force(gap, rel_v=(0.0, 0.0, 0.0), d=(D_P, D_P), dt=1e-4, **pair_kw):
+    """Force on sphere 1 (at the origin side) and torques, for sphere 2 at surface gap ``gap``
+    along +x and relative velocity ``rel_v`` (of 1 with respect to 2)."""
+    pair_kw.setdefault("tc", 0.015)
+    pair = FlocPairStyle(**pair_kw)
+    x = [[0.3, 0.5, 0.5], [0.3 + 0.5 * (d[0] + d[1]) + gap, 0.5, 0.5]]
+    v = [list(rel_v), [0.0, 0.0, 0.0]]
+    lmp = new_lammps()
+    build_spheres(lmp, x, np.array(d), RHO_S, pair, dt, v=v, skin=0.5 * max(d))
+    lmp.command("run 0")
+    f, tq = gather_by_id(lmp, "f"), gather_by_id(lmp, "torque")
+    lmp.close()
+    return f, tq
+
+
+@pytest.mark.parametrize("frac", [0.0005, 0.0014, 0.0016, 0.003, 0.0125, 0.025, 0.0375, 0.05, 0.06])
+def test_cohesion_profile(frac):
+    """F_coh = 4 Co (h zeta - zeta^2)/h^2 towards the partner for zmin < zeta <= hco, else 0."""
+    co, h, zmin = 1e-6, 0.05 * D_P, 0.0015 * D_P
+    zeta = frac * D_P
+    f, _ = pair_force(zeta, mu=0.0, co=co)
+    expected = 4 * co * (h * zeta - zeta**2) / h**2 if zmin < zeta <= h else 0.0
+    # the gap r - (R1 + R2) is computed by cancellation: relative error ~ 1e-16 r / zeta
+    assert f[0, 0] == pytest.approx(expected, rel=1e-9, abs=1e-20)      # +x: towards sphere 2
+    np.testing.assert_array_equal(f[0], -f[1])
+    if frac == 0.025:
+        assert f[0, 0] == pytest.approx(co, rel=1e-9)                   # maximum Co at hco/2
+
+
+@pytest.mark.parametrize("d", [(D_P, D_P), (D_P, 2 * D_P)], ids=["equal", "ratio2"])
+@pytest.mark.parametrize("frac", [0.001, 0.01, 0.05, 0.09])
+def test_lubrication_matches_resistance_asymptotics(d, frac):
+    """Explicit lubrication equals Cox / Jeffrey & Onishi leading terms: squeeze
+    6 pi mu R_eff^2 g_n / gap and shear 6 pi mu a1 g2(beta) ln(1/xi) g_t, gap >= zmin."""
+    a1, a2 = 0.5 * d[0], 0.5 * d[1]
+    zeta = frac * (a1 + a2)
+    gap = max(zeta, 0.0015 * (a1 + a2))
+    u_n, u_t = -0.01, 0.004                       # approaching, sliding along y
+    f, tq = pair_force(zeta, rel_v=(-u_n, u_t, 0.0), d=d, mu=MU, lubrication="explicit")
+    # sphere 1 is on the -x side: its approach velocity is +x, so g_n = -(+u) along n = -x
+    r_eff = a1 * a2 / (a1 + a2)
+    squeeze = 6 * np.pi * MU * r_eff**2 / gap
+    beta = a2 / a1
+    g2 = 4 * beta * (2 + beta + 2 * beta**2) / (15 * (1 + beta) ** 3)
+    shear = 6 * np.pi * MU * a1 * g2 * np.log((a1 + a2) / (2 * gap))
+    assert f[0, 0] == pytest.approx(-squeeze * (-u_n), rel=1e-10)
+    assert f[0, 1] == pytest.approx(-shear * u_t, rel=1e-10)
+    np.testing.assert_allclose(f[0], -f[1], rtol=1e-14)
+    # the tangential force acts at the gap point: torques -l n x F_t with l1 + l2 = r
+    r = a1 + a2 + zeta
+    l1, l2 = a1 * r / (a1 + a2), a2 * r / (a1 + a2)
+    n = np.array([-1.0, 0.0, 0.0])
+    assert tq[0] == pytest.approx(-l1 * np.cross(n, [0, f[0, 1], 0]), rel=1e-10)
+    assert tq[1] == pytest.approx(-l2 * np.cross(n, [0, f[0, 1], 0]), rel=1e-10)
+
+
+def test_lubrication_range_and_contact_switch():
+    v = (0.01, 0.0, 0.0)
+    assert pair_force(0.101 * D_P, rel_v=v, mu=MU, lubrication="explicit")[0][0, 0] == 0.0
+    assert pair_force(-0.0001 * D_P, rel_v=(0, 0, 0), mu=MU, lubrication="explicit",
+                      co=0.0)[0][0, 0] < 0.0      # in contact: only the Hertz repulsion
+    # below the roughness zmin the squeeze resistance is held at its zmin value
+    f1 = pair_force(0.0005 * D_P, rel_v=v, mu=MU, lubrication="explicit")[0][0, 0]
+    f2 = pair_force(0.0015 * D_P, rel_v=v, mu=MU, lubrication="explicit")[0][0, 0]
+    assert f1 == pytest.approx(f2, rel=1e-12)
+
+
+def test_stable_lubrication_is_exact_decay_for_an_isolated_pair():
+    """Stable mode applies F = -m (1 - exp(-gamma dt/m)) g / dt: equal to the explicit force
+    when gamma dt/m << 1, and capped at removing g in one step when it is large."""
+    v = (0.01, 0.0, 0.0)
+    for dt in (1e-6, DT_P):
+        f_exp = pair_force(0.002 * D_P, rel_v=v, mu=MU, dt=dt, lubrication="explicit")[0][0, 0]
+        f_stb = pair_force(0.002 * D_P, rel_v=v, mu=MU, dt=dt, lubrication="stable")[0][0, 0]
+        m_eff = sphere_mass(D_P, RHO_S) / 2
+        gamma = -f_exp / 0.01
+        assert f_stb == pytest.approx(-m_eff * 0.01 * -np.expm1(-gamma * dt / m_eff) / dt, rel=1e-10)
+    assert gamma * DT_P / m_eff > 5                 # the paper's regime: explicit is unstable
+
+
+def pull_off(force_over_co, steps=6000):
+    co = 1e-6
+    pair = FlocPairStyle(mu=MU, tc=150 * 1e-4, co=co)
+    x = [[0.3, 0.5, 0.5], [0.3 + D_P * (1 + 0.025), 0.5, 0.5]]
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, RHO_S, pair, 1e-4, skin=0.5 * D_P)
+    f = force_over_co * co
+    lmp.commands_list(["group one id 1", "group two id 2",
+                       f"fix pull1 one addforce {-f:.17g} 0 0", f"fix pull2 two addforce {f:.17g} 0 0",
+                       f"run {steps}"])
+    xs = gather_by_id(lmp, "x")
+    lmp.close()
+    return (xs[1, 0] - xs[0, 0] - D_P) / D_P
+
+
+def test_pull_off_threshold_is_co():
+    """Two particles at rest at gap hco/2 pulled apart by opposite forces F: bound for
+    F = 0.9 Co (settling where the cohesive force balances F), free for F = 1.1 Co."""
+    assert pull_off(0.9) < 0.025                    # still a floc (gap < hco/2)
+    assert pull_off(1.1) > 0.05                     # beyond the cohesion range
+
+
+def two_particle_energy_history(lubrication, steps=400, co=0.0, u=0.01, gap=0.003):
+    """Flo9 particles approaching at relative speed u from surface gap ``gap`` (fraction of
+    D_p; 0.003 = 2 zmin); returns the total energy (kinetic + rotational + pair potential)
+    at every step."""
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, co=co, lubrication=lubrication)
+    x = [[0.3, 0.5, 0.5], [0.3 + D_P * (1 + gap), 0.5, 0.5]]
+    v = [[u / 2, 0, 0], [-u / 2, 0, 0]]
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, RHO_S, pair, DT_P, v=v, skin=0.5 * D_P)
+    lmp.commands_list(["compute rot all erotate/sphere", "thermo_style custom step ke c_rot pe",
+                       "run 0"])
+    energy = []
+    with np.errstate(all="ignore"):
+        for _ in range(steps):
+            lmp.command("run 1 pre no post no")
+            energy.append(lmp.get_thermo("ke") + lmp.get_thermo("c_rot") + lmp.get_thermo("pe"))
+    lmp.close()
+    return np.array(energy)
+
+
+def test_explicit_lubrication_blows_up_where_stable_holds():
+    """gamma_lub dt_p / m_eff = 10 at zmin (Flo9): the explicit squeeze force reverses and
+    amplifies the relative velocity; the stable scheme only removes energy."""
+    explicit = two_particle_energy_history("explicit")
+    assert not np.all(np.isfinite(explicit)) or explicit.max() > 10 * explicit[0]
+    stable = two_particle_energy_history("stable")
+    assert np.all(np.isfinite(stable))
+    assert np.all(np.diff(stable) <= 1e-12 * stable[0])
+
+
+def test_stable_lubrication_with_cohesion_never_gains_energy():
+    e = two_particle_energy_history("stable", co=1.2e-7, u=0.01, gap=0.04, steps=2000)
+    assert np.all(np.isfinite(e))
+    assert np.all(np.diff(e) <= 1e-9 * abs(e[0]))
