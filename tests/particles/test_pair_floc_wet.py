@@ -146,3 +146,67 @@ def test_stable_lubrication_with_cohesion_never_gains_energy():
     e = two_particle_energy_history("stable", co=1.2e-7, u=0.01, gap=0.04, steps=2000)
     assert np.all(np.isfinite(e))
     assert np.all(np.diff(e) <= 1e-9 * abs(e[0]))
+
+
+def fcc_cluster(gap_frac):
+    """A centre sphere and its 12 face-centred-cubic neighbours at surface gap gap_frac D_p."""
+    s = D_P * (1 + gap_frac) / np.sqrt(2)
+    shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]
+    shell += [(a, 0, b) for a in (-s, s) for b in (-s, s)]
+    shell += [(0, a, b) for a in (-s, s) for b in (-s, s)]
+    return np.array([(0.0, 0.0, 0.0)] + shell) + 0.5
+
+
+def run_cluster(lubrication, steps, seed=0):
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, co=1.2e-7, lubrication=lubrication)
+    rng = np.random.default_rng(seed)
+    x = fcc_cluster(0.01)
+    v = 0.005 * rng.standard_normal(x.shape)
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, RHO_S, pair, DT_P, v=v, skin=0.5 * D_P)
+    lmp.commands_list(["thermo_style custom step ke", "thermo_modify norm no", "run 0"])
+    speeds = []
+    with np.errstate(all="ignore"):
+        for _ in range(steps // 1000):
+            try:
+                lmp.command("run 1000 pre no post no")
+            except Exception:           # LAMMPS stops on lost atoms once the cluster explodes
+                speeds.append(np.inf)
+                break
+            speeds.append(np.abs(gather_by_id(lmp, "v")).max())
+    lmp.close()
+    return np.array(speeds), np.abs(v).max()
+
+
+def test_dense_cohesive_cluster_stable_for_1e5_steps():
+    """A centre with 12 close lubricated neighbours: per-pair exact decay alone would
+    over-correct (SPEC.md); the coordination-aware scaling keeps 1e5 Flo9 steps finite and
+    the speeds below their initial value (no energy source)."""
+    speeds, v0 = run_cluster("stable", 100_000)
+    assert np.all(np.isfinite(speeds))
+    assert speeds.max() <= v0
+
+
+def test_dense_cluster_explicit_lubrication_fails():
+    speeds, v0 = run_cluster("explicit", 10_000)
+    # explicit: the lubrication becomes an energy source (speeds grow tenfold or diverge)
+    assert not np.all(np.isfinite(speeds)) or speeds.max() > 5 * v0
+
+
+def wet_restitution(stokes, u=0.05, tc=0.015):
+    """e_wet / e_dry of a head-on collision at collision Stokes number St = rho D u/(9 mu),
+    the spheres starting beyond the lubrication range."""
+    mu = RHO_S * D_P * u / (9 * stokes)
+    out = collide(u, tc=tc, mu=mu, gap0=0.11 * D_P, until_gap=0.11 * D_P, max_steps=30_000)
+    return -(out["v"][0, 0] - out["v"][1, 0]) / u / 0.97
+
+
+def test_wet_restitution_increases_with_stokes_number():
+    """e_wet/e_dry rises monotonically with St, approaches 1 for large St and vanishes (no
+    rebound) at small St, the behaviour measured by Joseph et al. (2001) and Gondret et al.
+    (2002) that lubrication models reproduce."""
+    st = [2.0, 20.0, 100.0, 1000.0, 1e4]
+    e = np.array([wet_restitution(s) for s in st])
+    assert e[0] <= 1e-3                               # no rebound
+    assert np.all(np.diff(e) > 0)
+    assert e[-1] > 0.95
