@@ -1,0 +1,59 @@
+"""Child of test_coupling_sampling.py: sample a frozen flow on x slabs under mpirun.
+
+Every rank builds the same global particle set and keeps the particles a ``processors P 1
+1`` LAMMPS run would give it (x in its slab), except that a few are deliberately handed to
+the wrong rank, as a differently decomposed LAMMPS would, to exercise routing. Writes
+``{out}/uf_{method}_np{P}.npy`` (rank 0, rows in particle-ID order).
+"""
+import os
+import sys
+
+import numpy as np
+from mpi4py import MPI
+
+from coupler.coupling.frozen_flows import TaylorGreen
+from coupler.coupling.sampling import SlabSampler, slab_range
+
+N = 16
+
+
+def particles():
+    """Global ids, positions and diameters: a mix of volume-averaged (D = 0.1 > h) and
+    interpolated (D = 0.04 < h) particles, some right at the slab edges and box faces."""
+    rng = np.random.default_rng(42)
+    pos = rng.uniform(0, 1, (400, 3))
+    edges = np.array([0.0, 0.5, 1.0 - 1e-12, 0.5 - 1e-9, 0.03, 0.97])
+    pos[:edges.size, 0] = edges
+    pos[edges.size:2 * edges.size, 0] = edges - 1.0        # another periodic image
+    d = np.where(np.arange(400) % 3 == 0, 0.04, 0.1)
+    return np.arange(400), pos, d
+
+
+def main(out: str) -> None:
+    comm = MPI.COMM_WORLD
+    rank, size = comm.Get_rank(), comm.Get_size()
+    ids, pos, d = particles()
+    x0, nx = slab_range(N, rank, size)
+    owner = np.minimum((np.mod(pos[:, 0], 1.0) * N).astype(int) // nx, size - 1)
+    misassigned = ids % 37 == 5                              # handed to the next rank
+    holder = np.where(misassigned, (owner + 1) % size, owner)
+    mine = holder == rank
+    u = TaylorGreen(A=1.3, n=1).on_grid(N, x0, nx)
+    u[2] += 0.2 * np.sin(2 * np.pi * (np.arange(x0, x0 + nx) / N))[:, None, None]
+    for method in ("auto", "volume", "nearest"):
+        sel = mine if method != "volume" else mine & (d > 1.0 / N)
+        sampler = SlabSampler(N, comm=comm, method=method)
+        sampler.prepare(pos[sel], d[sel])
+        uf = sampler.sample(u)
+        got = comm.gather((ids[sel], uf), root=0)
+        if rank == 0:
+            all_ids = np.concatenate([g[0] for g in got])
+            vals = np.concatenate([g[1] for g in got])
+            np.save(os.path.join(out, f"uf_{method}_np{size}.npy"), vals[np.argsort(all_ids)])
+            np.save(os.path.join(out, f"ids_{method}_np{size}.npy"), np.sort(all_ids))
+    if rank == 0 and size > 1:
+        print("routed particles:", int(misassigned.sum()))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
