@@ -14,7 +14,8 @@ divergence-free fields and absorbs the pressure and the gradient of |u|^2/2).
 
 A step costs 27 scalar 3-D FFTs (3 stages x [3 for u, 3 for omega back, 3 for the
 product forth]); if :meth:`TurbulenceSolver.velocity` was called at the current time
-the first stage reuses that transform.
+the first stage reuses that transform. The elementwise work between transforms is done
+by the single-pass kernels of :mod:`coupler.fluid.kernels`.
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import numpy as np
 from .fft import SlabFFT
 from .forcing import EswaranPopeForcing
 from . import io as fluid_io
+from . import kernels
 from .wavenumbers import Wavenumbers
 
 RK3_STABLE_CFL = math.sqrt(3.0)
@@ -77,25 +79,15 @@ class TurbulenceSolver:
         self._f_local = self.forcing.local_values()
         self.time, self.step_count, self.dt, self.cfl = 0.0, 0, 0.0, 0.0
 
-        # operators with the 1/N^3 of the unnormalised forward FFT folded in
-        wn, scale = self.wn, 1.0 / n ** 3
-        self._mask_scaled = wn.dealias * scale
-        with np.errstate(divide="ignore", invalid="ignore"):
-            self._mask_over_k2 = np.where(wn.k2 > 0, wn.dealias * scale / wn.k2, 0.0)
-        self._ik = (1j * wn.kx, 1j * wn.ky, 1j * wn.kz)
-        self._k = (wn.kx, wn.ky, wn.kz)
-        self._nu_k2 = self.nu * wn.k2
-
         # state and work arrays, allocated once
         f = self.fft
+        self._nu_k2 = self.nu * self.wn.k2
         self.u_hat = f.empty_spec()
         self._acc, self._stage, self._rhs = f.empty_spec(), f.empty_spec(), f.empty_spec()
-        self._ctmp = np.empty(f.spec_shape[1:], dtype=np.complex128)
         self._e1 = np.empty(f.spec_shape[1:], dtype=np.float64)
-        self._e2 = np.empty(f.spec_shape[1:], dtype=np.float64)
+        self._e2 = np.empty(f.spec_shape[1:], dtype=np.float64)  # diagnostics scratch
         self._u = f.empty_phys()
         self._w = f.empty_phys()
-        self._rtmp = np.empty(f.phys.shape[1:], dtype=np.float64)
         self._u_is_current = False  # does self._u hold u(self.time)?
         self.u_hat[...] = 0.0
         if init == "random":
@@ -152,45 +144,27 @@ class TurbulenceSolver:
 
     # -- the right-hand side --------------------------------------------------------
     def _curl_into_spec(self, uh: np.ndarray) -> None:
-        s, (ikx, iky, ikz), t = self.fft.spec, self._ik, self._ctmp
-        np.multiply(iky, uh[2], out=s[0]); np.multiply(ikz, uh[1], out=t); s[0] -= t
-        np.multiply(ikz, uh[0], out=s[1]); np.multiply(ikx, uh[2], out=t); s[1] -= t
-        np.multiply(ikx, uh[1], out=s[2]); np.multiply(iky, uh[0], out=t); s[2] -= t
+        kernels.curl(uh, *self.wn.k1d, self.fft.spec)
 
     def _project(self, nh: np.ndarray, out: np.ndarray) -> None:
-        """out = dealias * (nh - k (k.nh)/k^2) / N^3; ``nh`` is used as scratch."""
-        kx, ky, kz = self._k
-        s = self._ctmp
-        np.multiply(kx, nh[0], out=s)
-        np.multiply(ky, nh[1], out=out[0]); s += out[0]
-        np.multiply(kz, nh[2], out=out[0]); s += out[0]
-        s *= self._mask_over_k2
-        for i, ki in enumerate(self._k):
-            np.multiply(nh[i], self._mask_scaled, out=out[i])
-            np.multiply(ki, s, out=nh[i])
-            out[i] -= nh[i]
+        """out = dealias * (nh - k (k.nh)/k^2) / N^3 (solenoidal, dealiased)."""
+        kernels.project(nh, *self.wn.k1d, *self.wn.mask1d, 1.0 / self.n ** 3, out)
 
     def _nonlinear(self, uh: np.ndarray, out: np.ndarray, u_known: bool = False) -> None:
         """out = P[u x omega] + F_tur (spectral), from the spectral state ``uh``."""
-        u, w, x, t = self._u, self._w, self.fft.phys, self._rtmp
         if not u_known:
             np.copyto(self.fft.spec, uh)
-            self.fft.backward(u)
+            self.fft.backward(self._u)
         self._curl_into_spec(uh)
-        self.fft.backward(w)
-        np.multiply(u[1], w[2], out=x[0]); np.multiply(u[2], w[1], out=t); x[0] -= t
-        np.multiply(u[2], w[0], out=x[1]); np.multiply(u[0], w[2], out=t); x[1] -= t
-        np.multiply(u[0], w[1], out=x[2]); np.multiply(u[1], w[0], out=t); x[2] -= t
-        self._project(self.fft.forward(x), out)
+        self.fft.backward(self._w)
+        kernels.cross(self._u, self._w, self.fft.phys)
+        self._project(self.fft.forward(self.fft.phys), out)
         out[(slice(None),) + self.forcing.index] += self._f_local
 
     def _max_speed_sum(self) -> float:
         """max over the box of |u|+|v|+|w| at the current time (U0), all ranks."""
         from mpi4py import MPI
-        u, x = self._u, self.fft.phys
-        np.abs(u[0], out=x[0]); np.abs(u[1], out=x[1]); x[0] += x[1]
-        np.abs(u[2], out=x[1]); x[0] += x[1]
-        return self.comm.allreduce(float(x[0].max()), op=MPI.MAX)
+        return self.comm.allreduce(float(kernels.max_speed_sum(self._u)), op=MPI.MAX)
 
     # -- time stepping --------------------------------------------------------------
     def step(self, max_dt: float | None = None) -> float:
@@ -215,23 +189,17 @@ class TurbulenceSolver:
         rms_before = math.sqrt(2.0 * self._energy())
         force_rms = math.sqrt(self._force_square())
 
-        np.multiply(self._nu_k2, -dt / 3.0, out=self._e1)       # e = exp(-nu k^2 dt/3)
-        np.exp(self._e1, out=self._e1)
-        np.multiply(self._e1, self._e1, out=self._e2)            # e^2
-        e1, e2 = self._e1, self._e2
-
+        e = self._e1
+        kernels.viscous_factor(self._nu_k2, dt / 3.0, e)          # e = exp(-nu k^2 dt/3)
         # stage 1 at t_n (the physical velocity is already in self._u)
         self._nonlinear(uh, k, u_known=True)
-        np.multiply(k, dt / 4.0, out=acc); acc += uh; acc *= e2  # E(2h/3)(u + h/4 k1)
-        np.multiply(k, dt / 3.0, out=stage); stage += uh; stage *= e1
+        kernels.rk_stage1(uh, k, e, dt, acc, stage)
         # stage 2 at t_n + dt/3
         self._nonlinear(stage, k)
-        np.multiply(k, e1, out=stage); stage *= 2.0 * dt / 3.0
-        np.multiply(uh, e2, out=k); stage += k                   # E(2h/3)u + 2h/3 E(h/3)k2
+        kernels.rk_stage2(uh, k, e, dt, stage)
         # stage 3 at t_n + 2 dt/3
         self._nonlinear(stage, k)
-        k *= 0.75 * dt; k += acc
-        np.multiply(k, e1, out=uh)                               # E(h/3)[acc + 3h/4 k3]
+        kernels.rk_final(acc, k, e, dt, uh)
         self._u_is_current = False
 
         self.forcing.advance(dt)
@@ -261,13 +229,8 @@ class TurbulenceSolver:
 
     # -- cheap global sums (Parseval, wavenumbers.py) --------------------------------
     def _energy(self) -> float:
-        """Kinetic energy k = <|u|^2>/2 (U0^2), all ranks. Ufunc sums, not BLAS dot
-        products: a threaded BLAS stalls on a loaded machine."""
-        uh = self.u_hat
-        sq = np.square(uh.view(np.float64), out=self._stage.view(np.float64))
-        sq = sq.reshape(uh.shape[:-1] + (-1,))
-        local = float(sq.sum()) - 0.5 * float(sq[..., :2].sum())  # kz = 0 counted once
-        return self.comm.allreduce(local)
+        """Kinetic energy k = <|u|^2>/2 (U0^2), all ranks."""
+        return self.comm.allreduce(float(kernels.half_space_energy(self.u_hat)))
 
     def _force_square(self) -> float:
         return self.comm.allreduce(self.forcing.local_force_square(self._f_local))

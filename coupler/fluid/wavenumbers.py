@@ -27,7 +27,8 @@ class Wavenumbers:
     ``nx, ny, nz`` integer wavenumbers broadcastable to (N, nyl, nzh);
     ``kx, ky, kz`` the same times 2 pi (float); ``k2`` = |k|^2 (full size);
     ``dealias`` 1.0 where |n_i| < N/3 for every i (2/3 rule, cubic truncation), 0.0
-    elsewhere and at k = 0; ``weight`` (1, 1, nzh) half-space weights.
+    elsewhere and at k = 0; ``k1d``, ``mask1d`` the 1-D wavenumbers and masks per axis;
+    ``weight`` (1, 1, nzh) half-space weights.
     """
 
     def __init__(self, n: int, y_start: int, nyl: int):
@@ -44,6 +45,10 @@ class Wavenumbers:
         keep = ((3 * np.abs(self.nx) < n) & (3 * np.abs(self.ny) < n)
                 & (3 * self.nz < n))
         self.dealias = np.broadcast_to(keep, self.k2.shape).astype(np.float64)
+        # 1-D factors of the same (for the fused kernels): k and mask per axis
+        self.k1d = tuple(np.ascontiguousarray(a.ravel()) for a in (self.kx, self.ky, self.kz))
+        self.mask1d = tuple((3 * np.abs(a.ravel()) < n).astype(np.float64)
+                            for a in (self.nx, self.ny, self.nz))
         self.dealias[self.k2 == 0.0] = 0.0  # the mean flow is not evolved (stays zero)
         self.weight = np.where(self.nz == 0, 1.0, 2.0)
         self.k_max = TWO_PI * n / 3.0  # resolution measure k_max eta (SPEC.md section 3)
