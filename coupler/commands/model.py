@@ -75,6 +75,7 @@ def register(sub) -> None:
     rf.add_argument("--space", choices=("linear", "log"), default="linear",
                     help="least squares in k2 (default, as the paper's R^2) or in ln k2")
     rf.add_argument("--nf-column", default="n_f_mean", choices=("n_f_mean", "n_f_lar_mean"))
+    rf.add_argument("--out", default=".", help="output directory for k2_refit.png (default: .)")
     rf.set_defaults(func=run_refit)
 
     mg = actions.add_parser("maggi", help="appendix A conversion of Maggi (2007) data; fig:nf_models_comparison",
@@ -97,8 +98,11 @@ def register(sub) -> None:
 
 
 def _add_params(p) -> None:
-    g = p.add_argument_group("case parameters (dimensionless; --case fills them from the paper)")
-    g.add_argument("--case", help="paper case Flo1 ... Flo15")
+    g = p.add_argument_group(
+        "case parameters (dimensionless); precedence: flags > --turbulence > --case")
+    g.add_argument("--case", help="paper case Flo1 ... Flo15 (tab:flocculation cases)")
+    g.add_argument("--turbulence", metavar="SUMMARY.json",
+                   help="summary.json of `coupler turbulence`: takes Re, eta, G, and u_rms for St")
     g.add_argument("--Re", type=float, help="Reynolds number U0 L0/nu")
     g.add_argument("--eta", type=float, help="Kolmogorov length [L0]")
     g.add_argument("--G", type=float, help="shear rate [1/T0] (default 1/(Re eta^2))")
@@ -112,21 +116,52 @@ def _add_params(p) -> None:
     g.add_argument("--Np-in", type=float, help="initial particles per floc (1)")
 
 
-def _params_from_args(args):
-    from coupler.models.paper_cases import paper_case
-    from coupler.models.parameters import FlocParameters, shear_rate
+def _turbulence_summary(path) -> dict:
+    """Re, eta, G, u_rms from the summary.json written by `coupler turbulence`."""
+    import json
 
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"turbulence summary not found: {path}")
+    with open(path) as fh:
+        try:
+            summary = json.load(fh)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}: not valid JSON ({exc})") from None
+    missing = [k for k in ("Re", "eta", "G", "u_rms") if k not in summary]
+    if missing:
+        raise ValueError(f"{path}: missing key(s) {', '.join(missing)}")
+    values = {k: float(summary[k]) for k in ("Re", "eta", "G", "u_rms")}
+    bad = [k for k, v in values.items() if not np.isfinite(v)]
+    if bad:
+        raise ValueError(f"{path}: {', '.join(bad)} not finite (window too short?)")
+    return values
+
+
+def _params_from_args(args):
+    from dataclasses import asdict
+
+    from coupler.models.paper_cases import paper_case
+    from coupler.models.parameters import FlocParameters, kolmogorov_stokes, shear_rate
+
+    values = asdict(paper_case(args.case)) if args.case else {"name": "custom"}
+    u_rms = None
+    if args.turbulence:
+        turb = _turbulence_summary(args.turbulence)
+        u_rms = turb.pop("u_rms")
+        values.update(turb)
+        values.pop("St", None)          # the table's St belongs to the paper's flow
     explicit = {"Re": args.Re, "eta": args.eta, "G": args.G, "rho_s": args.rho_s, "Co": args.Co,
                 "St": args.St, "D_p": args.Dp, "N": args.N, "phi_p": args.phi_p, "W": args.W,
                 "N_p_in": args.Np_in}
-    explicit = {k: v for k, v in explicit.items() if v is not None}
-    if args.case:
-        return paper_case(args.case).replace(**explicit)
-    missing = [f"--{k.replace('_', '-')}" for k in ("Re", "eta", "rho_s", "Co") if k not in explicit]
+    values.update({k: v for k, v in explicit.items() if v is not None})
+    missing = [f"--{k.replace('_', '-')}" for k in ("Re", "eta", "rho_s", "Co") if k not in values]
     if missing:
-        raise ValueError(f"give --case FloN or all of {', '.join(missing)}")
-    explicit.setdefault("G", shear_rate(explicit["Re"], explicit["eta"]))
-    return FlocParameters(name="custom", **explicit)
+        raise ValueError(f"give --case FloN, or {', '.join(missing)}")
+    values.setdefault("G", shear_rate(values["Re"], values["eta"]))
+    if u_rms is not None and args.St is None:   # eq:defination_St with the run's own u_rms
+        values["St"] = kolmogorov_stokes(values["rho_s"], values.get("D_p", 0.008), values["eta"],
+                                         u_rms, values["Re"])
+    return FlocParameters(**values)
 
 
 def _fail(message: str) -> int:
@@ -301,6 +336,7 @@ def run_refit(args) -> int:
     from coupler.models.frames_io import read_frames
     from coupler.models.paper_cases import paper_case
     from coupler.models.parameters import characteristic_cohesion, characteristic_stokes
+    from coupler.models.plots import plot_k2_parity
 
     try:
         rows = _read_table(args.runs)
@@ -363,6 +399,13 @@ def run_refit(args) -> int:
         print("eq:fitting_k2_char refit skipped: give Re, eta and rho_s (or a paper case) for every run")
     if law.n_runs < 8:
         print(f"note: only {law.n_runs} runs for 4 coefficients; R^2 says little")
+    laws = [(f"eq:fitting_k2 refit (R^2 {law.r_squared:.2f})", pred)]
+    if char_law is not None:
+        laws.append((f"eq:fitting_k2_char refit (R^2 {char_law.r_squared:.2f})",
+                     char_law.predict(St_char=St_c, Co_char=Co_c)))
+    png = plot_k2_parity(os.path.join(args.out, "k2_refit.png"), col["k2"], laws,
+                         [r["label"] for r in runs], title="k2 across runs")
+    print(f"wrote {png}")
     return 0
 
 

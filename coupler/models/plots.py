@@ -70,8 +70,34 @@ def plot_nf_vs_size(path, data=(), curves=(), title: str = "", log_x: bool = Fal
         ax.scatter(d, n, s=10, marker=markers[i % len(markers)], alpha=0.6, label=label)
     for i, (label, d, n) in enumerate(curves):
         ax.plot(d, n, ls=LINESTYLES[i // 7 % len(LINESTYLES)], lw=1.6, label=label)
-    ax.set(xlabel=r"$\overline{D}_f / D_p$", ylabel=r"$\overline{n}_f$", title=title)
+    # n_f > 3 would be denser than compact; curves that enter it are cut at the top.
+    top = max([3.5] + [float(np.nanmax(n)) * 1.05 for _, _, n in data if np.size(n)])
+    ax.axhspan(3.0, top, color="0.9", zorder=0, label=r"$n_f > 3$ (denser than compact)")
+    ax.set(xlabel=r"$\overline{D}_f / D_p$", ylabel=r"$\overline{n}_f$", title=title,
+           ylim=(0.9, top))
     if log_x:
         ax.set_xscale("log")
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_k2_parity(path, k2, laws, labels=(), title: str = "") -> str:
+    """Measured ``k_2`` of each run against the fitted laws' ``k_2`` (log-log, 1:1 line).
+
+    ``k2``: one value per run; ``laws``: ``(label, predicted k2 per run)``; ``labels``:
+    run names written next to the points. Returns the PNG path.
+    """
+    k2 = np.asarray(k2, float)
+    fig, ax = plt.subplots(figsize=(5.2, 4.6))
+    values = [k2] + [np.asarray(pred, float) for _, pred in laws]
+    lo = min(float(np.min(v[v > 0])) for v in values) / 1.5
+    hi = max(float(np.max(v)) for v in values) * 1.5
+    ax.plot([lo, hi], [lo, hi], color="0.6", lw=1, label="1:1")
+    for (label, pred), marker in zip(laws, "os^"):
+        ax.scatter(k2, pred, marker=marker, s=22, label=label)
+    for x, y, name in zip(k2, np.asarray(laws[0][1], float) if laws else k2, labels):
+        ax.annotate(name, (x, y), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    ax.set(xscale="log", yscale="log", xlim=(lo, hi), ylim=(lo, hi), xlabel=r"$k_2$ of the run",
+           ylabel=r"$k_2$ of the law", title=title)
     ax.legend(fontsize=7)
     return _save(fig, path)

@@ -172,3 +172,23 @@ def test_read_frames_columns_and_errors(tmp_path):
         read_frames(_write(tmp_path / "d.csv", ""))
     with pytest.raises(ValueError, match="1 data row"):
         read_frames(_write(tmp_path / "e.csv", head + "0,1,1,0.008,0,1,,0,0\n"))
+
+
+def test_refit_of_k2_char_law_on_papers_k2_reproduces_its_coefficients():
+    """Section 5 fitted eq:fitting_k2 (R^2 0.97) and eq:fitting_k2_char (R^2 0.86) to the
+    same 15 k_2 values. Taking eq:fitting_k2 as a stand-in for those values and refitting
+    eq:fitting_k2_char by least squares in k_2 gives back St_char^-1.9 Co_char^0.1 / 1.3e5:
+    exponents within the rounding of their printed digits (+-0.05), and C within 10 %,
+    since C trades off against the St_char exponent (0.02 in it is 11 % in C at Flo1-5's
+    St_char = 3.4e-3, which dominate a fit in k_2). A fit in ln k_2 does not (exponent
+    -0.66): the paper's fit, and its R^2, are in k_2 itself."""
+    cases = all_paper_cases()
+    proxy = k2_from_st_co_g(*(np.array([getattr(p, k) for p in cases]) for k in ("St", "Co", "G")))
+    st_c = np.array([p.St_char for p in cases])
+    co_c = np.array([p.Co_char for p in cases])
+    law = fit_k2_char_law(st_c, co_c, proxy, space="linear")
+    assert law.exponents["St_char"] == pytest.approx(-1.9, abs=0.05)
+    assert law.exponents["Co_char"] == pytest.approx(0.1, abs=0.05)
+    assert 1.0 / law.prefactor == pytest.approx(1.3e5, rel=0.10)
+    log_law = fit_k2_char_law(st_c, co_c, proxy, space="log")
+    assert abs(log_law.exponents["St_char"] + 1.9) > 0.5

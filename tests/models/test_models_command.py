@@ -67,7 +67,7 @@ def test_predict_with_explicit_parameters_and_frames(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,message", [
     (["--case", "Flo4", "--G", "-0.29"], "G must be a finite number > 0"),
-    (["--Re", "5000"], "give --case FloN or all of --eta, --rho-s, --Co"),
+    (["--Re", "5000"], "give --case FloN, or --eta, --rho-s, --Co"),
     (["--case", "Flo42"], "unknown paper case"),
     (["--case", "Flo4", "--a3", "6"], "n_f > 3"),
     (["--case", "Flo4", "--frames", "/nonexistent/frames.csv"], "frames file not found"),
@@ -107,7 +107,7 @@ def test_refit_k2_from_k2_values_and_frames(tmp_path, capsys):
     _write_frames(tmp_path / "flo4_frames.csv", flo4, a3=a3)
     lines.append("Flo4,,flo4_frames.csv")
     runs.write_text("\n".join(lines) + "\n")
-    assert main(["model", "refit-k2", str(runs)]) == 0
+    assert main(["model", "refit-k2", str(runs), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     m = re.search(r"k2 = ([\d.]+) St\^([-\d.]+) Co\^([-\d.]+) G\^([-\d.]+); R\^2 = ([\d.]+)", out)
     assert m, out
@@ -117,6 +117,7 @@ def test_refit_k2_from_k2_values_and_frames(tmp_path, capsys):
     assert a == pytest.approx(-0.018, abs=0.02) and b == pytest.approx(0.096, abs=0.01)
     assert r2 > 0.99
     assert "eq:fitting_k2_char refit" in out
+    assert _is_png(tmp_path / "k2_refit.png")
 
 
 def test_refit_k2_needs_parameters(tmp_path, capsys):
@@ -151,3 +152,17 @@ def test_maggi_mismatched_a3_is_refused(capsys):
 def test_model_without_action_prints_help(capsys):
     assert main(["model"]) == 2
     assert "predict" in capsys.readouterr().out
+
+
+def test_parameters_from_turbulence_summary(tmp_path, capsys):
+    summary = tmp_path / "summary.json"
+    summary.write_text('{"case": "Tur1", "Re": 5000.0, "eta": 0.0264, "G": 0.287, "u_rms": 0.012}')
+    argv = ["model", "predict", "--turbulence", str(summary), "--rho-s", "2.65", "--Co", "6e-8",
+            "--points", "20", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    # eq:defination_St: 2.65/18 * (0.008/0.0264)^2 * 0.0264 * 0.012 * 5000 = 0.021412
+    assert "G=0.287" in out and "St=0.02141" in out
+    summary.write_text('{"Re": 5000.0, "eta": 0.0264}')
+    assert main(argv) == 2
+    assert "missing key(s) G, u_rms" in capsys.readouterr().err

@@ -82,3 +82,17 @@ def test_zhao2020_model_constant_fractal_dimension():
     assert pred.D_f[0] == pytest.approx(PARAMS.D_p)
     assert pred.D_f[-1] == pytest.approx(np.sqrt(8 * 1.7391134197) * PARAMS.D_p, rel=1e-9)
     np.testing.assert_allclose(pred.D_f, np.sqrt(pred.N_p) * PARAMS.D_p, rtol=1e-14)
+
+
+def test_growth_rate_branch_boundary_belongs_to_low_branch():
+    # eq:Our new model b: "St_char <= 0.7" takes the first branch. St_char = rho_s (0.4)^2/72,
+    # so rho_s = 315 sits on the boundary; the printed branches do not join there (b jumps
+    # from -5.07e-3 to -1.38e-2), which the docs point out.
+    below = PARAMS.replace(rho_s=315.0 * (1 - 1e-9))
+    above = PARAMS.replace(rho_s=315.0 * (1 + 1e-9))
+    st_lo, st_hi = below.St_char, above.St_char
+    co, dp, phi = 25.6, 0.4, 2.68e-3
+    low = -0.7 * st_lo ** 0.36 * co ** -0.017 * dp ** -0.36 * phi ** 0.75 * below.rho_s ** -0.11
+    high = -0.3 * st_hi ** -0.38 * co ** 0.0022 * dp ** -0.61 * phi ** 0.67 * above.rho_s ** 0.033
+    assert growth_rate(below) == pytest.approx(low, rel=1e-9)
+    assert growth_rate(above) == pytest.approx(high, rel=1e-9)
