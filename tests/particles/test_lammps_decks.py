@@ -1,0 +1,60 @@
+"""The decks in lammps_inputs/ run with the wheel's `lmp` (plugin found through the
+lammps.plugins entry point) and print what they promise."""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+LMP = os.path.join(os.path.dirname(sys.executable), "lmp")
+
+
+def run_deck(name, tmp_path, *var):
+    args = [LMP, "-in", os.path.join(REPO, "lammps_inputs", name), "-log", "none"]
+    for k, v in var:
+        args += ["-var", k, str(v)]
+    out = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    return out.stdout
+
+
+def table(stdout, ncol):
+    rows = []
+    for line in stdout.splitlines():
+        parts = line.split()
+        try:
+            if len(parts) == ncol:
+                rows.append([float(p) for p in parts])
+        except ValueError:
+            continue
+    return np.array([r for r in rows if len(r) == ncol])
+
+
+def test_binary_collision_deck(tmp_path):
+    rows = table(run_deck("in.binary_collision", tmp_path), 6)
+    head_on = rows[rows[:, 1] == 0.0]
+    assert len(head_on) == 3
+    np.testing.assert_allclose(head_on[:, 2], 0.97, rtol=5e-3)
+    np.testing.assert_allclose(head_on[:, 3], 1.0, rtol=0.03)
+
+
+def test_cohesive_pair_deck(tmp_path):
+    out = run_deck("in.cohesive_pair", tmp_path)
+    rows = [l.split() for l in out.splitlines() if "(1 bound" in l]
+    state = {float(r[0]): int(r[2]) for r in rows}
+    assert state == {0.5: 1, 0.9: 1, 0.99: 1, 1.01: 0, 1.1: 0, 1.5: 0}
+
+
+def test_wet_collision_deck(tmp_path):
+    rows = table(run_deck("in.wet_collision", tmp_path), 3)
+    assert len(rows) == 9                   # (St, mu, e_wet/e_dry) lines
+    assert rows[0, 2] <= 1e-3 and rows[-1, 2] > 0.99
+    assert np.all(np.diff(rows[:, 2]) >= 0)
+
+
+def test_floc_box_deck_writes_dumps(tmp_path):
+    run_deck("in.floc_box", tmp_path, ("N", 500), ("steps", 200), ("every", 100))
+    text = (tmp_path / "dump.floc_box.lammpstrj").read_text()
+    assert text.count("ITEM: ATOMS id type radius x y z vx vy vz") == 3
