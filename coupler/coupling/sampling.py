@@ -75,7 +75,9 @@ def exchange_ghost_planes(u_local: np.ndarray, g: int, comm) -> np.ndarray:
 class _Group:
     """One stencil kind for a set of particles: flat gather indices and weights."""
 
-    def __init__(self, rows, flat, weights, ghost_cols, ghost_flat, ghost_mask):
+    def __init__(self, method, shape, rows, flat, weights, ghost_cols, ghost_flat, ghost_mask):
+        self.method = method          # "volume", "trilinear" or "nearest"
+        self.shape = shape            # (mx, my, mz) nodes per axis
         self.rows = rows              # (k,) rows of the combined particle list
         self.flat = flat              # (k, S) indices into the flattened local slab
         self.weights = weights        # (k, S)
@@ -126,7 +128,9 @@ class SlabSampler:
         ``positions`` : (n, 3) particle centres (length units; any periodic image).
         ``diameters`` : (n,) or scalar ``D_p`` (length units).
         """
-        pos = np.asarray(positions, dtype=float).reshape(-1, 3)
+        pos = np.asarray(positions, dtype=float)
+        if pos.ndim != 2 or pos.shape[1] != 3:
+            raise ValueError(f"positions must have shape (n, 3), got {pos.shape}")
         if not np.all(np.isfinite(pos)):
             i = int(np.flatnonzero(~np.isfinite(pos).all(axis=1))[0])
             raise ValueError(f"particle {i} has a non-finite position {pos[i]} "
@@ -218,10 +222,10 @@ class SlabSampler:
                 parts = [(sel, None)]
             for rows, widths in parts:
                 start, w = build_stencil(m, xi[:, rows], rho[rows], widths)
-                groups.append(self._gather_plan(rows, start, w))
+                groups.append(self._gather_plan(m, rows, start, w))
         return groups
 
-    def _gather_plan(self, rows, start, w) -> _Group:
+    def _gather_plan(self, method, rows, start, w) -> _Group:
         """Flat node indices (k, S), rows sorted by address: the gather then walks the
         slab in memory order (about 2x faster than random order at 128^3)."""
         mx, my, mz, k = w.shape
@@ -243,46 +247,65 @@ class SlabSampler:
         ghost_flat = (gp[:, None, None, :] * n * n + yz[None][..., cols]).reshape(mx * my * mz, -1)
         ghost_mask = np.broadcast_to(ghost_x[:, cols][:, None, None, :],
                                      (mx, my, mz, cols.size)).reshape(mx * my * mz, -1)
-        return _Group(rows[order], flat, weights, cols, np.ascontiguousarray(ghost_flat.T),
+        return _Group(str(method), (mx, my, mz), rows[order], flat, weights, cols, np.ascontiguousarray(ghost_flat.T),
                       np.ascontiguousarray(ghost_mask.T))
 
     # ------------------------------------------------------------------ sample
     def sample(self, u_local: np.ndarray) -> np.ndarray:
-        """Fluid velocity at this rank's particles (collective).
+        """Field values at this rank's particles (collective).
 
-        ``u_local`` : (3, nx, N, N) float64 slab of the velocity (velocity units).
-        Returns (n, 3) velocities in the order of the positions given to :meth:`prepare`.
+        ``u_local`` : (C, nx, N, N) float64 slab, ``[component, x, y, z]``; C = 3 for the
+        velocity (velocity units), any C for other fields (vorticity, gradients).
+        Returns (n, C) in the order of the positions given to :meth:`prepare`.
         """
         if not self._prepared:
             raise RuntimeError("SlabSampler.sample called before prepare()")
-        expect = (3, self.nx, self.n, self.n)
-        if u_local.shape != expect:
-            raise ValueError(f"velocity slab has shape {u_local.shape}, expected {expect} "
-                             f"([component, x, y, z] with N/P x planes)")
-        uf = np.ascontiguousarray(u_local, dtype=float).reshape(3, -1)
-        ghost = exchange_ghost_planes(u_local, self.g, self.comm).reshape(3, -1)
-        vals = np.empty((3, self._n_rows))
+        u_local = np.asarray(u_local)
+        expect = (self.nx, self.n, self.n)
+        if u_local.ndim != 4 or u_local.shape[1:] != expect:
+            raise ValueError(f"field slab has shape {u_local.shape}, expected "
+                             f"(C, {self.nx}, {self.n}, {self.n}) ([component, x, y, z] "
+                             f"with N/P = {self.nx} x planes on this rank)")
+        c = u_local.shape[0]
+        uf = np.ascontiguousarray(u_local, dtype=float).reshape(c, -1)
+        ghost = exchange_ghost_planes(uf.reshape(u_local.shape), self.g, self.comm) \
+            .reshape(c, -1)
+        vals = np.empty((c, self._n_rows))
         for grp in self._groups:
-            v = np.take(uf, grp.flat, axis=1)                             # (3, k, S)
+            v = np.take(uf, grp.flat, axis=1)                             # (C, k, S)
             if grp.ghost_cols.size:
                 v[:, grp.ghost_cols] = np.where(grp.ghost_mask,
                                                 np.take(ghost, grp.ghost_flat, axis=1),
                                                 v[:, grp.ghost_cols])
             vals[:, grp.rows] = np.einsum("cks,ks->ck", v, grp.weights)
-        out = np.empty((self._n_local, 3))
+        out = np.empty((self._n_local, c))
         nkeep = self._rows_local.size
         out[self._rows_local] = vals[:, :nkeep].T
         if self._routing:
             back = np.split(vals[:, nkeep:].T, np.cumsum(self._recv_counts)[:-1])
             got = self.comm.alltoall(back)
-            out[self._foreign] = np.concatenate(got).reshape(-1, 3)
+            out[self._foreign] = np.concatenate(got).reshape(-1, c)
         return out
+
+    @property
+    def summary(self) -> dict:
+        """What the last :meth:`prepare` built on this rank: ghost planes per side, particles
+        routed away to other ranks, and particles per stencil (method, mx, my, mz)."""
+        if not self._prepared:
+            raise RuntimeError("SlabSampler.summary read before prepare()")
+        groups = {}
+        for grp in self._groups:
+            key = (grp.method,) + grp.shape
+            groups[key] = groups.get(key, 0) + grp.rows.size
+        return {"ghost_planes": self.g, "routed_away": int(self._foreign.size if
+                                                             self._routing else 0),
+                "stencils": groups}
 
 
 def sample_velocity(u: np.ndarray, positions, diameters, method: str = "auto") -> np.ndarray:
-    """Serial convenience: sample a whole-domain field ``u`` (3, N, N, N) at positions.
+    """Serial convenience: sample a whole-domain field ``u`` (C, N, N, N) at positions.
 
-    Units as :class:`SlabSampler`; returns (n, 3).
+    Positions and diameters in L0, as for :class:`SlabSampler`; returns (n, C).
     """
     sampler = SlabSampler(u.shape[1], comm=MPI.COMM_SELF, method=method)
     sampler.prepare(positions, diameters)

@@ -73,6 +73,23 @@ def test_periodic_wrap_at_the_box_faces(method):
     assert np.abs(base - ref).max() <= 1.5 * interior
 
 
+def test_any_number_of_components_and_the_summary():
+    """One stencil serves any field: a scalar, or the 9 gradient components, sampled at
+    once equal the components sampled one by one."""
+    sampler = SlabSampler(32, comm=MPI.COMM_SELF)
+    d = np.where(np.arange(POS.shape[0]) % 2, 0.05, 0.02)    # volume and trilinear
+    sampler.prepare(POS, d)
+    f = RNG.standard_normal((9, 32, 32, 32))
+    together = sampler.sample(f)
+    assert together.shape == (POS.shape[0], 9)
+    for c in (0, 4, 8):
+        assert np.array_equal(sampler.sample(f[c:c + 1])[:, 0], together[:, c])
+    info = sampler.summary
+    assert info["routed_away"] == 0 and info["ghost_planes"] >= 1
+    assert sum(info["stencils"].values()) == POS.shape[0]
+    assert {k[0] for k in info["stencils"]} == {"volume", "trilinear"}
+
+
 def test_ghost_exchange_on_one_rank_is_the_periodic_wrap():
     u = RNG.standard_normal((3, 8, 8, 8))
     ghost = exchange_ghost_planes(u, 2, MPI.COMM_SELF)
@@ -108,7 +125,7 @@ def test_bad_inputs_are_refused_with_clear_messages():
     with pytest.raises(ValueError, match="one per particle"):
         sampler.prepare(np.zeros((3, 3)), [0.1, 0.1])
     sampler.prepare([[0.1, 0.1, 0.2]], 0.1)
-    with pytest.raises(ValueError, match=r"expected \(3, 16, 16, 16\)"):
+    with pytest.raises(ValueError, match=r"expected \(C, 16, 16, 16\)"):
         sampler.sample(np.zeros((3, 16, 16, 8)))
     with pytest.raises(ValueError, match="D_p >= h"):
         SlabSampler(16, comm=MPI.COMM_SELF, method="volume").prepare([[0.5, 0.5, 0.5]], 0.05)
