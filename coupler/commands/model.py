@@ -231,6 +231,8 @@ def run_predict(args) -> int:
         data = read_frames(args.frames) if args.frames else None
         if args.points < 2:
             raise ValueError("--points must be >= 2")
+        if args.t_end is not None and not args.t_end > 0.0:
+            raise ValueError(f"--t-end must be > 0, got {args.t_end}")
         # default: until N_p is within ~e^-5 of N_p,eq (eq:Our new model Np,local needs
         # e^(b t) << 1/N_p,eq), or the end of the data
         t_end = args.t_end or (float(data["time"].max()) if data is not None else

@@ -8,7 +8,7 @@ these units, e.g. for the experiments of Maggi (2007).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 # eq:Co_definition: the cohesive range and the characteristic distance, both in units of D_p.
 H_CO_OVER_DP = 0.05
@@ -135,7 +135,6 @@ class FlocParameters:
 
     def replace(self, **changes) -> "FlocParameters":
         """A copy with some fields changed (validated again)."""
-        from dataclasses import replace
         return replace(self, **changes)
 
 

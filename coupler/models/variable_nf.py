@@ -17,7 +17,7 @@ import numpy as np
 from .fractal import KHELIFA_DF_CHAR_OVER_DP, KHELIFA_NF_CHAR, k2_from_characteristic, khelifa_k2
 from .parameters import FlocParameters
 from .zhao2020 import (ModelPrediction, equilibrium_np, floc_diameter, growth_rate,
-                       mean_particles_per_floc, zhao2020_model)
+                       mean_particles_per_floc)
 
 N_F_MIN, N_F_MAX = 1.0, 3.0
 
@@ -144,7 +144,3 @@ def combined_model(params: FlocParameters, t, a1: float = 2.0, a2: float = 0.5, 
     k2 = khelifa_k2(D_f_char_over_D_p, n_f_char, k1)
     return _variable_nf_prediction("Combined model", params, t, a1, a2, k2, k1, clip_to_compact,
                                    {"a1": a1, "a2": a2, "k1": k1})
-
-
-__all__ = ["MODEL_LIST", "FractalDimensionError", "FractalConvergenceError",
-           "solve_fractal_dimension", "present_model", "combined_model", "zhao2020_model"]
