@@ -1,0 +1,85 @@
+"""Time per step of pair_style floc against LAMMPS' own pair_style granular on the same
+configuration, in the same process (issue 2 / issue 3 benchmark).
+
+    python benchmarks/pair_floc_vs_granular.py [--steps 2000]
+
+Scenes: 'dilute' = 10,000 spheres D = 0.008, rho_s = 2.65 at random in the unit box
+(phi = 0.268%, the paper's loading); 'dense' = 4,000 spheres at phi = 0.3 in a periodic box
+(every particle in multiple contacts, a compact floc). Initial random speeds 0.05.
+Variants: floc contact-only (mu 0, Co 0), floc with all forces (Flo9: mu 2e-4, Co 1.2e-7,
+stable lubrication), granular hertz + damping coeff_restitution + tangential
+linear_history (the contact-only peer). Prints ms/step and the ratios floc/granular.
+"""
+import argparse
+import time
+
+import numpy as np
+
+from coupler.particles.floc_system import FlocPairStyle, build_spheres
+from coupler.particles.lammps_instance import new_lammps
+
+D, RHO, DT = 0.008, 2.65, 0.003
+
+
+def positions(n, phi, seed=1):
+    from scipy.spatial import cKDTree
+    side = (n * np.pi / 6 * D**3 / phi) ** (1 / 3)
+    rng = np.random.default_rng(seed)
+    x = rng.random((n, 3)) * side
+    for _ in range(200):       # push overlapping pairs apart (crude relaxation)
+        tree = cKDTree(x, boxsize=side)
+        pairs = tree.query_pairs(1.01 * D, output_type="ndarray")
+        if len(pairs) == 0:
+            break
+        d = x[pairs[:, 0]] - x[pairs[:, 1]]
+        d -= side * np.round(d / side)
+        r = np.linalg.norm(d, axis=1)[:, None]
+        push = 0.5 * (1.01 * D - r) * d / np.maximum(r, 1e-12)
+        np.add.at(x, pairs[:, 0], push)
+        np.add.at(x, pairs[:, 1], -push)
+        x %= side
+    return x, side
+
+
+def time_run(x, side, variant, steps):
+    lmp = new_lammps()
+    rng = np.random.default_rng(2)
+    v = 0.05 * rng.standard_normal(x.shape)
+    if variant.startswith("floc"):
+        pair = (FlocPairStyle(mu=0.0, tc=150 * DT) if variant == "floc-contact"
+                else FlocPairStyle(mu=2e-4, tc=150 * DT, co=1.2e-7))
+    else:
+        pair = FlocPairStyle(mu=0.0, tc=150 * DT)     # only for the cutoff/skin set-up
+    build_spheres(lmp, x, D, RHO, pair, DT, v=v, box=(side,) * 3, skin=0.5 * D)
+    if variant == "granular":
+        # Hertz stiffness of the same order as floc's calibrated one at u ~ 0.05 (contact
+        # time ~ T_c = 150 dt), restitution damping, Coulomb-capped tangential history
+        lmp.commands_list([
+            "pair_style granular",
+            "pair_coeff * * hertz 1e-2 0.5 damping coeff_restitution "
+            "tangential linear_history 1e-5 1.0 0.15",
+        ])
+    lmp.command("run 100")
+    t0 = time.perf_counter()
+    lmp.command(f"run {steps}")
+    ms = (time.perf_counter() - t0) / steps * 1e3
+    lmp.close()
+    return ms
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=2000)
+    args = ap.parse_args()
+    scenes = {"dilute (N=10000, phi=0.268%)": positions(10_000, 0.00268),
+              "dense  (N=4000,  phi=0.30) ": positions(4_000, 0.30)}
+    print(f"{'scene':30s} {'granular':>10s} {'floc-contact':>13s} {'floc-all':>10s} "
+          f"{'ratio contact':>14s} {'ratio all':>10s}   [ms/step, 1 rank]")
+    for name, (x, side) in scenes.items():
+        t = {var: time_run(x, side, var, args.steps) for var in ("granular", "floc-contact", "floc-all")}
+        print(f"{name:30s} {t['granular']:10.3f} {t['floc-contact']:13.3f} {t['floc-all']:10.3f} "
+              f"{t['floc-contact'] / t['granular']:14.2f} {t['floc-all'] / t['granular']:10.2f}")
+
+
+if __name__ == "__main__":
+    main()
