@@ -1,0 +1,98 @@
+"""`coupler turbulence`: outputs, resume after a kill, blow-up handling, bad input."""
+import json
+import os
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+
+from coupler.cli import main
+
+CASE = """
+[case]
+name = "mini"
+[fluid]
+Re = 2000.0
+D_s = 5.5e4
+grid = 16
+init = "random"
+init_urms = 0.05
+{extra}
+[run]
+t_end = 2.0
+t_average_start = 1.0
+stats_every = 5
+checkpoint_every = 0.5
+"""
+
+
+def case_file(tmp_path, extra="", name="mini.toml"):
+    p = tmp_path / name
+    p.write_text(CASE.format(extra=extra))
+    return str(p)
+
+
+def run(args):
+    return main(["turbulence", "--quiet"] + [str(a) for a in args])
+
+
+def u_hat(path):
+    with h5py.File(path, "r") as f:
+        return f["u_hat"][...], f.attrs["time"]
+
+
+def test_outputs_summary_and_pngs(tmp_path):
+    out = tmp_path / "run"
+    assert run([case_file(tmp_path), "--out", out, "--summary-json",
+                tmp_path / "s.json"]) == 0
+    s = json.loads((tmp_path / "s.json").read_text())
+    for key in ("eta", "u_rms", "Re_lambda", "G", "epsilon", "k"):
+        assert np.isfinite(s[key]) and np.isfinite(s[key + "_se"]) and s[key] > 0
+    assert (s["t_start"], s["t_end"], s["grid"]) == (1.0, 2.0, 16)
+    for png in ("stats_timeseries.png", "spectra.png", "vorticity_slice.png"):
+        assert (out / png).stat().st_size > 10_000
+    with h5py.File(out / "stats.h5", "r") as f:
+        t = f["series/t"][...]
+        assert t[0] == 0.0 and t[-1] == pytest.approx(2.0) and np.all(np.diff(t) > 0)
+        assert f["spectra/E11"].shape[1] == 9
+    assert (out / "snapshot_0000.xmf").exists() and (out / "case.toml").exists()
+
+
+def test_killed_run_resumes_from_last_checkpoint(tmp_path):
+    path = case_file(tmp_path)
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    assert run([path, "--out", ref]) == 0
+    assert run([path, "--out", cut, "--until", "1.0", "--average-from", "0.5"]) == 0
+    shutil.copy(cut / "checkpoint.h5", tmp_path / "at_1.h5")
+    assert run([path, "--out", cut, "--until", "1.5"]) == 0       # ... runs on, then
+    shutil.copy(tmp_path / "at_1.h5", cut / "checkpoint.h5")       # "killed" after t = 1
+    assert run([path, "--out", cut]) == 0                          # resumes at t = 1
+    a, ta = u_hat(ref / "checkpoint.h5")
+    b, tb = u_hat(cut / "checkpoint.h5")
+    assert ta == tb and np.array_equal(a, b)
+    with h5py.File(ref / "stats.h5", "r") as f, h5py.File(cut / "stats.h5", "r") as g:
+        assert np.array_equal(f["series/t"][...], g["series/t"][...])
+        assert np.array_equal(f["series/k"][...], g["series/k"][...])
+
+
+def test_blow_up_names_cfl_and_keeps_last_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert run([case_file(tmp_path), "--out", out, "--until", "1.0",
+                "--average-from", "0.5"]) == 0
+    before = (out / "checkpoint.h5").read_bytes()
+    bad = tmp_path / "bad.toml"  # CFL ~ 5; no checkpoint falls due before the blow-up
+    bad.write_text(CASE.format(extra="dt_fixed = 1.0").replace("checkpoint_every = 0.5",
+                                                               "checkpoint_every = 100.0"))
+    capsys.readouterr()
+    assert run([bad, "--out", out, "--until", "30.0"]) == 3
+    err = capsys.readouterr().err
+    assert "CFL" in err and "untouched" in err
+    assert (out / "checkpoint.h5").read_bytes() == before
+
+
+def test_bad_case_exits_with_message(tmp_path, capsys):
+    p = tmp_path / "bad.toml"
+    p.write_text(CASE.format(extra="").replace("Re = 2000.0", "Re = -1.0"))
+    assert run([p, "--out", tmp_path / "x"]) == 2
+    assert "[fluid] Re = -1.0: must be > 0" in capsys.readouterr().err
