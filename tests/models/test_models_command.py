@@ -166,3 +166,12 @@ def test_parameters_from_turbulence_summary(tmp_path, capsys):
     summary.write_text('{"Re": 5000.0, "eta": 0.0264}')
     assert main(argv) == 2
     assert "missing key(s) G, u_rms" in capsys.readouterr().err
+
+
+def test_predict_clip_caps_fractal_dimension(tmp_path, capsys):
+    # a3 = 6 sends the present model past n_f = 3 (an error without --clip, see above)
+    assert main(["model", "predict", "--case", "Flo4", "--a3", "6", "--clip", "--points", "20",
+                 "--robustness", "--out", str(tmp_path)]) == 0
+    with open(tmp_path / "predictions.csv") as fh:
+        n_f = [float(r["n_f_0_present"]) for r in csv.DictReader(fh)]
+    assert max(n_f) == 3.0 and min(n_f) == 1.0
