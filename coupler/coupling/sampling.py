@@ -128,19 +128,16 @@ class SlabSampler:
         ``positions`` : (n, 3) particle centres (length units; any periodic image).
         ``diameters`` : (n,) or scalar ``D_p`` (length units).
         """
-        pos = np.asarray(positions, dtype=float)
-        if pos.ndim != 2 or pos.shape[1] != 3:
-            raise ValueError(f"positions must have shape (n, 3), got {pos.shape}")
-        if not np.all(np.isfinite(pos)):
-            i = int(np.flatnonzero(~np.isfinite(pos).all(axis=1))[0])
-            raise ValueError(f"particle {i} has a non-finite position {pos[i]} "
-                             f"(particle integration blew up?)")
-        d = np.asarray(diameters, dtype=float)
-        if d.ndim and d.shape != (pos.shape[0],):
-            raise ValueError(f"diameters have shape {d.shape}; expected a scalar or "
-                             f"({pos.shape[0]},), one per particle")
-        d = check_diameters(np.broadcast_to(d, (pos.shape[0],)))
-        methods = choose_methods(d, self.h, self.method)
+        self._prepared = False
+        try:
+            pos, d, methods = self._checked_inputs(positions, diameters)
+            error = None
+        except ValueError as exc:   # raise on every rank, not only here (no deadlock)
+            pos = d = methods = None
+            error = f"rank {self.rank}: {exc}" if self.size > 1 else str(exc)
+        errors = [e for e in self.comm.allgather(error) if e]
+        if errors:
+            raise ValueError(error or errors[0])
         rho = 0.5 * d / self.h
         half = stencil_half_width(methods, rho).max(initial=0.5)
         g_local = ghost_width(half, self.margin / self.h)
@@ -186,6 +183,23 @@ class SlabSampler:
         self._n_rows = xi.shape[1]
         self._groups = self._build_groups(xi, methods, rho)
         self._prepared = True
+
+    def _checked_inputs(self, positions, diameters):
+        """Positions (n, 3), diameters (n,) and methods (n,), or a ValueError naming the
+        problem."""
+        pos = np.asarray(positions, dtype=float)
+        if pos.ndim != 2 or pos.shape[1] != 3:
+            raise ValueError(f"positions must have shape (n, 3), got {pos.shape}")
+        if not np.all(np.isfinite(pos)):
+            i = int(np.flatnonzero(~np.isfinite(pos).all(axis=1))[0])
+            raise ValueError(f"particle {i} has a non-finite position {pos[i]} "
+                             f"(particle integration blew up?)")
+        d = np.asarray(diameters, dtype=float)
+        if d.ndim and d.shape != (pos.shape[0],):
+            raise ValueError(f"diameters have shape {d.shape}; expected a scalar or "
+                             f"({pos.shape[0]},), one per particle")
+        d = check_diameters(np.broadcast_to(d, (pos.shape[0],)))
+        return pos, d, choose_methods(d, self.h, self.method)
 
     def _relative_node_coords(self, pos: np.ndarray) -> np.ndarray:
         """(3, n) node coordinates; x relative to this slab's first plane, taken in the

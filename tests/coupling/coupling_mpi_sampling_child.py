@@ -51,6 +51,26 @@ def main(out: str) -> None:
             vals = np.concatenate([g[1] for g in got])
             np.save(os.path.join(out, f"uf_{method}_np{size}.npy"), vals[np.argsort(all_ids)])
             np.save(os.path.join(out, f"ids_{method}_np{size}.npy"), np.sort(all_ids))
+    # all particles of x < 1/2 plus the misassigned ones on rank 0: with 2 ranks, rank 1
+    # has none of its own while rank 0 routes some to it
+    sel = (np.mod(pos[:, 0], 1.0) < 0.5) | misassigned if rank == 0 else \
+        np.zeros(ids.size, dtype=bool)
+    sampler = SlabSampler(N, comm=comm)
+    sampler.prepare(pos[sel], d[sel])
+    got = comm.gather((ids[sel], sampler.sample(u)), root=0)
+    if rank == 0:
+        np.save(os.path.join(out, f"uf_empty_np{size}.npy"),
+                np.concatenate([g[1] for g in got])[np.argsort(np.concatenate(
+                    [g[0] for g in got]))])
+    # bad input on one rank only: every rank raises instead of hanging in a collective
+    bad = pos[sel].copy()
+    if rank == size - 1:
+        bad = np.vstack([bad, [[np.nan, 0.5, 0.5]]])
+    try:
+        sampler.prepare(bad, 0.1)
+    except ValueError as exc:
+        if rank == 0:
+            print("bad input refused everywhere:", exc)
     if rank == 0 and size > 1:
         print("routed particles:", int(misassigned.sum()))
 

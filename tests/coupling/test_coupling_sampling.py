@@ -106,10 +106,12 @@ def test_two_ranks_match_one_rank(tmp_path, mpirun, child_env):
     assert routed and int(routed.group(1)) > 0            # the routing path really ran
     subprocess.run([sys.executable, CHILD, str(tmp_path)], env=child_env, check=True,
                    timeout=300)
-    for method in ("auto", "volume", "nearest"):
+    assert "bad input refused everywhere: rank 1: particle" in run.stdout
+    for method in ("auto", "volume", "nearest", "empty"):
         a, b = (np.load(tmp_path / f"uf_{method}_np{p}.npy") for p in (1, 2))
-        assert np.array_equal(np.load(tmp_path / f"ids_{method}_np1.npy"),
-                              np.load(tmp_path / f"ids_{method}_np2.npy"))
+        if method != "empty":
+            assert np.array_equal(np.load(tmp_path / f"ids_{method}_np1.npy"),
+                                  np.load(tmp_path / f"ids_{method}_np2.npy"))
         # same stencils; node coordinates relative to each slab round differently (~1e-16)
         assert np.allclose(a, b, atol=1e-15, rtol=0), method
 
