@@ -8,8 +8,9 @@ Layouts (P ranks, rank r, N^3 grid, ``nzh = N/2 + 1``):
   global ky indices ``[r N/P, (r+1) N/P)``, all kx, the kz >= 0 half.
 
 Forward: r2c over (y, z) on the slab, all-to-all transpose, c2c over x in place.
-Backward is the reverse. With P = 1 the transpose is the identity and the same buffer
-serves both stages, so serial runs take the same code path minus the communication.
+Backward is the reverse. With P = 1 the transpose is the identity, so the three stages
+are one FFTW plan over (x, y, z);
+the layouts and everything the solver does are the same for any P.
 
 Transforms are unnormalised (FFTW convention): backward(forward(u)) = N^3 u. The solver
 folds the 1/N^3 into the operators that follow the forward transform.
@@ -89,15 +90,25 @@ class SlabFFT:
         self.phys = pyfftw.empty_aligned(phys_shape, dtype=np.float64)
         _load_wisdom()
         flags = (effort,)
-        self._fwd_yz = pyfftw.FFTW(self.phys, self._mid, axes=(2, 3),
-                                   direction="FFTW_FORWARD", flags=flags, threads=threads)
-        self._bwd_yz = pyfftw.FFTW(self._mid, self.phys, axes=(2, 3),
-                                   direction="FFTW_BACKWARD",
-                                   flags=flags + ("FFTW_DESTROY_INPUT",), threads=threads)
-        self._fwd_x = pyfftw.FFTW(self.spec, self.spec, axes=(1,),
-                                  direction="FFTW_FORWARD", flags=flags, threads=threads)
-        self._bwd_x = pyfftw.FFTW(self.spec, self.spec, axes=(1,),
-                                  direction="FFTW_BACKWARD", flags=flags, threads=threads)
+        if p == 1:  # no transpose: the three stages fuse into one FFTW plan per direction
+            self._fwd = pyfftw.FFTW(self.phys, self.spec, axes=(1, 2, 3),
+                                    direction="FFTW_FORWARD", flags=flags, threads=threads)
+            self._bwd = pyfftw.FFTW(self.spec, self.phys, axes=(1, 2, 3),
+                                    direction="FFTW_BACKWARD",
+                                    flags=flags + ("FFTW_DESTROY_INPUT",), threads=threads)
+        else:
+            self._fwd_yz = pyfftw.FFTW(self.phys, self._mid, axes=(2, 3),
+                                       direction="FFTW_FORWARD", flags=flags,
+                                       threads=threads)
+            self._bwd_yz = pyfftw.FFTW(self._mid, self.phys, axes=(2, 3),
+                                       direction="FFTW_BACKWARD",
+                                       flags=flags + ("FFTW_DESTROY_INPUT",),
+                                       threads=threads)
+            self._fwd_x = pyfftw.FFTW(self.spec, self.spec, axes=(1,),
+                                      direction="FFTW_FORWARD", flags=flags, threads=threads)
+            self._bwd_x = pyfftw.FFTW(self.spec, self.spec, axes=(1,),
+                                      direction="FFTW_BACKWARD", flags=flags,
+                                      threads=threads)
         if comm.rank == 0:
             _save_wisdom()
 
@@ -124,10 +135,13 @@ class SlabFFT:
 
         Returns :attr:`spec` (3, N, N/P, N/2+1), overwritten by the next transform.
         """
+        if self.p == 1:
+            self._fwd.update_arrays(phys, self.spec)
+            self._fwd.execute()
+            return self.spec
         self._fwd_yz.update_arrays(phys, self._mid)
         self._fwd_yz.execute()
-        if self.p > 1:
-            self._mid_to_spec()
+        self._mid_to_spec()
         self._fwd_x.execute()
         return self.spec
 
@@ -138,9 +152,12 @@ class SlabFFT:
         Fill :attr:`spec` first (e.g. ``np.copyto(fft.spec, u_hat)``, or compute the
         curl straight into it), which saves a copy.
         """
+        if self.p == 1:
+            self._bwd.update_arrays(self.spec, phys_out)
+            self._bwd.execute()
+            return phys_out
         self._bwd_x.execute()
-        if self.p > 1:
-            self._spec_to_mid()
+        self._spec_to_mid()
         self._bwd_yz.update_arrays(self._mid, phys_out)
         self._bwd_yz.execute()
         return phys_out
