@@ -4,8 +4,12 @@ configuration, in the same process (issue 2 / issue 3 benchmark).
     python benchmarks/pair_floc_vs_granular.py [--steps 2000]
 
 Scenes: 'dilute' = 10,000 spheres D = 0.008, rho_s = 2.65 at random in the unit box
-(phi = 0.268%, the paper's loading); 'dense' = 4,000 spheres at phi = 0.3 in a periodic box
-(every particle in multiple contacts, a compact floc). Initial random speeds 0.05.
+(phi = 0.268%, the paper's loading); 'dense' = a compact floc of 4,000 spheres at local
+phi = 0.3 in the middle of the unit box (every particle in several contacts or cohesive
+bonds). Two timings per variant: 'static' evaluates the forces (and the neighbor list)
+on the frozen initial configuration, the fair per-pair cost; 'dynamic' integrates from
+random speeds 0.05, where the different contact laws give different trajectories (numbers
+of contacts), so its ratio mixes cost per pair with dynamics.
 Variants: floc contact-only (mu 0, Co 0), floc with all forces (Flo9: mu 2e-4, Co 1.2e-7,
 stable lubrication), granular hertz + damping coeff_restitution + tangential
 linear_history (the contact-only peer). Prints ms/step and the ratios floc/granular.
@@ -21,7 +25,9 @@ from coupler.particles.lammps_instance import new_lammps
 D, RHO, DT = 0.008, 2.65, 0.003
 
 
-def positions(n, phi, seed=1):
+def positions(n, phi, seed=1, box=None):
+    """n spheres relaxed to no overlap in a periodic cube at volume fraction phi; with
+    ``box`` given the cube is placed in the middle of that larger box."""
     from scipy.spatial import cKDTree
     side = (n * np.pi / 6 * D**3 / phi) ** (1 / 3)
     rng = np.random.default_rng(seed)
@@ -38,19 +44,22 @@ def positions(n, phi, seed=1):
         np.add.at(x, pairs[:, 0], push)
         np.add.at(x, pairs[:, 1], -push)
         x %= side
-    return x, side
+    if box is None:
+        return x, side
+    return x + 0.5 * (box - side), box
 
 
-def time_run(x, side, variant, steps):
+def time_run(x, side, variant, steps, static=False):
     lmp = new_lammps()
     rng = np.random.default_rng(2)
-    v = 0.05 * rng.standard_normal(x.shape)
+    v = np.zeros_like(x) if static else 0.05 * rng.standard_normal(x.shape)
     if variant.startswith("floc"):
         pair = (FlocPairStyle(mu=0.0, tc=150 * DT) if variant == "floc-contact"
                 else FlocPairStyle(mu=2e-4, tc=150 * DT, co=1.2e-7))
     else:
         pair = FlocPairStyle(mu=0.0, tc=150 * DT)     # only for the cutoff/skin set-up
-    build_spheres(lmp, x, D, RHO, pair, DT, v=v, box=(side,) * 3, skin=0.5 * D)
+    build_spheres(lmp, x, D, RHO, pair, DT, v=v, box=(side,) * 3, skin=0.5 * D,
+                  integrate=not static)
     if variant == "granular":
         # Hertz stiffness of the same order as floc's calibrated one at u ~ 0.05 (contact
         # time ~ T_c = 150 dt), restitution damping, Coulomb-capped tangential history
@@ -72,13 +81,16 @@ def main():
     ap.add_argument("--steps", type=int, default=2000)
     args = ap.parse_args()
     scenes = {"dilute (N=10000, phi=0.268%)": positions(10_000, 0.00268),
-              "dense  (N=4000,  phi=0.30) ": positions(4_000, 0.30)}
-    print(f"{'scene':30s} {'granular':>10s} {'floc-contact':>13s} {'floc-all':>10s} "
+              "dense floc (N=4000, phi=0.30)": positions(4_000, 0.30, box=1.0)}
+    print(f"{'scene':30s} {'mode':8s} {'granular':>9s} {'floc-contact':>13s} {'floc-all':>9s} "
           f"{'ratio contact':>14s} {'ratio all':>10s}   [ms/step, 1 rank]")
     for name, (x, side) in scenes.items():
-        t = {var: time_run(x, side, var, args.steps) for var in ("granular", "floc-contact", "floc-all")}
-        print(f"{name:30s} {t['granular']:10.3f} {t['floc-contact']:13.3f} {t['floc-all']:10.3f} "
-              f"{t['floc-contact'] / t['granular']:14.2f} {t['floc-all'] / t['granular']:10.2f}")
+        for static in (True, False):
+            t = {var: time_run(x, side, var, args.steps, static)
+                 for var in ("granular", "floc-contact", "floc-all")}
+            print(f"{name:30s} {'static' if static else 'dynamic':8s} {t['granular']:9.3f} "
+                  f"{t['floc-contact']:13.3f} {t['floc-all']:9.3f} "
+                  f"{t['floc-contact'] / t['granular']:14.2f} {t['floc-all'] / t['granular']:10.2f}")
 
 
 if __name__ == "__main__":

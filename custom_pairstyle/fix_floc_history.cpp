@@ -9,7 +9,7 @@
 using namespace LAMMPS_NS;
 
 FixFlocHistory::FixFlocHistory(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), npartner(nullptr), partner(nullptr), values(nullptr)
+    Fix(lmp, narg, arg), npartner(nullptr), partner(nullptr), marked(nullptr), values(nullptr)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix floc/history command: it takes no arguments");
   restart_peratom = 1;
@@ -26,6 +26,7 @@ FixFlocHistory::~FixFlocHistory()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(npartner);
   memory->destroy(partner);
+  memory->destroy(marked);
   memory->destroy(values);
 }
 
@@ -34,10 +35,13 @@ int FixFlocHistory::setmask()
   return 0;    // no time-integration hooks: the pair style reads and writes the data
 }
 
-double *FixFlocHistory::find(int i, tagint jtag)
+double *FixFlocHistory::find(int i, tagint jtag, bool mark)
 {
   for (int k = 0; k < npartner[i]; k++)
-    if (partner[i][k] == jtag) return &values[i][k * NVALUE];
+    if (partner[i][k] == jtag) {
+      if (mark) marked[i][k] = 1;
+      return &values[i][k * NVALUE];
+    }
   return nullptr;
 }
 
@@ -48,29 +52,37 @@ double *FixFlocHistory::add(int i, tagint jtag)
     error->one(FLERR, "fix floc/history: atom {} has more than {} simultaneous contacts",
                atom->tag[i], MAXPARTNER);
   partner[i][k] = jtag;
+  marked[i][k] = 1;
   double *v = &values[i][k * NVALUE];
   for (int m = 0; m < NVALUE; m++) v[m] = 0.0;
   npartner[i] = k + 1;
   return v;
 }
 
-void FixFlocHistory::remove(int i, tagint jtag)
+void FixFlocHistory::remove_slot(int i, int k)
 {
-  for (int k = 0; k < npartner[i]; k++) {
-    if (partner[i][k] != jtag) continue;
-    int last = --npartner[i];    // move the last contact into the freed slot
-    if (k != last) {
-      partner[i][k] = partner[i][last];
-      memcpy(&values[i][k * NVALUE], &values[i][last * NVALUE], NVALUE * sizeof(double));
-    }
-    return;
+  int last = --npartner[i];    // move the last contact into the freed slot
+  if (k != last) {
+    partner[i][k] = partner[i][last];
+    marked[i][k] = marked[i][last];
+    memcpy(&values[i][k * NVALUE], &values[i][last * NVALUE], NVALUE * sizeof(double));
   }
+}
+
+void FixFlocHistory::prune_unmarked(int nlocal)
+{
+  for (int i = 0; i < nlocal; i++)
+    for (int k = npartner[i] - 1; k >= 0; k--) {
+      if (!marked[i][k]) remove_slot(i, k);
+      else marked[i][k] = 0;
+    }
 }
 
 void FixFlocHistory::grow_arrays(int nmax)
 {
   memory->grow(npartner, nmax, "floc/history:npartner");
   memory->grow(partner, nmax, MAXPARTNER, "floc/history:partner");
+  memory->grow(marked, nmax, MAXPARTNER, "floc/history:marked");
   memory->grow(values, nmax, MAXPARTNER * NVALUE, "floc/history:values");
 }
 
@@ -78,6 +90,7 @@ void FixFlocHistory::copy_arrays(int i, int j, int /*delflag*/)
 {
   npartner[j] = npartner[i];
   memcpy(partner[j], partner[i], npartner[i] * sizeof(tagint));
+  memcpy(marked[j], marked[i], npartner[i]);
   memcpy(values[j], values[i], npartner[i] * NVALUE * sizeof(double));
 }
 
@@ -104,6 +117,7 @@ int FixFlocHistory::unpack_exchange(int nlocal, double *buf)
   npartner[nlocal] = static_cast<int>(buf[m++]);
   for (int k = 0; k < npartner[nlocal]; k++) {
     partner[nlocal][k] = (tagint) ubuf(buf[m++]).i;
+    marked[nlocal][k] = 0;
     for (int v = 0; v < NVALUE; v++) values[nlocal][k * NVALUE + v] = buf[m++];
   }
   return m;
@@ -137,5 +151,5 @@ int FixFlocHistory::maxsize_restart()
 double FixFlocHistory::memory_usage()
 {
   double n = atom->nmax;
-  return n * (sizeof(int) + MAXPARTNER * (sizeof(tagint) + NVALUE * sizeof(double)));
+  return n * (sizeof(int) + MAXPARTNER * (sizeof(tagint) + 1 + NVALUE * sizeof(double)));
 }

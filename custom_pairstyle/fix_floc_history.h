@@ -26,13 +26,19 @@ class FixFlocHistory : public Fix {
   ~FixFlocHistory() override;
   int setmask() override;
 
-  // history of local atom i with partner tag jtag: pointer to its NVALUE doubles, or nullptr
-  double *find(int i, tagint jtag);
-  // new zeroed slot for local atom i and partner jtag (error if MAXPARTNER is exceeded)
+  // history of local atom i with partner tag jtag: pointer to its NVALUE doubles, or nullptr;
+  // mark = true flags the contact as still active in this force evaluation
+  double *find(int i, tagint jtag, bool mark = true);
+  // new zeroed (and marked) slot for local atom i and partner jtag (error past MAXPARTNER)
   double *add(int i, tagint jtag);
-  // forget the contact of local atom i with jtag (no-op if there is none)
-  void remove(int i, tagint jtag);
+  // forget every contact of the first nlocal atoms not marked since the last call, and clear
+  // the marks: contacts that ended (or left the neighbor list) disappear in one sweep
+  void prune_unmarked(int nlocal);
   int partners(int i) const { return npartner[i]; }
+
+ private:
+  void remove_slot(int i, int k);
+ public:
 
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
@@ -48,6 +54,7 @@ class FixFlocHistory : public Fix {
  private:
   int *npartner;
   tagint **partner;
+  unsigned char **marked;    // transient, within one force evaluation: not communicated
   double **values;    // values[i][k*NVALUE + v]
 };
 

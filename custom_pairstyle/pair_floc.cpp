@@ -36,6 +36,7 @@ static const char *HISTORY_ID = "FLOC_HISTORY";
 PairFloc::PairFloc(LAMMPS *lmp) :
     Pair(lmp), mu(-1.0), t_c(-1.0), e_dry(0.97), friction(0.15), zmin_frac(0.0015),
     hco_frac(0.05), hlub_frac(0.1), lub_mode(LUB_STABLE), lub_tangential(1), rayfit{0.0, 0.0},
+    kt_per_mass(0.0), dt_per_mass(0.0),
     co(nullptr), maxrad(nullptr), history(nullptr), nmax_comm(0), atom_load(nullptr),
     atom_bound(nullptr), comm_array(nullptr)
 {
@@ -111,6 +112,7 @@ void PairFloc::settings(int narg, char **arg)
   if (hlub_frac <= zmin_frac || hlub_frac >= 0.5)
     error->all(FLERR, "Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
   rayfit = ray_fit(e_dry);
+  tangential_coefficients(1.0, t_c, e_dry, kt_per_mass, dt_per_mass);
 }
 
 // pair_coeff I J Co
@@ -271,8 +273,7 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double dt = update->setupflag ? 0.0 : update->dt;
   for (int d = 0; d < 3; d++) zt[d] += gt[d] * dt;
 
-  double kt, dt_damp;
-  tangential_coefficients(meff, t_c, e_dry, kt, dt_damp);
+  const double kt = kt_per_mass * meff, dt_damp = dt_per_mass * meff;
   for (int d = 0; d < 3; d++) ft[d] = -kt * zt[d] - dt_damp * gt[d];
   const double ftmag = std::sqrt(dot3(ft, ft));
   const double cap = friction * std::fabs(fn);
@@ -321,22 +322,13 @@ void PairFloc::compute(int eflag, int vflag)
       const double rsq = dot3(del, del);
       const double radsum = radius[a] + radius[b];    // = mean diameter (D_a + D_b)/2
       const double rcut = radsum * (1.0 + range_frac);
-      if (rsq >= rcut * rcut) {
-        if (a < nlocal) history->remove(a, tag[b]);
-        if (b < nlocal) history->remove(b, tag[a]);
-        continue;
-      }
+      if (rsq >= rcut * rcut) continue;
       const double r = std::sqrt(rsq);
       const double zeta = r - radsum;
       const double n[3] = {del[0] / r, del[1] / r, del[2] / r};
 
       double fn = 0.0, ft[3] = {0.0, 0.0, 0.0}, energy = 0.0;
-      if (zeta < 0.0) {
-        contact(a, b, nlocal, n, r, zeta, fn, ft, energy);
-      } else {
-        if (a < nlocal) history->remove(a, tag[b]);
-        if (b < nlocal) history->remove(b, tag[a]);
-      }
+      if (zeta < 0.0) contact(a, b, nlocal, n, r, zeta, fn, ft, energy);
 
       // cohesion, the paper's F_coh (Vowinckel et al. 2019): attraction, so negative fn
       const double cij = co[type[a]][type[b]];
@@ -347,7 +339,7 @@ void PairFloc::compute(int eflag, int vflag)
 
       // lubrication (Cox 1967; Jeffrey & Onishi 1984) between zero gap and hlub, the gap
       // held at zmin below the roughness, switched off in contact
-      if (lub_mode != LUB_OFF && zeta > 0.0 && zeta <= hlub_frac * radsum) {
+      if (lub_mode != LUB_OFF && mu > 0.0 && zeta > 0.0 && zeta <= hlub_frac * radsum) {
         const double gap = std::max(zeta, zmin_frac * radsum);
         const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
         double vrel[3], w[3], wxn[3], gt[3];
@@ -399,7 +391,9 @@ void PairFloc::compute(int eflag, int vflag)
     }
   }
 
-  if (lub_mode == LUB_STABLE) add_lubrication_stable(nlocal);
+  // contacts of owned atoms that were not visited in contact this time have ended
+  history->prune_unmarked(nlocal);
+  if (lub_mode == LUB_STABLE && mu > 0.0) add_lubrication_stable(nlocal);
 }
 
 /* Stable lubrication. Each pair p removes, in one step dt, the fraction c_p = 1 - exp(-gamma dt/m)
@@ -490,7 +484,7 @@ double PairFloc::single(int i, int j, int itype, int jtype, double rsq, double /
   const double vn = dot3(vrel, n);
   double fn = 0.0, energy = 0.0;
   if (zeta < 0.0 && history && i < atom->nlocal) {
-    const double *h = history->find(i, atom->tag[j]);
+    const double *h = history->find(i, atom->tag[j], false);
     if (h) {
       const double delta = -zeta;
       fn += h[FixFlocHistory::KN] * delta * std::sqrt(delta) - h[FixFlocHistory::DN] * vn;
@@ -536,6 +530,7 @@ void PairFloc::read_restart_settings(FILE *fp)
   lub_mode = k[0];
   lub_tangential = k[1];
   rayfit = ray_fit(e_dry);
+  tangential_coefficients(1.0, t_c, e_dry, kt_per_mass, dt_per_mass);
 }
 
 void PairFloc::write_restart(FILE *fp)

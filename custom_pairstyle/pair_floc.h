@@ -52,6 +52,7 @@ class PairFloc : public Pair {
   double mu, t_c, e_dry, friction, zmin_frac, hco_frac, hlub_frac;
   int lub_mode, lub_tangential;
   FlocForces::RayFit rayfit;
+  double kt_per_mass, dt_per_mass;    // tangential k_t and d_t are proportional to m_eff
   double **co;          // cohesive number per type pair
   double *maxrad;       // largest radius per type, for the type-based neighbor cutoff
 
