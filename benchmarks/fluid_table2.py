@@ -33,7 +33,7 @@ def run_case(name, grid, until, avg_from, out_root):
     if os.path.exists(summary):
         with open(summary) as fh:
             s = json.load(fh)
-        if s["t_end"] >= until - 1e-9 and s["grid"] == grid:
+        if (until is None or s["t_end"] >= until - 1e-9) and s["grid"] == grid:
             return s
     cmd = ["nice", "-n", "10", sys.executable, "-m", "coupler", "turbulence",
            os.path.join(REPO, "cases", f"{name}.toml"), "--grid", str(grid), "--out", out,
@@ -85,25 +85,31 @@ def write_table(rows, path_md, path_csv, note):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(PAPER))
+    ap.add_argument("--grids", default=None,
+                    help="per-case grids, e.g. 64,64,64,64,64,64,128,128 (default --grid)")
     ap.add_argument("--grid", type=int, default=128)
     ap.add_argument("--until", type=float, default=None, help="override [run] t_end")
     ap.add_argument("--average-from", type=float, default=None)
     ap.add_argument("--out-root", default=os.path.join(REPO, "runs", "table2"))
     ap.add_argument("--md", default=os.path.join(REPO, "docs", "table2.md"))
-    ap.add_argument("--note", default="")
+    ap.add_argument("--note", default="", help="text (markdown) put above the table")
+    ap.add_argument("--note-file", help="file whose text is put above the table")
     ap.add_argument("--collect", action="store_true", help="only tabulate existing runs")
     a = ap.parse_args()
     rows = []
-    for name in a.cases.split(","):
+    names = a.cases.split(",")
+    grids = [int(g) for g in a.grids.split(",")] if a.grids else [a.grid] * len(names)
+    for name, grid in zip(names, grids):
         if a.collect:
-            path = os.path.join(a.out_root, f"{name}_N{a.grid}", "summary.json")
+            path = os.path.join(a.out_root, f"{name}_N{grid}", "summary.json")
             if not os.path.exists(path):
                 continue
             with open(path) as fh:
                 rows.append(json.load(fh))
         else:
-            rows.append(run_case(name, a.grid, a.until, a.average_from, a.out_root))
-    write_table(rows, a.md, os.path.splitext(a.md)[0] + ".csv", a.note)
+            rows.append(run_case(name, grid, a.until, a.average_from, a.out_root))
+    note = open(a.note_file).read().strip() if a.note_file else a.note
+    write_table(rows, a.md, os.path.splitext(a.md)[0] + ".csv", note)
     print(open(a.md).read())
 
 

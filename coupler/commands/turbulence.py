@@ -139,6 +139,7 @@ def run(args) -> int:
                  and f.endswith(".h5")) if root else 0
     n_snap = comm.bcast(n_snap)
     wall0, steps0 = time.time(), solver.step_count
+    last_snap = None
 
     def sample() -> dict:
         st = statistics(solver)
@@ -157,6 +158,7 @@ def run(args) -> int:
             if solver.time >= next_snap - 1e-12:
                 write_snapshot(solver, out, n_snap)
                 n_snap += 1
+                last_snap = solver.time
                 next_snap = _next_multiple(solver.time, rc["snapshot_every"])
             if solver.time >= next_ckpt - 1e-12:
                 solver.save_checkpoint(ckpt)
@@ -173,7 +175,8 @@ def run(args) -> int:
     if solver.step_count % rc["stats_every"]:
         sample()
     solver.save_checkpoint(ckpt)
-    write_snapshot(solver, out, n_snap)
+    if last_snap != solver.time:
+        write_snapshot(solver, out, n_snap)
     wall = time.time() - wall0
     w = solver.vorticity()
     k_mid = solver.n // 2
