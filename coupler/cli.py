@@ -13,6 +13,7 @@ from . import __version__
 
 COMMAND_MODULES = (
     "coupler.commands.check",
+    "coupler.commands.analyse",
     "coupler.commands.model",
     "coupler.commands.turbulence",
 )

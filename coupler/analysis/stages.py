@@ -1,0 +1,111 @@
+"""Flocculation and equilibrium stages, early-stage fit, size distributions (paper 4.2-4.4).
+
+Pure functions of the per-frame and per-floc tables of
+:class:`~coupler.analysis.statistics.FlocStatistics`. Times and lengths in simulation units.
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+#: Bin width of the size distribution, Delta(D_f / D_p) (paper section 4.4).
+SIZE_BIN = 0.7
+
+
+def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3.0,
+                      drift_tol: float = 0.05) -> dict:
+    """``N_f,eq`` and ``t_eq`` (paper section 4.2).
+
+    ``N_f,eq`` is the mean of ``N_f`` over the last ``window`` fraction of the frames;
+    ``t_eq`` is the first time ``N_f <= N_f,eq`` ("when N_f first equals N_f,eq"; N_f falls
+    from N). The paper reads the plateau by eye; here the window is checked for a plateau:
+    the least-squares trend of N_f across the window, relative to N_f,eq, must be below
+    ``drift_tol`` (otherwise ``reached`` is False and a warning says the run has not
+    equilibrated, as the paper's Flo5 had not by t = 20,000).
+
+    Returns dict ``N_f_eq, t_eq, reached, drift, window_start``.
+    """
+    t = np.asarray(time, dtype=float)
+    n = np.asarray(n_f, dtype=float)
+    if t.size < 6:
+        return {"N_f_eq": np.nan, "t_eq": np.nan, "reached": False, "drift": np.nan,
+                "window_start": np.nan}
+    first = int(np.floor((1.0 - window) * t.size))
+    tw, nw = t[first:], n[first:]
+    n_eq = float(nw.mean())
+    slope = np.polyfit(tw - tw[0], nw, 1)[0] if tw[-1] > tw[0] else 0.0
+    drift = float(slope * (tw[-1] - tw[0]) / n_eq)
+    reached = abs(drift) < drift_tol
+    if not reached:
+        warnings.warn(f"N_f still drifts by {100 * drift:.1f}% across the last "
+                      f"{100 * window:.0f}% of the run: no equilibrium stage yet, N_f,eq and "
+                      "t_eq are provisional", stacklevel=2)
+    hit = np.flatnonzero(n <= n_eq)
+    return {"N_f_eq": n_eq, "t_eq": float(t[hit[0]]) if hit.size else np.nan,
+            "reached": bool(reached), "drift": drift, "window_start": float(tw[0])}
+
+
+def _exp_model(t, b1, b2, d_p):
+    return b1 * (np.exp(b2 * t) - 1.0) + d_p
+
+
+def fit_early_growth(time: np.ndarray, d_f_mean: np.ndarray, d_p: float,
+                     t_max: float | None = None) -> dict:
+    """Least-squares fit of eq:fitting_Df, ``D_f_mean = b1 (exp(b2 t) - 1) + D_p``, over
+    ``t0 <= t <= t_max`` (t measured from the first frame, t0; default t_max: the last
+    frame). ``d_p`` primary diameter (simulation units). Returns dict
+    ``b1, b2, t0, t_max, r2, n_points, message``; the growth rate is
+    ``dD_f/dt = b1 b2 exp(b2 (t - t0))`` (fig:Df_speed_t_varying_G).
+    """
+    t = np.asarray(time, dtype=float)
+    y = np.asarray(d_f_mean, dtype=float)
+    t0 = float(t[0]) if t.size else np.nan
+    sel = np.isfinite(y) & (t <= (t_max if t_max is not None else np.inf))
+    out = {"b1": np.nan, "b2": np.nan, "t0": t0,
+           "t_max": float(t[sel][-1]) if sel.any() else np.nan,
+           "r2": np.nan, "n_points": int(sel.sum()), "message": ""}
+    if sel.sum() < 4:
+        out["message"] = "fewer than 4 frames in the fit window"
+        return out
+    ts, ys = t[sel] - t0, y[sel]
+    span = max(ts[-1], 1e-300)
+    rise = ys[-1] - d_p
+    # Start from a saturating curve (b1 < 0, b2 < 0) reaching 95% of the rise at the end.
+    p0 = (-1.05 * rise if rise != 0 else -d_p, -3.0 / span)
+    try:
+        (b1, b2), _ = curve_fit(lambda tt, b1, b2: _exp_model(tt, b1, b2, d_p), ts, ys,
+                                p0=p0, maxfev=20000)
+    except (RuntimeError, ValueError) as exc:
+        out["message"] = f"fit did not converge: {exc}"
+        return out
+    resid = ys - _exp_model(ts, b1, b2, d_p)
+    ss = np.sum((ys - ys.mean()) ** 2)
+    out.update(b1=float(b1), b2=float(b2), r2=float(1.0 - resid @ resid / ss) if ss > 0 else np.nan)
+    return out
+
+
+def growth_rate(fit: dict, time: np.ndarray) -> np.ndarray:
+    """``dD_f/dt`` of the eq:fitting_Df fit at ``time`` (simulation units)."""
+    t = np.asarray(time, dtype=float) - fit["t0"]
+    return fit["b1"] * fit["b2"] * np.exp(fit["b2"] * t)
+
+
+def size_distribution(d_f: np.ndarray, d_p: float, bin_width: float = SIZE_BIN) -> dict:
+    """Histogram of ``D_f / D_p`` in bins of width 0.7 starting at 1 (paper section 4.4).
+
+    ``d_f``: Feret diameters of all flocs pooled over the frames of interest (simulation
+    units). Returns dict ``edges, count, fraction, pdf`` (pdf: fraction per unit of
+    D_f/D_p).
+    """
+    x = np.asarray(d_f, dtype=float) / d_p
+    if x.size == 0:
+        raise ValueError("size distribution of an empty set of flocs")
+    top = max(np.nanmax(x), 1.0 + bin_width)
+    edges = 1.0 + bin_width * np.arange(int(np.ceil((top - 1.0) / bin_width)) + 2)
+    # Rounding can put a singleton (D_f/D_p = 1 - 1e-16) below the first edge: clip to it.
+    count, _ = np.histogram(np.clip(x, 1.0, None), bins=edges)
+    fraction = count / x.size
+    return {"edges": edges, "count": count, "fraction": fraction,
+            "pdf": fraction / bin_width}

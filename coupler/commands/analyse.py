@@ -1,0 +1,140 @@
+"""``coupler analyse``: the floc statistics of paper section 4 from LAMMPS dump files."""
+from __future__ import annotations
+
+import csv
+import glob
+import os
+import sys
+import time as _time
+
+#: Fluid statistics files looked for in a run directory when --eta is not given.
+FLUID_STATS_GLOB = "fluid*.csv"
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "analyse", help="floc statistics (paper section 4) of LAMMPS dump trajectories",
+        description="Detect flocs (surface gap < h_co/2) in every frame of LAMMPS dump "
+                    "files and write frames.csv, flocs.csv, transitions.csv, "
+                    "big_growth.csv (with eta), analysis.h5 and PNG figures. Lengths and "
+                    "times in simulation units. See docs/analysis.md.")
+    p.add_argument("path", nargs="+", metavar="PATH",
+                   help="a run directory (dumps *.lammpstrj, *.dump or dump.*.txt in it or "
+                        "in its dumps/ folder) or one or more dump files")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory (default: PATH/analysis for a run directory, "
+                        "else ./analysis)")
+    p.add_argument("--hco", type=float, default=0.05,
+                   help="cohesive range h_co as a fraction of the pair's mean diameter "
+                        "(default 0.05); bonded when the surface gap < h_co/2")
+    p.add_argument("--eta", type=float, default=None,
+                   help="Kolmogorov length (simulation units); default: mean 'eta' column "
+                        f"of {FLUID_STATS_GLOB} in the run directory")
+    p.add_argument("--dT", type=float, default=3.0,
+                   help="interval of the floc transitions (default 3, the paper's)")
+    p.add_argument("--step-dt", type=float, default=None,
+                   help="LAMMPS timestep size, for frames without an ITEM: TIME header")
+    p.add_argument("--gradient", choices=("paper", "coarse"), default="paper",
+                   help="velocity-difference tensor for the alignment: the paper's "
+                        "definition (default) or the coarse-grained least-squares gradient")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def eta_from_run_dir(run_dir: str, t_range: tuple[float, float] | None = None):
+    """Mean Kolmogorov length from the run directory's fluid statistics, or None.
+
+    Looks at ``fluid*.csv`` files (header row, a column ``eta``, optionally ``time``);
+    averages over rows with time inside ``t_range`` when both exist. Returns
+    ``(eta, source)`` or None.
+    """
+    for path in sorted(glob.glob(os.path.join(run_dir, FLUID_STATS_GLOB))):
+        with open(path, newline="") as f:
+            reader = csv.DictReader(f)
+            if not reader.fieldnames or "eta" not in reader.fieldnames:
+                continue
+            rows = [r for r in reader if r.get("eta") not in (None, "")]
+        values = [(float(r["time"]) if r.get("time") else None, float(r["eta"])) for r in rows]
+        if t_range is not None and all(t is not None for t, _ in values):
+            inside = [e for t, e in values if t_range[0] <= t <= t_range[1]]
+            values = [(None, e) for e in inside] or values
+        if values:
+            return sum(e for _, e in values) / len(values), path
+    return None
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from coupler.analysis import FlocAnalysis, open_dumps
+    from coupler.analysis.dump import DumpFormatError, dump_paths
+    from coupler.analysis.output import write_hdf5, write_tables
+
+    for name in ("hco", "dT"):
+        if not getattr(args, name) > 0:
+            print(f"coupler analyse: --{name} must be positive, got {getattr(args, name)}",
+                  file=sys.stderr)
+            return 2
+    if args.eta is not None and not args.eta > 0:
+        print(f"coupler analyse: --eta must be positive, got {args.eta}", file=sys.stderr)
+        return 2
+    run_dir = args.path[0] if len(args.path) == 1 and os.path.isdir(args.path[0]) else None
+    try:
+        paths = dump_paths(args.path if run_dir is None else run_dir)
+        universe = open_dumps(paths, step_dt=args.step_dt)
+    except (FileNotFoundError, DumpFormatError) as exc:
+        print(f"coupler analyse: {exc}", file=sys.stderr)
+        return 2
+    times = universe.trajectory.times
+    eta, eta_source = args.eta, "--eta"
+    if eta is None and run_dir is not None:
+        found = eta_from_run_dir(run_dir, (times[0], times[-1]))
+        if found:
+            eta, eta_source = found
+    if eta is None:
+        print("coupler analyse: the Kolmogorov length eta is needed for theta_big, the "
+              "big-floc transitions, Delta t_big,gro and the alignment classes: pass --eta "
+              f"or run on a run directory with {FLUID_STATS_GLOB} holding an 'eta' column",
+              file=sys.stderr)
+        return 2
+    out = args.out or os.path.join(run_dir or ".", "analysis")
+    os.makedirs(out, exist_ok=True)
+    print(f"{len(paths)} dump file(s), {universe.trajectory.n_frames} frames, "
+          f"{universe.atoms.n_atoms} particles, t = {times[0]:g} .. {times[-1]:g}; "
+          f"eta = {eta:g} ({eta_source}); h_co/D = {args.hco:g}; dT = {args.dT:g}")
+    t0 = _time.perf_counter()
+    try:
+        analysis = FlocAnalysis(universe, hco=args.hco, eta=eta, dT=args.dT,
+                                gradient=args.gradient)
+        if "alignment" not in analysis._children:
+            print("no fluid velocity columns d_ufx d_ufy d_ufz in the dump: alignment skipped")
+        analysis.run(verbose=not args.quiet)
+    except (DumpFormatError, ValueError) as exc:
+        print(f"coupler analyse: {exc}", file=sys.stderr)
+        return 2
+    res = analysis.results
+    t1 = _time.perf_counter()
+    written = write_tables(res, out)
+    written.append(write_hdf5(res, os.path.join(out, "analysis.h5"), {
+        "sources": ";".join(os.path.abspath(p) for p in paths), "hco": args.hco,
+        "eta": eta, "eta_source": eta_source, "dT": args.dT, "d_p": res.d_p,
+        "gradient": args.gradient, "units": "simulation units (box edge, T0 = L0/U0)"}))
+    if not args.no_plots:
+        from coupler.analysis.plots import plot_all
+        written += plot_all(res, out, eta)
+    t2 = _time.perf_counter()
+    st, fit = res.stage, res.fit
+    print(f"N_f,eq = {st['N_f_eq']:.5g}, t_eq = {st['t_eq']:.5g} "
+          f"(plateau {'reached' if st['reached'] else 'NOT reached'}, drift {st['drift']:.3g}); "
+          f"eq:fitting_Df b1 = {fit['b1']:.4g}, b2 = {fit['b2']:.4g} {fit['message']}")
+    if res.big_growth is not None:
+        print(f"mean Delta t_big,gro = {res.big_growth.mean_duration:.4g} over "
+              f"{int(np.count_nonzero(~res.big_growth.episodes['censored']))} episodes")
+    n_perc = int(np.max(res.statistics.frames["N_f_percolating"]))
+    if n_perc:
+        print(f"WARNING: up to {n_perc} floc(s) per frame connect to their own periodic "
+              "image; their D_f, D_g, n_f are meaningless", file=sys.stderr)
+    print(f"analysis {t1 - t0:.1f} s, output {t2 - t1:.1f} s; wrote {len(written)} files "
+          f"in {out}")
+    return 0
