@@ -2,7 +2,7 @@
 
 Runs ``coupler turbulence`` for each case (one process at a time, ``nice``), then
 writes ``docs/table2.md`` and ``docs/table2.csv`` comparing eta, u_rms, Re_lambda and G
-(window averages, batch-means standard errors) with the paper, relative error and a
+(window averages, correlation-aware standard errors) with the paper, relative error and a
 10% verdict. Existing summaries in the run directories are reused (``--collect`` only
 rebuilds the table).
 

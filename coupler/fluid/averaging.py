@@ -1,34 +1,38 @@
-"""Time averages over a stationary window with batch-means standard errors."""
+"""Time averages over a stationary window and their standard errors."""
 from __future__ import annotations
 
 import numpy as np
 
 
-def window_average(t: np.ndarray, y: np.ndarray, t0: float, t1: float,
-                   n_batches: int = 10) -> tuple[float, float, int]:
+def window_average(t: np.ndarray, y: np.ndarray, t0: float,
+                   t1: float) -> tuple[float, float, int]:
     """Time average of samples ``y(t)`` over ``[t0, t1]`` and its standard error.
 
     The average is the trapezoidal time integral divided by the span (samples may be
-    unevenly spaced: adaptive dt). The standard error comes from ``n_batches`` equal
-    sub-windows: std(batch means) / sqrt(n_batches), fewer batches if there are few
-    samples. It is honest only if a batch is longer than the correlation time (a few
-    large-eddy times); with short windows it underestimates. Returns
-    ``(mean, standard error, number of samples)``; NaNs if fewer than 2 samples.
+    unevenly spaced: adaptive dt). The standard error accounts for correlation:
+    SE = s sqrt(2 tau / T), s the standard deviation, T the span and tau the integral
+    time scale, the autocorrelation (on a uniform resampling) summed up to its first
+    zero crossing (Sokal's window; Bayley & Hammersley 1946 for the variance of a time
+    mean). With a window only a few tau long this is itself uncertain by tens of
+    percent. Returns ``(mean, standard error, number of samples)``; NaNs if fewer than
+    3 samples.
     """
-    sel = (t >= t0) & (t <= t1)
+    sel = (t >= t0) & (t <= t1) & np.isfinite(y)
     ts, ys = t[sel], y[sel]
-    if ts.size < 2:
+    if ts.size < 3:
         return float("nan"), float("nan"), int(ts.size)
-    mean = float(np.trapezoid(ys, ts) / (ts[-1] - ts[0]))
-    nb = int(min(n_batches, ts.size // 2))
-    if nb < 2:
-        return mean, float("nan"), int(ts.size)
-    edges = np.linspace(ts[0], ts[-1], nb + 1)
-    means = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        m = (ts >= a) & (ts <= b)
-        if m.sum() >= 2:
-            means.append(np.trapezoid(ys[m], ts[m]) / (ts[m][-1] - ts[m][0]))
-        elif m.sum() == 1:
-            means.append(ys[m][0])
-    return mean, float(np.std(means, ddof=1) / np.sqrt(len(means))), int(ts.size)
+    span = ts[-1] - ts[0]
+    mean = float(np.trapezoid(ys, ts) / span)
+    tu = np.linspace(ts[0], ts[-1], ts.size)
+    d = np.interp(tu, ts, ys) - mean
+    var = float(np.mean(d * d))
+    if var == 0.0:
+        return mean, 0.0, int(ts.size)
+    m = d.size
+    spec = np.fft.rfft(d, 2 * m)
+    acf = np.fft.irfft(spec * np.conj(spec))[:m] / (var * m)
+    first_neg = np.nonzero(acf <= 0.0)[0]
+    cut = first_neg[0] if first_neg.size else m
+    h = tu[1] - tu[0]
+    tau = h * (0.5 + float(np.sum(acf[1:cut])))
+    return mean, float(np.sqrt(var * min(1.0, 2.0 * tau / span))), int(ts.size)

@@ -5,6 +5,7 @@ modulus of vorticity, |omega| / G in the plane z = 0.5)."""
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -46,6 +47,7 @@ def plot_spectra(spec: dict, eta: float, path: str, title: str) -> None:
     if kk.size > 2:
         ref = spec["E"][sel][1] * (kk / kk[1]) ** (-5.0 / 3.0)
         ax.loglog(kk, ref, "k:", lw=0.8, label=r"$k^{-5/3}$")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel(r"$k\eta$")
     ax.set_ylabel("spectral density")
     ax.set_ylim(bottom=max(1e-14, spec["E"][sel].min() if sel.any() else 1e-14))
