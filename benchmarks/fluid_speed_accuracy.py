@@ -19,41 +19,20 @@ import csv
 import os
 import time
 
-import h5py
 import numpy as np
 from mpi4py import MPI
 
 from coupler.cases import load_case
 from coupler.fluid import TurbulenceSolver, statistics
-from coupler.fluid.wavenumbers import integer_wavenumbers
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def start_from(s, path):
-    """Load u_hat of a checkpoint of any grid into solver ``s`` (serial): modes kept
-    by both grids are copied (Fourier coefficients do not depend on N), others zero."""
-    with h5py.File(path, "r") as f:
-        src, t, b = f["u_hat"][...], f.attrs["time"], f["forcing_b"][...]
-    n_src = src.shape[1]
-    lim = (min(n_src, s.n) - 1) // 3  # |n_i| retained by the coarser 2/3 rule
-    s.u_hat[...] = 0.0
-    ns, nd = integer_wavenumbers(n_src), integer_wavenumbers(s.n)
-    sel_s = np.nonzero(np.abs(ns) <= lim)[0]
-    sel_d = np.array([np.nonzero(nd == v)[0][0] for v in ns[sel_s]])
-    zs = np.arange(lim + 1)
-    s.u_hat[np.ix_(range(3), sel_d, sel_d, zs)] = src[np.ix_(range(3), sel_s, sel_s, zs)]
-    s.forcing.b[...] = b
-    s._f_local = s.forcing.local_values()
-    s.time = float(t)
-    s._u_is_current = False
 
 
 def run_grid(case, n, start, dt, horizon, every):
     fl = case["fluid"]
     s = TurbulenceSolver(n, fl["Re"], fl["D_s"], comm=MPI.COMM_SELF, seed=fl["seed"],
                          dt_fixed=dt)
-    start_from(s, start)
+    s.load_checkpoint(start, regrid=True)
     t_end = s.time + horizon
     rows, cfl, steps, wall = [], [], 0, 0.0
     while s.time < t_end - 1e-9:

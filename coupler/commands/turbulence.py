@@ -34,6 +34,9 @@ def register(sub) -> None:
                    help="also write the summary to this path")
     p.add_argument("--fresh", action="store_true",
                    help="ignore an existing checkpoint in the run directory")
+    p.add_argument("--init-from", dest="init_from", metavar="CHECKPOINT",
+                   help="start (when not resuming) from the state, time and forcing of "
+                        "another run's checkpoint, of any grid (spectrally regridded)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -129,6 +132,13 @@ def run(args) -> int:
             say(f"error: {exc} (use --fresh to start over)", err=True)
             return 2
         say(f"resumed from {ckpt} at t = {solver.time:.4f} (step {solver.step_count})")
+    elif args.init_from:
+        try:
+            solver.load_checkpoint(args.init_from, regrid=True)
+        except CheckpointError as exc:
+            say(f"error: --init-from: {exc}", err=True)
+            return 2
+        say(f"initial state from {args.init_from} at t = {solver.time:.4f}")
     stats = StatsWriter(os.path.join(out, "stats.h5"), STAT_KEYS, comm,
                         resume_time=solver.time if resume else None)
     t_end, t_avg = rc["t_end"], rc["t_average_start"]

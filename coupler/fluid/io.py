@@ -77,6 +77,23 @@ def gather_physical(solver, field: np.ndarray) -> np.ndarray | None:
 _PARAMS = ("n", "re", "d_s", "t_l", "k_f", "seed")
 
 
+def regrid_spectral(src: np.ndarray, n: int) -> np.ndarray:
+    """Global spectral state (3, M, M, M/2+1) of an M^3 grid on an N^3 grid: Fourier
+    coefficients do not depend on the grid, so the modes both grids' 2/3 rules retain
+    (|n_i| < min(M, N)/3) are copied and the rest are zero (exact band-limited
+    interpolation or truncation)."""
+    from .wavenumbers import integer_wavenumbers
+    m = src.shape[1]
+    lim = (min(m, n) - 1) // 3
+    ns = integer_wavenumbers(m)
+    keep = np.nonzero(np.abs(ns) <= lim)[0]
+    dest = np.array([int(v) % n for v in ns[keep]])
+    out = np.zeros((3, n, n, n // 2 + 1), dtype=src.dtype)
+    z = np.arange(lim + 1)
+    out[np.ix_(range(3), dest, dest, z)] = src[np.ix_(range(3), keep, keep, z)]
+    return out
+
+
 def save_checkpoint(solver, path: str) -> None:
     """Write the fluid state, time, step, forcing amplitudes and RNG state to ``path``
     atomically (collective: call on every rank)."""
@@ -97,8 +114,10 @@ def save_checkpoint(solver, path: str) -> None:
     solver.comm.Barrier()
 
 
-def load_checkpoint(solver, path: str) -> None:
-    """Restore a state written by :func:`save_checkpoint` (any rank count). Raises
+def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
+    """Restore a state written by :func:`save_checkpoint` (any rank count). With
+    ``regrid`` a checkpoint of another grid is accepted and mapped with
+    :func:`regrid_spectral` (e.g. spin up at 64^3, continue at 128^3). Raises
     :class:`CheckpointError` naming the problem (missing, truncated, other run)."""
     comm = solver.comm
     err, payload = None, None
@@ -108,11 +127,15 @@ def load_checkpoint(solver, path: str) -> None:
                 if f.attrs.get("format") != CHECKPOINT_FORMAT:
                     raise CheckpointError(f"{path}: not a fluid checkpoint (format)")
                 for name in _PARAMS:
+                    if name == "n" and regrid:
+                        continue
                     if not np.isclose(f.attrs[name], getattr(solver, name), rtol=1e-12):
                         raise CheckpointError(
                             f"{path}: checkpoint has {name} = {f.attrs[name]}, this run "
                             f"{getattr(solver, name)}")
                 uh = f["u_hat"][...]
+                if uh.shape[1] != solver.n:
+                    uh = regrid_spectral(uh, solver.n)
                 payload = {key: f.attrs[key] for key in ("time", "step", "dt", "cfl",
                                                          "rng_state")}
                 payload["b"] = f["forcing_b"][...]

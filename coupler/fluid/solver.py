@@ -138,9 +138,10 @@ class TurbulenceSolver:
         (collective; :func:`coupler.fluid.io.save_checkpoint`)."""
         fluid_io.save_checkpoint(self, path)
 
-    def load_checkpoint(self, path: str) -> None:
-        """Restore a checkpoint written by :meth:`save_checkpoint` (any rank count)."""
-        fluid_io.load_checkpoint(self, path)
+    def load_checkpoint(self, path: str, regrid: bool = False) -> None:
+        """Restore a checkpoint written by :meth:`save_checkpoint` (any rank count);
+        ``regrid``: accept another grid's checkpoint (spectral truncation/padding)."""
+        fluid_io.load_checkpoint(self, path, regrid)
 
     # -- the right-hand side --------------------------------------------------------
     def _curl_into_spec(self, uh: np.ndarray) -> None:

@@ -65,3 +65,24 @@ def test_checkpoint_write_is_atomic(tmp_path, monkeypatch):
         s.save_checkpoint(str(path))
     assert path.read_bytes() == before
     assert sorted(os.listdir(tmp_path)) == ["c.h5"]  # no temporary left behind
+
+
+def test_regridded_checkpoint_keeps_the_common_modes(tmp_path):
+    fine = TurbulenceSolver(32, 2000.0, 5.5e4, comm=MPI.COMM_SELF, init="random")
+    fine.step()
+    fine.save_checkpoint(str(tmp_path / "fine.h5"))
+    coarse = TurbulenceSolver(16, 2000.0, 5.5e4, comm=MPI.COMM_SELF)
+    with pytest.raises(CheckpointError, match="n = 32"):
+        coarse.load_checkpoint(str(tmp_path / "fine.h5"))
+    coarse.load_checkpoint(str(tmp_path / "fine.h5"), regrid=True)
+    coarse.save_checkpoint(str(tmp_path / "coarse.h5"))
+    back = TurbulenceSolver(32, 2000.0, 5.5e4, comm=MPI.COMM_SELF)
+    back.load_checkpoint(str(tmp_path / "coarse.h5"), regrid=True)
+    # modes with |n_i| <= 5 (16^3 keeps |n_i| < 16/3) survive both ways unchanged
+    for s in (coarse, back):
+        keep = ((np.abs(s.wn.nx) <= 5) & (np.abs(s.wn.ny) <= 5) & (s.wn.nz <= 5))
+        assert np.all(s.u_hat[:, ~np.broadcast_to(keep, s.wn.k2.shape)] == 0)
+    sel = np.broadcast_to((np.abs(back.wn.nx) <= 5) & (np.abs(back.wn.ny) <= 5)
+                          & (back.wn.nz <= 5), back.wn.k2.shape)
+    assert np.array_equal(back.u_hat[:, sel], fine.u_hat[:, sel])
+    assert back.time == fine.time and np.array_equal(back.forcing.b, fine.forcing.b)
