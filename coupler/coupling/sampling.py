@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from mpi4py import MPI
 
-from .stencils import METHODS, VOLUME, build_stencil, check_diameters, choose_methods, \
+from .stencils import METHODS, NEAREST, TRILINEAR, VOLUME, build_stencil, check_diameters, choose_methods, \
     stencil_extent, stencil_half_width, volume_stencil_widths
 
 
@@ -224,8 +224,10 @@ class SlabSampler:
         """Stencils grouped by method and, for the volume average, by widths (mx, my, mz):
         at D_p/h = 1.024 most spheres meet 2 x 2 x 2 cells, a few 3 along some axis."""
         groups = []
-        for m in np.unique(methods):
+        for m in (VOLUME, TRILINEAR, NEAREST):
             sel = np.flatnonzero(methods == m)
+            if not sel.size:
+                continue
             if m == VOLUME:
                 widths = volume_stencil_widths(xi[:, sel], rho[sel])
                 base = widths.max() + 1
@@ -240,29 +242,31 @@ class SlabSampler:
         return groups
 
     def _gather_plan(self, method, rows, start, w) -> _Group:
-        """Flat node indices (k, S), rows sorted by address: the gather then walks the
-        slab in memory order (about 2x faster than random order at 128^3)."""
+        """Flat node indices (k, S), particles sorted by address: the gather then walks
+        the slab in memory order (about 2x faster than random order at 128^3)."""
         mx, my, mz, k = w.shape
         n, nx, g = self.n, self.nx, self.g
-        ex = start[0][None, :] + np.arange(mx)[:, None]                   # (mx, k)
-        iy = np.mod(start[1][None, :] + np.arange(my)[:, None], n)        # (my, k)
-        iz = np.mod(start[2][None, :] + np.arange(mz)[:, None], n)
-        yz = (iy[:, None, :] * n + iz[None, :, :])                        # (my, mz, k)
+        sx, sy, sz = start[0], np.mod(start[1], n), np.mod(start[2], n)
+        order = np.argsort((np.clip(sx, 0, nx - 1) * n + sy) * n + sz, kind="stable")
+        sx, sy, sz, rows = sx[order], sy[order], sz[order], rows[order]
+        weights = np.ascontiguousarray(w.reshape(-1, k)[:, order].T)      # (k, S)
+        ex = sx[:, None] + np.arange(mx)                                   # (k, mx)
+        iy = sy[:, None] + np.arange(my)
+        iy[iy >= n] -= n
+        iz = sz[:, None] + np.arange(mz)
+        iz[iz >= n] -= n
+        yz = iy[:, :, None] * n + iz[:, None, :]                           # (k, my, mz)
         ghost_x = (ex < 0) | (ex >= nx)
         lx = np.where(ghost_x, 0, ex)
-        flat = (lx[:, None, None, :] * n * n + yz[None]).reshape(-1, k)    # (S, k)
-        order = np.argsort(flat[0], kind="stable")
-        ex, ghost_x, yz = ex[:, order], ghost_x[:, order], yz[..., order]
-        flat = np.ascontiguousarray(flat[:, order].T)                      # (k, S)
-        weights = np.ascontiguousarray(w.reshape(-1, k)[:, order].T)
-        cols = np.flatnonzero(ghost_x.any(axis=0))
-        gx = ex[:, cols]
-        gp = np.where(ghost_x[:, cols], np.where(gx < 0, gx + g, gx - nx + g), 0)
-        ghost_flat = (gp[:, None, None, :] * n * n + yz[None][..., cols]).reshape(mx * my * mz, -1)
-        ghost_mask = np.broadcast_to(ghost_x[:, cols][:, None, None, :],
-                                     (mx, my, mz, cols.size)).reshape(mx * my * mz, -1)
-        return _Group(str(method), (mx, my, mz), rows[order], flat, weights, cols, np.ascontiguousarray(ghost_flat.T),
-                      np.ascontiguousarray(ghost_mask.T))
+        flat = (lx[:, :, None, None] * (n * n) + yz[:, None]).reshape(k, -1)
+        cols = np.flatnonzero(ghost_x.any(axis=1))
+        gx = ex[cols]
+        gp = np.where(ghost_x[cols], np.where(gx < 0, gx + g, gx - nx + g), 0)
+        ghost_flat = (gp[:, :, None, None] * (n * n) + yz[cols][:, None]).reshape(cols.size, mx * my * mz)
+        ghost_mask = np.broadcast_to(ghost_x[cols][:, :, None, None],
+                                     (cols.size, mx, my, mz)).reshape(cols.size, mx * my * mz)
+        return _Group(str(method), (mx, my, mz), rows, flat, weights, cols, ghost_flat,
+                      ghost_mask)
 
     # ------------------------------------------------------------------ sample
     def sample(self, u_local: np.ndarray) -> np.ndarray:

@@ -151,11 +151,11 @@ def stencil_half_width(methods: np.ndarray, rho: np.ndarray) -> np.ndarray:
     ``rho`` are per particle.
     """
     methods = np.asarray(methods)
-    unknown = ~np.isin(methods, (VOLUME, TRILINEAR, NEAREST))
+    vol, tri = methods == VOLUME, methods == TRILINEAR
+    unknown = ~(vol | tri | (methods == NEAREST))
     if np.any(unknown):
         raise ValueError(f"unknown sampling method {methods[unknown][0]!r}")
-    return np.where(methods == VOLUME, np.asarray(rho, dtype=float) + 0.5,
-                    np.where(methods == TRILINEAR, 1.0, 0.5))
+    return np.where(vol, np.asarray(rho, dtype=float) + 0.5, np.where(tri, 1.0, 0.5))
 
 
 def stencil_extent(methods: np.ndarray, xi: np.ndarray, rho: np.ndarray):

@@ -99,13 +99,14 @@ def test_ghost_exchange_on_one_rank_is_the_periodic_wrap():
 @pytest.mark.mpi
 def test_two_ranks_match_one_rank(tmp_path, mpirun, child_env):
     """Under a real mpirun -np 2: ghost planes and routing give the serial answer."""
-    run = subprocess.run([mpirun, "-np", "2", sys.executable, CHILD, str(tmp_path)],
-                         env=child_env, check=True, timeout=300, capture_output=True,
-                         text=True)
+    # -m mpi4py: an exception on one rank aborts the job instead of hanging the other
+    run = subprocess.run([mpirun, "-np", "2", sys.executable, "-m", "mpi4py", CHILD,
+                          str(tmp_path)], env=child_env, check=True, timeout=120,
+                         capture_output=True, text=True)
     routed = re.search(r"routed particles: (\d+)", run.stdout)
     assert routed and int(routed.group(1)) > 0            # the routing path really ran
     subprocess.run([sys.executable, CHILD, str(tmp_path)], env=child_env, check=True,
-                   timeout=300)
+                   timeout=120)
     assert "bad input refused everywhere: rank 1: particle" in run.stdout
     for method in ("auto", "volume", "nearest", "empty"):
         a, b = (np.load(tmp_path / f"uf_{method}_np{p}.npy") for p in (1, 2))
