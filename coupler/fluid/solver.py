@@ -63,8 +63,9 @@ class TurbulenceSolver:
         if comm is None:
             from mpi4py import MPI
             comm = MPI.COMM_WORLD
-        if re <= 0 or d_s < 0 or cfl <= 0 or dt_max <= 0:
-            raise ValueError("need re > 0, d_s >= 0, cfl > 0, dt_max > 0")
+        if re <= 0 or d_s < 0 or cfl <= 0 or dt_max <= 0 or (dt_fixed is not None
+                                                                 and dt_fixed <= 0):
+            raise ValueError("need re > 0, d_s >= 0, cfl > 0, dt_max > 0, dt_fixed > 0")
         self.comm = comm
         self.n, self.re, self.nu, self.d_s = n, float(re), 1.0 / re, float(d_s)
         self.cfl_target, self.dt_max, self.dt_fixed = cfl, dt_max, dt_fixed
@@ -99,7 +100,7 @@ class TurbulenceSolver:
     def from_case(cls, case, comm=None, **kw) -> "TurbulenceSolver":
         """Build from a validated case (:func:`coupler.cases.load_case`), table [fluid]."""
         fl = case["fluid"]
-        threads = case.get("run", {}).get("threads", 0)
+        threads = case.get("run", {}).get("threads", 1)
         kw.setdefault("threads", threads)
         return cls(fl["grid"], fl["Re"], fl["D_s"], comm=comm, t_l=fl["T_L"],
                    k_f=fl["k_f"], cfl=fl["cfl"], dt_max=fl["dt_max"],
@@ -122,15 +123,18 @@ class TurbulenceSolver:
     def vorticity(self, out: np.ndarray | None = None) -> np.ndarray:
         """Physical-space vorticity omega = curl u at :attr:`time` (1/T0), shape
         (3, nx_local, N, N); written into ``out`` if given."""
-        out = self.fft.empty_phys() if out is None else out
         self._curl_into_spec(self.u_hat)
-        return self.fft.backward(out)
+        self.fft.backward(self._w)  # RK scratch, free between steps
+        if out is None:
+            return self._w.copy()
+        np.copyto(out, self._w)
+        return out
 
     def set_velocity(self, u: np.ndarray) -> None:
         """Set the state from a physical-space velocity (3, nx_local, N, N) (U0); it is
         dealiased and projected onto divergence-free fields, the mean is removed."""
-        spec = self.fft.forward(np.ascontiguousarray(u, dtype=np.float64))
-        self._project(spec, self.u_hat)
+        np.copyto(self.fft.phys, u)  # the plans need aligned arrays
+        self._project(self.fft.forward(self.fft.phys), self.u_hat)
         self._u_is_current = False
 
     def save_checkpoint(self, path: str) -> None:
