@@ -17,7 +17,6 @@ R is reported, and the load average at the time is printed.
 import argparse
 import csv
 import os
-import resource
 import subprocess
 import sys
 import time

@@ -1,6 +1,5 @@
 """`coupler turbulence`: outputs, resume after a kill, blow-up handling, bad input."""
 import json
-import os
 import shutil
 
 import h5py
