@@ -210,3 +210,20 @@ def test_wet_restitution_increases_with_stokes_number():
     assert e[0] <= 1e-3                               # no rebound
     assert np.all(np.diff(e) > 0)
     assert e[-1] > 0.95
+
+
+def test_single_serves_compute_pair_local():
+    """compute pair/local calls single(): force and energy of a cohesive pair at rest."""
+    co, h = 1e-6, 0.05 * D_P
+    pair = FlocPairStyle(mu=MU, tc=0.015, co=co)
+    x = [[0.3, 0.5, 0.5], [0.3 + D_P + h / 2, 0.5, 0.5]]
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, RHO_S, pair, 1e-4, skin=0.5 * D_P)
+    lmp.commands_list(["compute pl all pair/local dist eng force", "run 0"])
+    row = lmp.numpy.extract_compute("pl", 2, 2)[0]       # local array: dist, eng, force
+    assert row[0] == pytest.approx(D_P + h / 2, rel=1e-12)
+    assert row[2] == pytest.approx(-co, rel=1e-9)           # attractive: negative
+    # energy: -int_{h/2}^{h} 4 Co (h z - z^2)/h^2 dz = -Co h / 3
+    expected = -co * h / 3
+    assert row[1] == pytest.approx(expected, rel=1e-9)
+    lmp.close()
