@@ -174,3 +174,29 @@ def test_checkpoint_resume_is_bit_for_bit(tmp_path):
     assert c.time == a.time and c.step_count == a.step_count
     assert np.array_equal(c.u_hat, a.u_hat)
     assert np.array_equal(c.forcing.b, a.forcing.b)
+
+
+def test_rotational_nonlinear_term_equals_projected_convective_form():
+    # P[u x omega] = P[-(u . grad) u] (they differ by grad |u|^2/2). The convective form
+    # is computed here independently (spectral gradients, products in physical space);
+    # with the 2/3 rule both quadratic products are exact on the retained modes, so
+    # they agree to round-off. This fixes the magnitude of the nonlinear term, which
+    # energy conservation alone cannot (any multiple of it conserves energy).
+    s = solver(n=16, d_s=0.0, init_urms=0.3)
+    n, wn, uh = s.n, s.wn, s.u_hat.copy()
+    rot = np.empty_like(uh)
+    s._nonlinear(uh, rot)
+    k = (wn.kx, wn.ky, wn.kz)
+
+    def phys(a):
+        return np.fft.irfftn(a, s=(n, n, n), axes=(0, 1, 2)) * n ** 3
+
+    u = [phys(uh[i]) for i in range(3)]
+    conv = np.zeros_like(uh)
+    for i in range(3):
+        adv = sum(u[j] * phys(1j * k[j] * uh[i]) for j in range(3))
+        conv[i] = -np.fft.rfftn(adv, axes=(0, 1, 2)) / n ** 3
+    div = (k[0] * conv[0] + k[1] * conv[1] + k[2] * conv[2]) / np.where(wn.k2 > 0, wn.k2, 1)
+    proj = np.array([wn.dealias * (conv[i] - k[i] * div) for i in range(3)])
+    assert np.max(np.abs(rot - proj)) < 1e-12 * np.max(np.abs(proj))
+    assert np.max(np.abs(proj)) > 0.1 * 0.3 ** 2 * 2 * np.pi  # a non-trivial check
