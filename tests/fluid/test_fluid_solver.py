@@ -200,3 +200,18 @@ def test_rotational_nonlinear_term_equals_projected_convective_form():
     proj = np.array([wn.dealias * (conv[i] - k[i] * div) for i in range(3)])
     assert np.max(np.abs(rot - proj)) < 1e-12 * np.max(np.abs(proj))
     assert np.max(np.abs(proj)) > 0.1 * 0.3 ** 2 * 2 * np.pi  # a non-trivial check
+
+
+def test_step_allocates_no_full_size_array():
+    import tracemalloc
+    s = solver(n=32)
+    s.step()
+    s.step()  # plans, kernels compiled, caches warm
+    tracemalloc.start()
+    try:
+        for _ in range(3):
+            s.step()
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 32 ** 3 * 8 / 4  # a quarter of one real scalar field
