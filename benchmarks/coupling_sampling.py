@@ -4,7 +4,8 @@ Cost: 10,000 particles of D_p = 0.008 (the paper's, placed with the h_co gap) on
 (D_p/h = 1.024, volume average by the default rule) and 64^3 (D_p/h = 0.512, trilinear),
 serial: time of ``SlabSampler.prepare`` (stencils, once per fluid step) and ``sample``
 (three components), against one 128^3 pyfftw r2c transform measured in the same run
-(2 threads, FFTW_MEASURE) and a fluid step taken as 27 such transforms. The coupled-run
+(2 threads, FFTW_MEASURE; timed in the same loop, best of R) and a fluid step taken
+as 27 such transforms. The coupled-run
 goal is sampling + injection <= 20% of a fluid step at 128^3.
 
 Accuracy: errors of the three methods against the exact sphere average of a Fourier mode,
@@ -12,7 +13,7 @@ Accuracy: errors of the three methods against the exact sphere average of a Four
 (b) the paper's grid and D_p, against the mode's wavenumber. Writes
 docs/images/coupling_sampling_error.png and docs/coupling_sampling_timing.csv.
 
-Run: nice -n 10 python benchmarks/coupling_sampling.py [--skip-chart] [--repeat 10]
+Run: nice -n 10 python benchmarks/coupling_sampling.py [--skip-chart] [--repeat 15]
 """
 import argparse
 import csv
@@ -29,49 +30,55 @@ from coupler.particles.placement import place_particles
 DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs")
 
 
-def _median_time(fn, repeat: int) -> float:
+def _best_time(fn) -> float:
+    t0 = time.perf_counter()
     fn()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return time.perf_counter() - t0
 
 
-def fft_time(n: int, repeat: int, threads: int = 2) -> float:
-    """Median seconds of one r2c 3-D transform of size n^3 (pyfftw, FFTW_MEASURE)."""
+def fft_plan(n: int, threads: int = 2):
+    """A planned r2c 3-D transform of size n^3 (pyfftw, FFTW_MEASURE), ready to call."""
     import pyfftw
     a = pyfftw.empty_aligned((n, n, n), dtype="float64")
     a[:] = np.random.default_rng(0).standard_normal(a.shape)
-    plan = pyfftw.builders.rfftn(a, threads=threads, planner_effort="FFTW_MEASURE")
-    return _median_time(plan, repeat)
+    return pyfftw.builders.rfftn(a, threads=threads, planner_effort="FFTW_MEASURE")
 
 
 def timing(repeat: int) -> list[dict]:
+    """Best-of-``repeat`` times, the FFTs timed in the same loop as the sampling so that
+    both see the same load from other users of the machine; ratios are of best times."""
     d = 0.008
     pos = place_particles(np.full(10_000, d), seed=0)
-    t_fft = {n: fft_time(n, repeat) for n in (128, 64)}
-    for n, t in t_fft.items():
-        print(f"one {n}^3 pyfftw r2c (2 threads): {t * 1e3:.2f} ms; "
-              f"fluid step ~ 27 x = {27 * t * 1e3:.1f} ms")
-    rows = []
+    ffts = {n: fft_plan(n) for n in (128, 64)}
+    rows, t_fft = [], {128: np.inf, 64: np.inf}
     rng = np.random.default_rng(1)
     for n, methods in ((128, ("auto", "trilinear", "nearest")), (64, ("auto", "nearest"))):
         u = rng.standard_normal((3, n, n, n))
         for method in methods:
             s = SlabSampler(n, comm=MPI.COMM_SELF, method=method)
-            t_prep = _median_time(lambda: s.prepare(pos, d), repeat)
-            t_samp = _median_time(lambda: s.sample(u), repeat)
+            s.prepare(pos, d)
+            s.sample(u)
+            t_prep = t_samp = np.inf
+            for _ in range(repeat):
+                for m in ffts:
+                    t_fft[m] = min(t_fft[m], _best_time(ffts[m]))
+                t_prep = min(t_prep, _best_time(lambda: s.prepare(pos, d)))
+                t_samp = min(t_samp, _best_time(lambda: s.sample(u)))
             stencils = s.summary["stencils"]
             used = "+".join(sorted({k[0] for k in stencils}))
             nodes = sum(np.prod(k[1:]) * c for k, c in stencils.items()) / len(pos)
-            total = t_prep + t_samp
             rows.append(dict(N=n, method=method, used=used, nodes_per_particle=nodes,
                              prepare_ms=t_prep * 1e3, sample_ms=t_samp * 1e3,
-                             total_ms=total * 1e3, per_fft128=total / t_fft[128],
-                             per_step128=total / (27 * t_fft[128]),
-                             per_step_own_grid=total / (27 * t_fft[n])))
+                             total_ms=(t_prep + t_samp) * 1e3))
+    for r in rows:
+        total = r["total_ms"] / 1e3
+        r.update(fft128_ms=t_fft[128] * 1e3, fftN_ms=t_fft[r["N"]] * 1e3,
+                 per_fft128=total / t_fft[128], per_step128=total / (27 * t_fft[128]),
+                 per_step_own_grid=total / (27 * t_fft[r["N"]]))
+    for n, t in t_fft.items():
+        print(f"one {n}^3 pyfftw r2c (2 threads, best of {len(rows) * repeat}): "
+              f"{t * 1e3:.2f} ms; fluid step ~ 27 x = {27 * t * 1e3:.1f} ms")
+    print(f"10,000 particles, D_p = 0.008, serial, best of {repeat}:")
     print(f"{'N':>4s} {'method':>10s} {'used':>10s} {'nodes':>6s} {'prepare':>9s} "
           f"{'sample':>8s} {'total':>8s} {'/FFT128':>8s} {'/step128':>9s} {'/stepN':>7s}")
     for r in rows:
@@ -155,7 +162,7 @@ def chart(path: str) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--repeat", type=int, default=10)
+    p.add_argument("--repeat", type=int, default=15)
     p.add_argument("--skip-chart", action="store_true")
     args = p.parse_args()
     rows = timing(args.repeat)

@@ -13,17 +13,18 @@ x neighbour (periodic), ``g`` set from the largest stencil half-width plus ``mar
 processor grid, a large drift) are not an error: :class:`SlabSampler` routes them to the
 rank whose slab holds them and routes the sampled velocity back (exact, only slower).
 
-Cost: the stencil (node indices and weights) is built once per fluid step by
-:meth:`SlabSampler.prepare`; :meth:`SlabSampler.sample` then gathers all three components
-with one fancy index and one weighted sum per stencil group.
+Cost: the stencil (node addresses and weights) is built once per fluid step by
+:meth:`SlabSampler.prepare`; :meth:`SlabSampler.sample` then gathers all components in one
+compiled pass per stencil group (:mod:`coupler.coupling.gather_kernels`).
 """
 from __future__ import annotations
 
 import numpy as np
 from mpi4py import MPI
 
-from .stencils import METHODS, NEAREST, TRILINEAR, VOLUME, build_stencil, check_diameters, choose_methods, \
-    stencil_extent, stencil_half_width, volume_stencil_widths
+from .gather_kernels import node_addresses, weighted_gather
+from .stencils import METHODS, NEAREST, TRILINEAR, VOLUME, build_stencil, check_diameters, \
+    choose_methods, stencil_extent, stencil_half_width, volume_stencil_widths
 
 
 def slab_range(n_grid: int, rank: int, size: int) -> tuple[int, int]:
@@ -73,17 +74,14 @@ def exchange_ghost_planes(u_local: np.ndarray, g: int, comm) -> np.ndarray:
 
 
 class _Group:
-    """One stencil kind for a set of particles: flat gather indices and weights."""
+    """One stencil kind for a set of particles: node addresses and weights."""
 
-    def __init__(self, method, shape, rows, flat, weights, ghost_cols, ghost_flat, ghost_mask):
+    def __init__(self, method, shape, rows, addr, weights):
         self.method = method          # "volume", "trilinear" or "nearest"
         self.shape = shape            # (mx, my, mz) nodes per axis
         self.rows = rows              # (k,) rows of the combined particle list
-        self.flat = flat              # (k, S) indices into the flattened local slab
+        self.addr = addr              # (k, S) slab or ghost addresses (gather_kernels)
         self.weights = weights        # (k, S)
-        self.ghost_cols = ghost_cols  # (kg,) particles (of k) touching ghost planes
-        self.ghost_flat = ghost_flat  # (kg, S) indices into the flattened ghost buffer
-        self.ghost_mask = ghost_mask  # (kg, S) True where the node is a ghost node
 
 
 class SlabSampler:
@@ -242,31 +240,16 @@ class SlabSampler:
         return groups
 
     def _gather_plan(self, method, rows, start, w) -> _Group:
-        """Flat node indices (k, S), particles sorted by address: the gather then walks
+        """Node addresses (k, S), particles sorted by address so that the gather walks
         the slab in memory order (about 2x faster than random order at 128^3)."""
         mx, my, mz, k = w.shape
-        n, nx, g = self.n, self.nx, self.g
+        n, nx = self.n, self.nx
         sx, sy, sz = start[0], np.mod(start[1], n), np.mod(start[2], n)
         order = np.argsort((np.clip(sx, 0, nx - 1) * n + sy) * n + sz, kind="stable")
-        sx, sy, sz, rows = sx[order], sy[order], sz[order], rows[order]
+        addr = np.empty((k, mx * my * mz), dtype=np.int64)
+        node_addresses(sx[order], sy[order], sz[order], mx, my, mz, n, nx, self.g, addr)
         weights = np.ascontiguousarray(w.reshape(-1, k)[:, order].T)      # (k, S)
-        ex = sx[:, None] + np.arange(mx)                                   # (k, mx)
-        iy = sy[:, None] + np.arange(my)
-        iy[iy >= n] -= n
-        iz = sz[:, None] + np.arange(mz)
-        iz[iz >= n] -= n
-        yz = iy[:, :, None] * n + iz[:, None, :]                           # (k, my, mz)
-        ghost_x = (ex < 0) | (ex >= nx)
-        lx = np.where(ghost_x, 0, ex)
-        flat = (lx[:, :, None, None] * (n * n) + yz[:, None]).reshape(k, -1)
-        cols = np.flatnonzero(ghost_x.any(axis=1))
-        gx = ex[cols]
-        gp = np.where(ghost_x[cols], np.where(gx < 0, gx + g, gx - nx + g), 0)
-        ghost_flat = (gp[:, :, None, None] * (n * n) + yz[cols][:, None]).reshape(cols.size, mx * my * mz)
-        ghost_mask = np.broadcast_to(ghost_x[cols][:, :, None, None],
-                                     (cols.size, mx, my, mz)).reshape(cols.size, mx * my * mz)
-        return _Group(str(method), (mx, my, mz), rows, flat, weights, cols, ghost_flat,
-                      ghost_mask)
+        return _Group(str(method), (mx, my, mz), rows[order], addr, weights)
 
     # ------------------------------------------------------------------ sample
     def sample(self, u_local: np.ndarray) -> np.ndarray:
@@ -290,12 +273,7 @@ class SlabSampler:
             .reshape(c, -1)
         vals = np.empty((c, self._n_rows))
         for grp in self._groups:
-            v = np.take(uf, grp.flat, axis=1)                             # (C, k, S)
-            if grp.ghost_cols.size:
-                v[:, grp.ghost_cols] = np.where(grp.ghost_mask,
-                                                np.take(ghost, grp.ghost_flat, axis=1),
-                                                v[:, grp.ghost_cols])
-            vals[:, grp.rows] = np.einsum("cks,ks->ck", v, grp.weights)
+            weighted_gather(uf, ghost, grp.addr, grp.weights, grp.rows, vals)
         out = np.empty((self._n_local, c))
         nkeep = self._rows_local.size
         out[self._rows_local] = vals[:, :nkeep].T
