@@ -9,8 +9,8 @@ Layouts (P ranks, rank r, N^3 grid, ``nzh = N/2 + 1``):
 
 Forward: r2c over (y, z) on the slab, all-to-all transpose, c2c over x in place.
 Backward is the reverse. With P = 1 the transpose is the identity, so the three stages
-are one FFTW plan over (x, y, z);
-the layouts and everything the solver does are the same for any P.
+are one scalar FFTW plan over (x, y, z) applied to each component; the layouts and
+everything the solver does are the same for any P.
 
 Transforms are unnormalised (FFTW convention): backward(forward(u)) = N^3 u. The solver
 folds the 1/N^3 into the operators that follow the forward transform.
@@ -90,10 +90,13 @@ class SlabFFT:
         self.phys = pyfftw.empty_aligned(phys_shape, dtype=np.float64)
         _load_wisdom()
         flags = (effort,)
-        if p == 1:  # no transpose: the three stages fuse into one FFTW plan per direction
-            self._fwd = pyfftw.FFTW(self.phys, self.spec, axes=(1, 2, 3),
+        if p == 1:
+            # No transpose: one scalar 3-D plan per direction, applied per component.
+            # On the loaded machine FFTW_MEASURE was seen to pick 3-4x slower plans for
+            # the 3-component ("howmany") transform than for the scalar one (64^3).
+            self._fwd = pyfftw.FFTW(self.phys[0], self.spec[0], axes=(0, 1, 2),
                                     direction="FFTW_FORWARD", flags=flags, threads=threads)
-            self._bwd = pyfftw.FFTW(self.spec, self.phys, axes=(1, 2, 3),
+            self._bwd = pyfftw.FFTW(self.spec[0], self.phys[0], axes=(0, 1, 2),
                                     direction="FFTW_BACKWARD",
                                     flags=flags + ("FFTW_DESTROY_INPUT",), threads=threads)
         else:
@@ -136,8 +139,9 @@ class SlabFFT:
         Returns :attr:`spec` (3, N, N/P, N/2+1), overwritten by the next transform.
         """
         if self.p == 1:
-            self._fwd.update_arrays(phys, self.spec)
-            self._fwd.execute()
+            for c in range(3):
+                self._fwd.update_arrays(phys[c], self.spec[c])
+                self._fwd.execute()
             return self.spec
         self._fwd_yz.update_arrays(phys, self._mid)
         self._fwd_yz.execute()
@@ -153,8 +157,9 @@ class SlabFFT:
         curl straight into it), which saves a copy.
         """
         if self.p == 1:
-            self._bwd.update_arrays(self.spec, phys_out)
-            self._bwd.execute()
+            for c in range(3):
+                self._bwd.update_arrays(self.spec[c], phys_out[c])
+                self._bwd.execute()
             return phys_out
         self._bwd_x.execute()
         self._spec_to_mid()
