@@ -5,14 +5,15 @@ MDAnalysis 2.11's own ``LAMMPSDUMP`` reader cannot read the coupler's dumps: it 
 ``ITEM: TIME`` before it (and ``dump_modify units yes`` an ``ITEM: UNITS``), it stores
 positions in float32 (1e-7 of the box, i.e. 1e-5 D_p: too coarse for the ``h_co/2`` test
 near its threshold), and it parses atoms one Python line at a time (about 1 s for 10,000
-atoms x 100 frames). :class:`FlocDumpReader` is an MDAnalysis reader (format
+atoms x 100 frames; :mod:`.dump_parse` does it compiled). :class:`FlocDumpReader` is an MDAnalysis reader (format
 ``"FLOCDUMP"``) that
 
 * accepts one file or several (frames are ordered by time; a frame whose timestep repeats
   one already read, e.g. at a restart, is skipped),
 * reads the optional ``ITEM: UNITS`` and ``ITEM: TIME`` headers (time = ``ITEM: TIME`` when
   present, else ``timestep * step_dt``),
-* keeps every per-atom column, sorted by atom ``id``, in float64 in ``ts.data[name]``, and
+* keeps every per-atom column, sorted by atom ``id``, in float64 in ``ts.data[name]``
+  (parsed to within two ulps, see :mod:`.dump_parse`), and
   the wrapped positions relative to the box origin in ``ts.data["positions"]`` (float64,
   shape ``(n_atoms, 3)``); ``ts.positions`` / ``ts.velocities`` hold the usual float32 copies,
 * accepts ``x y z`` (unscaled), ``xs ys zs`` (scaled) or ``xu yu zu`` (unwrapped) positions.
@@ -32,6 +33,8 @@ from itertools import islice
 import MDAnalysis as mda
 import numpy as np
 from MDAnalysis.coordinates.base import ReaderBase
+
+from .dump_parse import parse_numbers
 
 #: Globs tried, in this order, inside a run directory (then inside its ``dumps/`` folder).
 RUN_DIR_GLOBS = ("*.lammpstrj", "*.dump", "dump.*.txt")
@@ -195,7 +198,7 @@ class FlocDumpReader(ReaderBase):
         self.ts.frame = -1
 
     def close(self):
-        for h in self._handles.values():
+        for h in getattr(self, "_handles", {}).values():
             h.close()
         self._handles = {}
 
@@ -212,11 +215,12 @@ class FlocDumpReader(ReaderBase):
         h.seek(fr.offset)
         raw = h.read(fr.nbytes)
         ncol = len(fr.columns)
-        values = np.fromstring(raw, sep=" ")      # C parser; text mode is not deprecated
-        if values.size != fr.n_atoms * ncol:
-            raise DumpFormatError(f"{fr.path}: frame at timestep {fr.step} has "
-                                  f"{values.size} values, expected {fr.n_atoms} atoms x "
-                                  f"{ncol} columns (truncated or ragged file?)")
+        try:
+            values = parse_numbers(raw, fr.n_atoms * ncol)
+        except ValueError as exc:
+            raise DumpFormatError(f"{fr.path}: frame at timestep {fr.step}: {exc} "
+                                  f"({fr.n_atoms} atoms x {ncol} columns; truncated or "
+                                  "ragged file?)") from None
         table = values.reshape(fr.n_atoms, ncol)
         col = {name: j for j, name in enumerate(fr.columns)}
         if "id" in col:

@@ -15,8 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from MDAnalysis.lib.distances import self_capped_distance
 from scipy.sparse import coo_matrix
+from scipy.spatial import cKDTree
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 #: Default cohesive range as a fraction of the pair's mean diameter (SPEC.md section 4).
@@ -76,33 +76,35 @@ def bonded_pairs(positions: np.ndarray, radii: np.ndarray, box: np.ndarray | Non
     ``box`` the three edge lengths of a fully periodic orthogonal box, or None for open
     boundaries. Returns an (n_bonds, 2) int array with ``i < j``.
 
-    Candidates come from MDAnalysis' periodic KD-tree (``self_capped_distance``, method
-    ``pkdtree``; its grid method is ~100x slower at this cutoff/box ratio), with a margin
-    covering its float32 arithmetic; the criterion itself is evaluated in float64.
+    Candidates within ``2 max(R) (1 + hco/2)`` come from SciPy's periodic KD-tree
+    (``cKDTree(boxsize=...)``, float64); the per-pair criterion is then evaluated exactly.
+    MDAnalysis' ``self_capped_distance`` wraps the same tree but was 2x slower on a
+    flocculated frame (benchmarks/analysis_speed.py) and its grid method ~100x slower at
+    this cutoff/box ratio.
     """
-    x = np.ascontiguousarray(positions, dtype=np.float64)
+    x = np.array(positions, dtype=np.float64)
     r = np.asarray(radii, dtype=np.float64)
     if x.shape[0] < 2:
         return np.empty((0, 2), dtype=np.int64)
     if np.any(r <= 0) or not np.all(np.isfinite(r)):
         raise ValueError("particle radii must be positive and finite")
     cutoff = 2.0 * r.max() * (1.0 + 0.5 * hco)
-    extent = box.max() if box is not None else np.abs(x).max()
-    margin = 1e-6 * (extent + cutoff)            # float32 distances in the tree search
-    if box is not None and cutoff + margin >= 0.5 * box.min():
-        raise ValueError(f"bond cutoff {cutoff:.3g} is not below half the box edge "
-                         f"{box.min():.3g}: minimum-image floc detection is undefined")
-    mda_box = None if box is None else np.array([*box, 90.0, 90.0, 90.0])
-    cand = self_capped_distance(x, cutoff + margin, box=mda_box, method="pkdtree",
-                                return_distances=False)
-    cand = np.asarray(cand, dtype=np.int64).reshape(-1, 2)
+    if box is not None:
+        if cutoff >= 0.5 * box.min():
+            raise ValueError(f"bond cutoff {cutoff:.3g} is not below half the box edge "
+                             f"{box.min():.3g}: minimum-image floc detection is undefined")
+        x = np.mod(x, box)
+        x[x >= box] = 0.0                  # np.mod(-1e-17, 1) rounds to 1.0
+        tree = cKDTree(x, boxsize=box)
+    else:
+        tree = cKDTree(x)
+    cand = tree.query_pairs(cutoff * (1.0 + 1e-12), output_type="ndarray").astype(np.int64)
     i, j = cand[:, 0], cand[:, 1]
     d = _minimum_image(x[j] - x[i], box)
     dist = np.sqrt(np.einsum("ij,ij->i", d, d))
     rsum = r[i] + r[j]
     keep = dist - rsum < 0.5 * hco * rsum       # zeta < h_co/2 (paper section 4.2)
-    pairs = np.sort(cand[keep], axis=1)
-    return pairs
+    return cand[keep]
 
 
 def _unwrap(x: np.ndarray, pairs: np.ndarray, labels: np.ndarray, n_flocs: int,
@@ -141,11 +143,14 @@ def _unwrap(x: np.ndarray, pairs: np.ndarray, labels: np.ndarray, n_flocs: int,
     return u, percolating
 
 
-def _last_by_key(labels: np.ndarray, key: np.ndarray, n_flocs: int) -> np.ndarray:
-    """Index of the particle with the largest ``key`` in each floc."""
-    order = np.lexsort((key, labels))
-    ends = np.cumsum(np.bincount(labels, minlength=n_flocs)) - 1
-    return order[ends]
+def _group_max(labels: np.ndarray, key: np.ndarray, n_flocs: int):
+    """Largest ``key`` in each floc and the index of a particle that attains it."""
+    best = np.full(n_flocs, -np.inf)
+    np.maximum.at(best, labels, key)
+    at = np.flatnonzero(key == best[labels])
+    where = np.empty(n_flocs, dtype=np.int64)
+    where[labels[at]] = at
+    return best, where
 
 
 def find_flocs(positions: np.ndarray, radii: np.ndarray, box, hco: float = HCO_DEFAULT,
@@ -196,9 +201,8 @@ def find_flocs(positions: np.ndarray, radii: np.ndarray, box, hco: float = HCO_D
     rel = u - xc[labels]
     dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
     d_p = np.bincount(labels, 2.0 * rad, n_flocs) / n_p
-    outer = _last_by_key(labels, dist + rad, n_flocs)
-    d_f = 2.0 * (dist[outer] + rad[outer])                         # eq:defination_Df
-    farthest = _last_by_key(labels, dist, n_flocs)
+    d_f = 2.0 * _group_max(labels, dist + rad, n_flocs)[0]        # eq:defination_Df
+    farthest = _group_max(labels, dist, n_flocs)[1]
     d_g = 2.0 * np.sqrt(np.bincount(labels, w * dist ** 2, n_flocs) / wsum)
     d_g = np.where(n_p == 2, np.sqrt(1.6) * d_p, d_g)              # paper's N_p = 2 value
     d_g = np.where(n_p == 1, d_p, d_g)

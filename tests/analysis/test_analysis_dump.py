@@ -1,0 +1,146 @@
+"""Reading LAMMPS dumps through MDAnalysis: headers, columns, ordering, errors."""
+import numpy as np
+import pytest
+from analysis_dumpwriter import write_dump
+
+from coupler.analysis import FlocStatistics, open_dumps
+from coupler.analysis.dump import DumpFormatError
+
+
+def frames(n_frames=3, n=5, seed=0, time=True):
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n_frames):
+        fr = {"positions": rng.random((n, 3)), "step": 100 * k,
+              "u_f": rng.normal(size=(n, 3))}
+        if time:
+            fr["time"] = 0.25 * k
+        out.append(fr)
+    return out
+
+
+def test_time_header_extra_columns_and_id_order(tmp_path):
+    fr = frames()
+    cols = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz", "d_ufx", "d_ufy", "d_ufz")
+    path = write_dump(tmp_path / "a.lammpstrj", fr, columns=cols, shuffle_seed=1)
+    u = open_dumps(str(path))
+    assert u.trajectory.n_frames == 3 and u.atoms.n_atoms == 5
+    np.testing.assert_array_equal(u.atoms.ids, np.arange(1, 6))
+    np.testing.assert_allclose(u.atoms.radii, 0.004)
+    for k, ts in enumerate(u.trajectory):
+        assert ts.time == pytest.approx(0.25 * k)
+        assert ts.data["step"] == 100 * k
+        # float64 to within two ulps (dump_parse), not float32 as MDAnalysis' own reader
+        np.testing.assert_allclose(ts.data["positions"], fr[k]["positions"], rtol=4.5e-16)
+        np.testing.assert_allclose(ts.data["d_ufy"], fr[k]["u_f"][:, 1], rtol=4.5e-16)
+
+
+def test_time_without_header_from_step_dt(tmp_path):
+    path = write_dump(tmp_path / "a.dump", frames(time=False))
+    u = open_dumps(str(path), step_dt=1e-3)
+    assert [ts.time for ts in u.trajectory] == pytest.approx([0.0, 0.1, 0.2])
+    with pytest.warns(UserWarning, match="ITEM: TIME"):
+        open_dumps(str(path))
+
+
+def test_several_files_in_time_order_and_repeated_step_skipped(tmp_path):
+    fr = frames(4)
+    write_dump(tmp_path / "b.lammpstrj", fr[2:])
+    write_dump(tmp_path / "a.lammpstrj", fr[:3])          # frame 2 is in both (restart)
+    u = open_dumps(str(tmp_path))                          # run directory
+    assert u.trajectory.n_frames == 4
+    np.testing.assert_allclose(u.trajectory.times, [0, 0.25, 0.5, 0.75])
+
+
+def test_scaled_coordinates_and_box_origin(tmp_path):
+    fr = frames(1)
+    box = (-0.5, 1.5)                                     # edge 2, origin -0.5
+    path = tmp_path / "s.lammpstrj"
+    write_dump(path, [{**fr[0], "positions": fr[0]["positions"] * 2 - 0.5}], box=box)
+    ts = open_dumps(str(path)).trajectory[0]
+    np.testing.assert_allclose(ts.data["positions"], fr[0]["positions"] * 2, atol=1e-15)
+    text = path.read_text().replace("ATOMS id type radius x y z", "ATOMS id type radius xs ys zs")
+    scaled = tmp_path / "scaled.lammpstrj"
+    scaled.write_text(text)
+    ts = open_dumps(str(scaled)).trajectory[0]
+    assert ts.dimensions[0] == 2.0
+
+
+def test_missing_radius_is_a_clear_error(tmp_path):
+    path = write_dump(tmp_path / "nor.lammpstrj", frames(), columns=("id", "type", "x", "y", "z"))
+    u = open_dumps(str(path))
+    with pytest.raises(DumpFormatError, match="'radius'.*floc detection"):
+        FlocStatistics(u).run()
+
+
+def test_truncated_and_foreign_files_are_refused(tmp_path):
+    path = write_dump(tmp_path / "t.lammpstrj", frames())
+    text = path.read_text().splitlines(keepends=True)
+    (tmp_path / "cut.lammpstrj").write_text("".join(text[:-2]))
+    with pytest.raises(DumpFormatError, match="truncated"):
+        u = open_dumps(str(tmp_path / "cut.lammpstrj"))
+        for _ in u.trajectory:
+            pass
+    (tmp_path / "x.dump").write_text("hello\nworld\n")
+    with pytest.raises(DumpFormatError, match="ITEM: TIMESTEP"):
+        open_dumps(str(tmp_path / "x.dump"))
+    (tmp_path / "empty_run").mkdir()
+    with pytest.raises(FileNotFoundError, match="no dump files"):
+        open_dumps(str(tmp_path / "empty_run"))
+
+
+def test_reads_a_dump_written_by_lammps(tmp_path):
+    """The layout LAMMPS itself writes with dump_modify time yes (ITEM: TIME first)."""
+    from mpi4py import MPI  # noqa: F401  (before lammps, project convention)
+    import lammps
+    path = tmp_path / "lmp.lammpstrj"
+    lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none"])
+    lmp.commands_string(f"""
+        units lj
+        atom_style sphere
+        region b block 0 1 0 1 0 1
+        create_box 1 b
+        create_atoms 1 random 20 7 NULL
+        set type 1 diameter 0.008
+        fix p all property/atom d_ufx d_ufy d_ufz
+        velocity all create 1.0 4
+        fix 1 all nve/sphere
+        timestep 0.001
+        dump d all custom 10 {path} id type radius x y z vx vy vz d_ufx d_ufy d_ufz
+        dump_modify d time yes format float %.15g
+        run 30
+    """)
+    x_last = np.array(lmp.numpy.extract_atom("x")[:20], dtype=float)
+    ids = np.array(lmp.numpy.extract_atom("id")[:20])
+    lmp.close()
+    u = open_dumps(str(path))
+    assert u.trajectory.n_frames == 4
+    np.testing.assert_allclose(u.trajectory.times, [0, 0.01, 0.02, 0.03], atol=1e-12)
+    ts = u.trajectory[-1]
+    np.testing.assert_allclose(ts.data["positions"], np.mod(x_last[np.argsort(ids)], 1.0),
+                               atol=1e-12)
+    np.testing.assert_allclose(ts.data["radius"], 0.004)
+
+
+@pytest.mark.parametrize("fmt", ["%g", "%.8g", "%.15g", "%.17g", "%.6e", "%d"])
+def test_compiled_number_parser_matches_python_float(fmt):
+    from coupler.analysis.dump_parse import parse_numbers
+    rng = np.random.default_rng(4)
+    vals = np.concatenate([rng.random(2000), rng.normal(size=2000) * 1e-7,
+                           rng.normal(size=200) * 1e30, [0.0, -0.0, 1.0, 123456789.0]])
+    if fmt == "%d":
+        vals = np.round(vals * 1e6)
+    text = "\n".join(fmt % v for v in vals).encode()
+    ref = np.array([float(t) for t in text.split()])
+    got = parse_numbers(text, ref.size)
+    np.testing.assert_allclose(got, ref, rtol=4.5e-16, atol=0)      # within two ulps
+
+
+def test_compiled_number_parser_specials_and_errors():
+    from coupler.analysis.dump_parse import parse_numbers
+    got = parse_numbers(b" 1\t-2.5E-3\r\nnan -inf +4 ", 5)
+    assert got[0] == 1 and got[1] == -2.5e-3 and np.isnan(got[2]) and got[3] == -np.inf
+    for bad, msg in ((b"1 2 x", "unreadable"), (b"1 2.3.4", "unreadable"),
+                     (b"1 e5 3", "unreadable"), (b"1 2", "2 values"), (b"1 2 3 4", "more")):
+        with pytest.raises(ValueError, match=msg):
+            parse_numbers(bad, 3)

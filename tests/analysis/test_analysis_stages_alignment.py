@@ -1,0 +1,106 @@
+"""Stage detection, eq:fitting_Df, size distributions and the alignment tensors."""
+import numpy as np
+import pytest
+from analysis_dumpwriter import write_dump
+
+from coupler.analysis import FlocAlignment, find_flocs, open_dumps
+from coupler.analysis.alignment import PAIRS, floc_tensors, size_class
+from coupler.analysis.dump import DumpFormatError
+from coupler.analysis.stages import (equilibrium_stage, fit_early_growth, growth_rate,
+                                     size_distribution)
+
+D = 0.008
+
+
+def test_equilibrium_stage_of_a_relaxing_series():
+    t = np.linspace(0, 300, 301)
+    n_f = 1500 + 8500 * np.exp(-t / 15.0)
+    st = equilibrium_stage(t, n_f)
+    assert st["reached"] and st["N_f_eq"] == pytest.approx(1500, rel=1e-5)  # exp(-200/15) tail
+    # First time N_f <= N_f,eq (N_f,eq is the window mean, a hair above 1500).
+    assert st["t_eq"] == t[np.flatnonzero(n_f <= st["N_f_eq"])[0]]
+    with pytest.warns(UserWarning, match="no equilibrium"):
+        st = equilibrium_stage(t, 10000 * np.exp(-t / 300.0))
+    assert not st["reached"]
+
+
+def test_exponential_fit_recovers_eq_fitting_df():
+    t = np.linspace(2.0, 40.0, 60)
+    b1, b2 = -0.006, -0.09
+    d_f = b1 * (np.exp(b2 * (t - 2.0)) - 1) + D
+    fit = fit_early_growth(t, d_f, D)
+    assert fit["b1"] == pytest.approx(b1, rel=1e-6) and fit["b2"] == pytest.approx(b2, rel=1e-6)
+    assert fit["r2"] == pytest.approx(1.0)
+    assert growth_rate(fit, [2.0])[0] == pytest.approx(b1 * b2, rel=1e-6)
+    assert "fewer than 4" in fit_early_growth(t[:3], d_f[:3], D)["message"]
+
+
+def test_size_distribution_bins_of_0_7_dp():
+    d_f = np.array([1, 1, 1, 2.0, 2.05, 3.0, 3.1, 5.0]) * D
+    sd = size_distribution(d_f, D)
+    np.testing.assert_allclose(sd["edges"][:4], [1.0, 1.7, 2.4, 3.1])
+    assert sd["count"][:6].tolist() == [3, 2, 1, 1, 0, 1]          # 3.1 is a left edge
+    assert sd["fraction"].sum() == pytest.approx(1.0)
+    assert (sd["pdf"] * 0.7).sum() == pytest.approx(1.0)
+
+
+def two_particle_floc(direction, shear=1.0):
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    x = np.array([[0.5, 0.5, 0.5], [0.5, 0.5, 0.5] + D * d])
+    u = np.column_stack([shear * x[:, 1], np.zeros(2), np.zeros(2)])   # u = (G y, 0, 0)
+    return find_flocs(x, np.full(2, D / 2), [1, 1, 1]), u
+
+
+def test_paper_tensors_are_rank_one_with_the_identities_spec_notes():
+    f, u = two_particle_floc([1.0, 2.0, 0.5])
+    out = floc_tensors(f, u, dt=0.01)
+    assert out["floc"].tolist() == [0] and out["skipped"] == 0
+    A = out["A"][0]
+    assert np.linalg.matrix_rank(A) == 1
+    r = out["r"][0]
+    assert r[1] == pytest.approx(0.0, abs=1e-12 * abs(r).max())     # r_2 = 0
+    cos = dict(zip(PAIRS, out["cos"][0]))
+    assert cos["eomega_e2"] == pytest.approx(1.0)                    # e_omega || e_2
+    assert cos["xf_eL1"] == pytest.approx(1.0)                       # x_f || e_L1
+    assert np.isnan(cos["xf_eL2"]) and np.isnan(cos["xf_eL3"])       # degenerate C
+
+
+def test_paper_tensor_guard_for_vanishing_separation_component():
+    f, u = two_particle_floc([1.0, 0.0, 1.0])                        # dx_y = 0
+    out = floc_tensors(f, u, dt=0.01)
+    assert out["skipped"] == 1 and out["floc"].size == 0
+
+
+def test_coarse_gradient_recovers_a_linear_flow():
+    # A compact cluster in u = G x with a full gradient: least squares is exact.
+    rng = np.random.default_rng(2)
+    grad = rng.normal(size=(3, 3))                                   # grad[m, n] = du_n/dx_m
+    v = np.array([(a, b, 0) for a in (-1, 1) for b in (-1, 1)]
+                 + [(a, 0, b) for a in (-1, 1) for b in (-1, 1)]
+                 + [(0, a, b) for a in (-1, 1) for b in (-1, 1)], float) * D / np.sqrt(2)
+    x = np.vstack([[0, 0, 0], v]) + 0.5
+    u = (x - 0.5) @ grad + 0.3
+    f = find_flocs(x, np.full(13, D / 2), [1, 1, 1])
+    out = floc_tensors(f, u, dt=0.01, gradient="coarse", select=[0])
+    np.testing.assert_allclose(out["A"][0], grad, atol=1e-9)
+    np.testing.assert_allclose(out["B"][0], np.eye(3) + 0.01 * grad.T, atol=1e-11)
+
+
+def test_size_classes():
+    assert size_class(np.array([0.5, 0.8, 1.0, 1.2, 1.3]), 1.0).tolist() == [0, 1, 1, 1, 2]
+
+
+def test_alignment_analysis_and_missing_fluid_velocity(tmp_path):
+    f, u = two_particle_floc([1.0, 2.0, 0.5])
+    x = np.vstack([f.unwrapped, [[0.1, 0.1, 0.1]]])
+    uf = np.vstack([u, [[0, 0, 0]]])
+    frames = [{"positions": x, "u_f": uf, "time": float(k)} for k in range(3)]
+    cols = ("id", "type", "radius", "x", "y", "z", "d_ufx", "d_ufy", "d_ufz")
+    un = open_dumps(str(write_dump(tmp_path / "a.lammpstrj", frames, columns=cols)))
+    res = FlocAlignment(un, eta=2.2 * D).run().results
+    assert res.counts.tolist() == [0, 3, 0]          # D_f = 2 D = 0.91 eta: medium
+    q = PAIRS.index("xf_eL1")
+    assert res.pdf[1, q, -1] == pytest.approx(20.0)      # all mass in the last bin of |cos|
+    plain = open_dumps(str(write_dump(tmp_path / "b.lammpstrj", frames)))
+    with pytest.raises(DumpFormatError, match="'d_ufx'.*alignment"):
+        FlocAlignment(plain, eta=2.5 * D).run()
