@@ -12,7 +12,8 @@ random speeds 0.05, where the different contact laws give different trajectories
 of contacts), so its ratio mixes cost per pair with dynamics.
 Variants: floc contact-only (mu 0, Co 0), floc with all forces (Flo9: mu 2e-4, Co 1.2e-7,
 stable lubrication), granular hertz + damping coeff_restitution + tangential
-linear_history (the contact-only peer). Prints ms/step and the ratios floc/granular.
+linear_history (the contact-only peer), and granular dmt (a cohesive normal model, the
+closest stock peer of floc with all forces). Prints ms/step and the ratios.
 """
 import argparse
 import time
@@ -60,6 +61,13 @@ def time_run(x, side, variant, steps, static=False):
         pair = FlocPairStyle(mu=0.0, tc=150 * DT)     # only for the cutoff/skin set-up
     build_spheres(lmp, x, D, RHO, pair, DT, v=v, box=(side,) * 3, skin=0.5 * D,
                   integrate=not static)
+    if variant == "granular-dmt":
+        # cohesive peer: DMT normal model (similar stiffness, pull-off 2 pi w R_eff ~ Co)
+        lmp.commands_list([
+            "pair_style granular",
+            "pair_coeff * * dmt 0.0136 0.5 0.22 9.5e-6 damping viscoelastic "
+            "tangential linear_history 1e-5 1.0 0.15",
+        ])
     if variant == "granular":
         # Hertz stiffness of the same order as floc's calibrated one at u ~ 0.05 (contact
         # time ~ T_c = 150 dt), restitution damping, Coulomb-capped tangential history
@@ -82,15 +90,16 @@ def main():
     args = ap.parse_args()
     scenes = {"dilute (N=10000, phi=0.268%)": positions(10_000, 0.00268),
               "dense floc (N=4000, phi=0.30)": positions(4_000, 0.30, box=1.0)}
-    print(f"{'scene':30s} {'mode':8s} {'granular':>9s} {'floc-contact':>13s} {'floc-all':>9s} "
-          f"{'ratio contact':>14s} {'ratio all':>10s}   [ms/step, 1 rank]")
+    print(f"{'scene':30s} {'mode':8s} {'granular':>9s} {'gran-dmt':>9s} {'floc-contact':>13s} "
+          f"{'floc-all':>9s} {'contact/gran':>13s} {'all/gran':>9s} {'all/dmt':>8s}   [ms/step, 1 rank]")
     for name, (x, side) in scenes.items():
         for static in (True, False):
             t = {var: time_run(x, side, var, args.steps, static)
-                 for var in ("granular", "floc-contact", "floc-all")}
+                 for var in ("granular", "granular-dmt", "floc-contact", "floc-all")}
             print(f"{name:30s} {'static' if static else 'dynamic':8s} {t['granular']:9.3f} "
-                  f"{t['floc-contact']:13.3f} {t['floc-all']:9.3f} "
-                  f"{t['floc-contact'] / t['granular']:14.2f} {t['floc-all'] / t['granular']:10.2f}")
+                  f"{t['granular-dmt']:9.3f} {t['floc-contact']:13.3f} {t['floc-all']:9.3f} "
+                  f"{t['floc-contact'] / t['granular']:13.2f} {t['floc-all'] / t['granular']:9.2f} "
+                  f"{t['floc-all'] / t['granular-dmt']:8.2f}")
 
 
 if __name__ == "__main__":
