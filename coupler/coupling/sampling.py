@@ -146,14 +146,14 @@ class SlabSampler:
                 f"(N = {self.n}, P = {self.size}): use fewer ranks, a finer grid or a "
                 f"smaller margin")
 
-        xi = self._relative_node_coords(pos)
-        fits = self._fits(xi, methods, rho)
+        xi, shift = self._node_coords(pos)
+        fits = self._fits(xi, shift, methods, rho)
         foreign = np.flatnonzero(~fits)
         self._n_local = pos.shape[0]
         self._foreign = foreign
         self._routing = bool(self.comm.allreduce(foreign.size, op=MPI.SUM))
         if self._routing:
-            owner = self._owner(pos[foreign])
+            owner = self._owner(xi[0, foreign])
             if np.any(owner == self.rank):
                 raise RuntimeError("a particle in this rank's slab does not fit its ghost "
                                    "planes: ghost width computed too small (bug)")
@@ -168,18 +168,19 @@ class SlabSampler:
             rpos = np.concatenate([p for p, _ in got]).reshape(-1, 3)
             rd = np.concatenate([q for _, q in got])
             rmethods = choose_methods(rd, self.h, self.method)
-            rxi = self._relative_node_coords(rpos)
-            if not np.all(self._fits(rxi, rmethods, 0.5 * rd / self.h)):
+            rxi, rshift = self._node_coords(rpos)
+            if not np.all(self._fits(rxi, rshift, rmethods, 0.5 * rd / self.h)):
                 raise RuntimeError("a routed particle does not fit its owner's slab (bug)")
             keep = np.flatnonzero(fits)
             xi = np.concatenate([xi[:, keep], rxi], axis=1)
+            shift = np.concatenate([shift[keep], rshift])
             methods = np.concatenate([methods[keep], rmethods])
             rho = np.concatenate([rho[keep], 0.5 * rd / self.h])
             self._rows_local = keep
         else:
             self._rows_local = np.arange(pos.shape[0])
         self._n_rows = xi.shape[1]
-        self._groups = self._build_groups(xi, methods, rho)
+        self._groups = self._build_groups(xi, shift, methods, rho)
         self._prepared = True
 
     def _checked_inputs(self, positions, diameters):
@@ -199,26 +200,28 @@ class SlabSampler:
         d = check_diameters(np.broadcast_to(d, (pos.shape[0],)))
         return pos, d, choose_methods(d, self.h, self.method)
 
-    def _relative_node_coords(self, pos: np.ndarray) -> np.ndarray:
-        """(3, n) node coordinates; x relative to this slab's first plane, taken in the
-        periodic image closest to the slab's centre; y, z wrapped into [0, N)."""
-        xi = (pos / self.h).T.copy()
-        c = 0.5 * self.nx - 0.5 * self.n
-        xi[0] = np.mod(xi[0] - self.x_start - c, self.n) + c
-        xi[1:] = np.mod(xi[1:], self.n)
-        return xi
+    def _node_coords(self, pos: np.ndarray):
+        """Node coordinates ``xi`` (3, n) wrapped into [0, N), and the integer ``shift``
+        (n,) that takes global x node indices to this slab's local ones for the periodic
+        image closest to the slab's centre. The stencil geometry uses the global ``xi``
+        only, so every rank computes bitwise the same weights for a particle."""
+        xi = np.mod(pos / self.h, self.n).T.copy()
+        xi[xi >= self.n] = 0.0                   # mod of a tiny negative can round to N
+        c = 0.5 * (self.nx - self.n)
+        shift = self.x_start + self.n * np.floor((xi[0] - self.x_start - c) / self.n)
+        return xi, shift.astype(np.int64)
 
-    def _fits(self, xi, methods, rho) -> np.ndarray:
+    def _fits(self, xi, shift, methods, rho) -> np.ndarray:
         """True where a particle's stencil stays inside the slab plus ghost planes."""
         first, last = stencil_extent(methods, xi[0], rho)
-        return (first >= -self.g) & (last <= self.nx - 1 + self.g)
+        return (first - shift >= -self.g) & (last - shift <= self.nx - 1 + self.g)
 
-    def _owner(self, pos: np.ndarray) -> np.ndarray:
-        """Rank whose slab holds each position (periodic)."""
-        ix = np.floor(np.mod(pos[:, 0], 1.0) * self.n).astype(np.int64)
-        return np.minimum(ix // self.nx, self.size - 1)
+    def _owner(self, xi0: np.ndarray) -> np.ndarray:
+        """Rank whose slab holds each wrapped x node coordinate (from :meth:`_node_coords`,
+        so that owner and stencil agree even where a wrap rounds)."""
+        return np.minimum(np.floor(xi0).astype(np.int64) // self.nx, self.size - 1)
 
-    def _build_groups(self, xi, methods, rho) -> list[_Group]:
+    def _build_groups(self, xi, shift, methods, rho) -> list[_Group]:
         """Stencils grouped by method and, for the volume average, by widths (mx, my, mz):
         at D_p/h = 1.024 most spheres meet 2 x 2 x 2 cells, a few 3 along some axis."""
         groups = []
@@ -236,6 +239,7 @@ class SlabSampler:
                 parts = [(sel, None)]
             for rows, widths in parts:
                 start, w = build_stencil(m, xi[:, rows], rho[rows], widths)
+                start[0] -= shift[rows]                      # slab-local x nodes
                 groups.append(self._gather_plan(m, rows, start, w))
         return groups
 

@@ -22,7 +22,7 @@ def particles():
     interpolated (D = 0.04 < h) particles, some right at the slab edges and box faces."""
     rng = np.random.default_rng(42)
     pos = rng.uniform(0, 1, (400, 3))
-    edges = np.array([0.0, 0.5, 1.0 - 1e-12, 0.5 - 1e-9, 0.03, 0.97])
+    edges = np.array([0.0, 0.5, 1.0 - 1e-12, 0.5 - 1e-9, 0.03, 0.97, -1e-17, 1.0, 0.5 - 1e-17])
     pos[:edges.size, 0] = edges
     pos[edges.size:2 * edges.size, 0] = edges - 1.0        # another periodic image
     d = np.where(np.arange(400) % 3 == 0, 0.04, 0.1)
