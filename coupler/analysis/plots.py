@@ -103,15 +103,18 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
         for c, cname in enumerate(SIZE_CLASSES):
             for g, (prefix, title) in enumerate(groups):
                 ax = axs[c, g]
+                drawn = False
                 for m in (1, 2, 3):
                     q = PAIRS.index(f"{prefix}{m}")
                     if np.isfinite(al.pdf[c, q]).any():
                         ax.plot(centres, al.pdf[c, q], label=f"m={m}")
+                        drawn = True
                 ax.set_title(f"{title}, {cname} (n={al.counts[c]})", fontsize=8)
                 if c == 2:
                     ax.set_xlabel(r"$|\cos\alpha|$")
                 if g == 0:
                     ax.set_ylabel("PDF")
-                ax.legend(fontsize=6)
+                if drawn:
+                    ax.legend(fontsize=6)
         paths.append(_save(fig, out_dir, "alignment.png"))
     return paths

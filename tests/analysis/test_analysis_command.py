@@ -1,0 +1,99 @@
+"""``coupler analyse`` end to end on a small hand-made run directory."""
+import csv
+
+import h5py
+import numpy as np
+import pytest
+from analysis_dumpwriter import write_dump
+
+from coupler.cli import main
+
+D = 0.008
+COLS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz", "d_ufx", "d_ufy", "d_ufz")
+
+
+def chains(n, size, rng):
+    """n particles in straight chains of ``size`` (random directions), chains far apart."""
+    x = np.zeros((n, 3))
+    for c, start in enumerate(range(0, n, size)):
+        origin = np.array([0.1 + 0.2 * (c % 5), 0.1 + 0.2 * ((c // 5) % 5), 0.1 + 0.2 * (c // 25)])
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        for k, i in enumerate(range(start, min(start + size, n))):
+            x[i] = origin + k * D * 1.001 * d
+    return np.mod(x, 1.0)
+
+
+@pytest.fixture
+def run_dir(tmp_path):
+    rng = np.random.default_rng(0)
+    n = 60
+    sizes = [1, 1, 2, 2, 3, 3, 4, 5, 6, 6, 6, 6, 6]          # aggregation, then a plateau
+    frames = [{"positions": chains(n, s, rng), "time": 0.5 * k,
+               "u_f": rng.normal(size=(n, 3))} for k, s in enumerate(sizes)]
+    write_dump(tmp_path / "dump.lammpstrj", frames, columns=COLS)
+    with open(tmp_path / "fluid_stats.csv", "w") as f:
+        f.write("time,k,epsilon,eta\n0,1,1,0.020\n3,1,1,0.016\n")
+    return tmp_path, n, sizes
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_analyse_run_directory_writes_every_output(run_dir, capsys):
+    path, n, sizes = run_dir
+    out = path / "out"
+    assert main(["analyse", str(path), "--out", str(out), "--dT", "1.5", "--quiet"]) == 0
+    stdout = capsys.readouterr().out
+    assert "eta = 0.018" in stdout and "fluid_stats.csv" in stdout   # mean of the file
+    frames = read_csv(out / "frames.csv")
+    for col in ("time", "N_f", "N_p_mean", "D_f_mean", "D_g_mean", "n_f_mean",
+                "n_f_lar_mean", "D_f_max", "theta_big"):
+        assert col in frames[0]
+    n_f = [int(r["N_f"]) for r in frames]
+    assert n_f == [-(-n // s) for s in sizes]                         # ceil(n / size)
+    assert float(frames[-1]["N_p_mean"]) == pytest.approx(n / n_f[-1])
+    assert float(frames[0]["D_f_max"]) == pytest.approx(D)
+    flocs = read_csv(out / "flocs.csv")
+    assert list(flocs[0]) == ["frame", "time", "floc", "N_p", "D_f", "D_g", "n_f",
+                              "x_c", "y_c", "z_c"]
+    assert len(flocs) == sum(n_f)
+    tr = read_csv(out / "transitions.csv")
+    assert len(tr) == len(sizes) - 3                                   # dT = 3 frames
+    for r in tr:
+        assert float(r["theta_id"]) + float(r["theta_ad"]) + float(r["theta_br"]) == \
+            pytest.approx(1.0)
+    with h5py.File(out / "analysis.h5") as h:
+        assert h["labels"].shape == (len(sizes), n)
+        assert h["flocs/D_f"].shape == (sum(n_f),)
+        assert h.attrs["eta"] == pytest.approx(0.018)
+        assert "alignment/pdf" in h and "big_growth/duration" in h
+        assert h["stage"].attrs["N_f_eq"] > 0
+    for png in ("N_f", "N_p_classes", "theta", "sizes", "size_distribution", "alignment"):
+        assert (out / f"{png}.png").stat().st_size > 1000
+
+
+def test_analyse_needs_eta(tmp_path, capsys):
+    write_dump(tmp_path / "a.lammpstrj", [{"positions": np.full((3, 3), 0.5) + np.eye(3) * 0.1,
+                                           "time": 0.0}])
+    assert main(["analyse", str(tmp_path / "a.lammpstrj"), "--out", str(tmp_path / "o")]) == 2
+    assert "--eta" in capsys.readouterr().err
+
+
+def test_analyse_names_the_missing_radius_column(tmp_path, capsys):
+    write_dump(tmp_path / "a.lammpstrj", [{"positions": np.full((3, 3), 0.5) + np.eye(3) * 0.1,
+                                           "time": 0.0}], columns=("id", "type", "x", "y", "z"))
+    rc = main(["analyse", str(tmp_path / "a.lammpstrj"), "--eta", "0.02", "--quiet",
+               "--out", str(tmp_path / "o")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "'radius'" in err and "id type x y z" in err
+
+
+def test_analyse_refuses_bad_options(tmp_path, capsys):
+    assert main(["analyse", str(tmp_path), "--eta", "0.02", "--hco", "-1"]) == 2
+    assert "--hco" in capsys.readouterr().err
+    assert main(["analyse", str(tmp_path / "none.lammpstrj"), "--eta", "0.02"]) == 2
+    assert "no such dump file" in capsys.readouterr().err
