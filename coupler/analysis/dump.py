@@ -16,7 +16,8 @@ atoms x 100 frames; :mod:`.dump_parse` does it compiled). :class:`FlocDumpReader
   (parsed to within two ulps, see :mod:`.dump_parse`), and
   the wrapped positions relative to the box origin in ``ts.data["positions"]`` (float64,
   shape ``(n_atoms, 3)``); ``ts.positions`` / ``ts.velocities`` hold the usual float32 copies,
-* accepts ``x y z`` (unscaled), ``xs ys zs`` (scaled) or ``xu yu zu`` (unwrapped) positions.
+* accepts ``x y z`` (unscaled), ``xs ys zs`` (scaled) or ``xu yu zu`` (unwrapped) positions,
+  and a ``diameter`` column in place of ``radius``.
 
 Lengths and times are in simulation units (the paper's: box edge 1, ``T0 = L0/U0``);
 MDAnalysis' unit conversion is switched off (``units`` are None).
@@ -230,6 +231,8 @@ class FlocDumpReader(ReaderBase):
         ts.data.clear()
         for name, j in col.items():
             ts.data[name] = table[:, j].copy()
+        if "radius" not in ts.data and "diameter" in ts.data:     # dump custom ... diameter
+            ts.data["radius"] = 0.5 * ts.data["diameter"]
         ts.data["step"] = fr.step
         ts.data["time"] = self._times[frame]
         lo, hi = np.asarray(fr.lo), np.asarray(fr.hi)

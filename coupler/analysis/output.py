@@ -12,7 +12,7 @@ from .statistics import FLOC_COLUMNS, FRAME_COLUMNS
 from .transitions import TRANSITION_COLUMNS, BigFlocGrowth
 
 _INT_COLUMNS = {"frame", "floc", "N_p", "N", "N_f", "N_f_1", "N_f_2", "N_f_3", "N_f_gt3",
-                "N_f_big", "N_f_percolating", "N_f_start"}
+                "N_f_percolating", "N_f_start"}
 
 
 def write_csv(path: str, table: dict, columns) -> None:

@@ -64,7 +64,7 @@ def frame_summary(flocs: Flocs, eta: float | None = None) -> dict:
     n_p = flocs.n_p
     n_f_total = flocs.n_flocs
     lar = n_p >= 3
-    n_big = int(np.count_nonzero(flocs.d_f > eta)) if eta is not None else -1
+    n_big = int(np.count_nonzero(flocs.d_f > eta)) if eta is not None else np.nan
     return {
         "N": int(n_p.sum()),
         "N_f": n_f_total,
@@ -79,7 +79,7 @@ def frame_summary(flocs: Flocs, eta: float | None = None) -> dict:
         "n_f_lar_mean": float(np.nanmean(flocs.n_f[lar])) if lar.any() else np.nan,
         "D_f_max": float(flocs.d_f.max()),
         "N_f_big": n_big,
-        "theta_big": n_big / n_f_total if eta is not None else np.nan,
+        "theta_big": n_big / n_f_total,
         "N_f_percolating": int(np.count_nonzero(flocs.percolating)),
     }
 
@@ -125,8 +125,13 @@ class FlocStatistics(AnalysisBase):
                                  flocs.d_g, flocs.n_f, flocs.centre))
 
     def _conclude(self):
-        self.results.frames = {c: np.array([r[c] for r in self._rows]) for c in FRAME_COLUMNS}
-        parts = self._floc_parts
+        self.results.frames = {c: np.array([r[c] for r in self._rows], dtype=float)
+                               for c in FRAME_COLUMNS}
+        for c in FRAME_COLUMNS:
+            if c.startswith("N") and c not in ("N_p_mean", "N_f_big"):
+                self.results.frames[c] = self.results.frames[c].astype(np.int64)
+        parts = self._floc_parts or [(0, np.nan, np.empty(0, np.int64), np.empty(0),
+                                      np.empty(0), np.empty(0), np.empty((0, 3)))]
         counts = [p[2].size for p in parts]
         fl = {
             "frame": np.repeat([p[0] for p in parts], counts).astype(np.int32),

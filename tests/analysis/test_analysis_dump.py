@@ -73,6 +73,13 @@ def test_missing_radius_is_a_clear_error(tmp_path):
         FlocStatistics(u).run()
 
 
+def test_diameter_column_stands_in_for_radius(tmp_path):
+    path = write_dump(tmp_path / "d.lammpstrj", frames(1))
+    path.write_text(path.read_text().replace("ATOMS id type radius", "ATOMS id type diameter"))
+    ts = open_dumps(str(path)).trajectory[0]
+    np.testing.assert_allclose(ts.data["radius"], 0.002)
+
+
 def test_truncated_and_foreign_files_are_refused(tmp_path):
     path = write_dump(tmp_path / "t.lammpstrj", frames())
     text = path.read_text().splitlines(keepends=True)
