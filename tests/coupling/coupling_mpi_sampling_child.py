@@ -71,6 +71,21 @@ def main(out: str) -> None:
     except ValueError as exc:
         if rank == 0:
             print("bad input refused everywhere:", exc)
+    # atoms 0.06 outside their slab (LAMMPS between re-neighbourings): with a margin
+    # they are sampled from the ghost planes, without one they are routed
+    drift = np.where(ids % 2, 0.06, -0.06)
+    held = (np.floor(np.mod(pos[:, 0] - drift, 1.0) * size).astype(int) == rank)
+    for margin in (0.0, 0.07):
+        sampler = SlabSampler(N, comm=comm, margin=margin)
+        sampler.prepare(pos[held], d[held])
+        routed = comm.allreduce(sampler.summary["routed_away"])
+        got = comm.gather((ids[held], sampler.sample(u)), root=0)
+        if rank == 0:
+            print(f"margin {margin}: routed {routed}, ghost planes "
+                  f"{sampler.summary['ghost_planes']}")
+            np.save(os.path.join(out, f"uf_margin{margin}_np{size}.npy"),
+                    np.concatenate([g[1] for g in got])[np.argsort(np.concatenate(
+                        [g[0] for g in got]))])
     if rank == 0 and size > 1:
         print("routed particles:", int(misassigned.sum()))
 

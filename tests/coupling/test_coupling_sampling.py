@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from coupler.coupling.frozen_flows import ShearWave, UniformFlow
+from coupler.coupling.frozen_flows import ShearWave, UniformFlow, sphere_average_factor
 from coupler.coupling.sampling import SlabSampler, exchange_ghost_planes, sample_velocity, \
     slab_range
 
@@ -90,6 +90,28 @@ def test_any_number_of_components_and_the_summary():
     assert {k[0] for k in info["stencils"]} == {"volume", "trilinear"}
 
 
+def test_polydisperse_volume_average_is_per_particle():
+    """Sizes needing different stencil widths, sampled together, give what each size gives
+    alone (groups by width do not mix particles)."""
+    d = np.array([0.07, 0.13, 0.2, 0.07, 0.31, 0.13] * 10)
+    pos = RNG.uniform(0, 1, (d.size, 3))
+    u = WAVE.on_grid(16)
+    together = sample_velocity(u, pos, d, "volume")
+    for size in np.unique(d):
+        sel = d == size
+        assert np.allclose(together[sel], sample_velocity(u, pos[sel], size, "volume"),
+                           atol=1e-15, rtol=0)
+    # and each is close to its own exact sphere average (h = 1/16, D/h = 1.1 to 5), within
+    # the cell-averaging error (|k|h)^2/24 plus |k| times the largest first-moment offset,
+    # |delta| <= sqrt(3) (h/pi) sum_m |S(2 pi m R/h)|/m (stencils module docstring)
+    h, m = 1 / 16, np.arange(1, 4001)
+    offset = max(np.sqrt(3) * h / np.pi * np.sum(np.abs(sphere_average_factor(
+        2 * np.pi * m * r / h)) / m) for r in np.unique(d) / 2)
+    k = np.linalg.norm(WAVE.kvec)
+    bound = np.linalg.norm(WAVE.a) * ((k * h) ** 2 / 24 + k * offset)
+    assert np.abs(together - WAVE.sphere_average(pos, d / 2)).max() < bound
+
+
 def test_ghost_exchange_on_one_rank_is_the_periodic_wrap():
     u = RNG.standard_normal((3, 8, 8, 8))
     ghost = exchange_ghost_planes(u, 2, MPI.COMM_SELF)
@@ -108,9 +130,11 @@ def test_two_ranks_match_one_rank(tmp_path, mpirun, child_env):
     subprocess.run([sys.executable, CHILD, str(tmp_path)], env=child_env, check=True,
                    timeout=120)
     assert "bad input refused everywhere: rank 1: particle" in run.stdout
-    for method in ("auto", "volume", "nearest", "empty"):
+    assert re.search(r"margin 0.0: routed [1-9]", run.stdout)
+    assert "margin 0.07: routed 0, ghost planes 3" in run.stdout
+    for method in ("auto", "volume", "nearest", "empty", "margin0.0", "margin0.07"):
         a, b = (np.load(tmp_path / f"uf_{method}_np{p}.npy") for p in (1, 2))
-        if method != "empty":
+        if method in ("auto", "volume", "nearest"):
             assert np.array_equal(np.load(tmp_path / f"ids_{method}_np1.npy"),
                                   np.load(tmp_path / f"ids_{method}_np2.npy"))
         # same weights (from global node coordinates) and node values, summed in the same
