@@ -227,8 +227,9 @@ def schema_markdown() -> str:
         for key, spec in section.keys.items():
             default = "**required**" if spec.default is REQUIRED else (
                 "unset" if spec.default is None else f"`{spec.default!r}`")
-            out.append(f"| `{key}` | {spec.type.__name__} | {default} | "
-                       f"{spec.bounds_text()} | {spec.unit} | {spec.doc} |")
+            cells = [f"`{key}`", spec.type.__name__, default, spec.bounds_text(),
+                     spec.unit, spec.doc]
+            out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
         if section.checks:
             out += ["", "Checks across keys:", ""]
             out += [f"- {check.__doc__.strip()}" for check in section.checks]
