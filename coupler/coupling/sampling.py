@@ -19,6 +19,8 @@ compiled pass per stencil group (:mod:`coupler.coupling.gather_kernels`).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from mpi4py import MPI
 
@@ -73,15 +75,15 @@ def exchange_ghost_planes(u_local: np.ndarray, g: int, comm) -> np.ndarray:
     return ghost
 
 
+@dataclass(frozen=True)
 class _Group:
     """One stencil kind for a set of particles: node addresses and weights."""
 
-    def __init__(self, method, shape, rows, addr, weights):
-        self.method = method          # "volume", "trilinear" or "nearest"
-        self.shape = shape            # (mx, my, mz) nodes per axis
-        self.rows = rows              # (k,) rows of the combined particle list
-        self.addr = addr              # (k, S) slab or ghost addresses (gather_kernels)
-        self.weights = weights        # (k, S)
+    method: str            # "volume", "trilinear" or "nearest"
+    shape: tuple           # (mx, my, mz) nodes per axis
+    rows: np.ndarray       # (k,) rows of the combined particle list
+    addr: np.ndarray       # (k, S) slab or ghost addresses (gather_kernels)
+    weights: np.ndarray    # (k, S)
 
 
 class SlabSampler:
@@ -204,7 +206,8 @@ class SlabSampler:
         """Node coordinates ``xi`` (3, n) wrapped into [0, N), and the integer ``shift``
         (n,) that takes global x node indices to this slab's local ones for the periodic
         image closest to the slab's centre. The stencil geometry uses the global ``xi``
-        only, so every rank computes bitwise the same weights for a particle."""
+        only, so every rank computes the same weights for a particle (up to the last bit
+        of numpy's SIMD transcendentals)."""
         xi = np.mod(pos / self.h, self.n).T.copy()
         xi[xi >= self.n] = 0.0                   # mod of a tiny negative can round to N
         c = 0.5 * (self.nx - self.n)
@@ -297,8 +300,7 @@ class SlabSampler:
         for grp in self._groups:
             key = (grp.method,) + grp.shape
             groups[key] = groups.get(key, 0) + grp.rows.size
-        return {"ghost_planes": self.g, "routed_away": int(self._foreign.size if
-                                                             self._routing else 0),
+        return {"ghost_planes": self.g, "routed_away": int(self._foreign.size),
                 "stencils": groups}
 
 

@@ -80,6 +80,7 @@ def test_any_number_of_components_and_the_summary():
     d = np.where(np.arange(POS.shape[0]) % 2, 0.05, 0.02)    # volume and trilinear
     sampler.prepare(POS, d)
     f = RNG.standard_normal((9, 32, 32, 32))
+    f.setflags(write=False)                 # e.g. a frozen flow's read-only field
     together = sampler.sample(f)
     assert together.shape == (POS.shape[0], 9)
     for c in (0, 4, 8):
