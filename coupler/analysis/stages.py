@@ -72,14 +72,24 @@ def fit_early_growth(time: np.ndarray, d_f_mean: np.ndarray, d_p: float,
     ts, ys = t[sel] - t0, y[sel]
     span = max(ts[-1], 1e-300)
     rise = ys[-1] - d_p
-    # Start from a saturating curve (b1 < 0, b2 < 0) reaching 95% of the rise at the end.
-    p0 = (-1.05 * rise if rise != 0 else -d_p, -3.0 / span)
-    try:
-        (b1, b2), _ = curve_fit(lambda tt, b1, b2: _exp_model(tt, b1, b2, d_p), ts, ys,
-                                p0=p0, maxfev=20000)
-    except (RuntimeError, ValueError) as exc:
-        out["message"] = f"fit did not converge: {exc}"
+    model = lambda tt, b1, b2: _exp_model(tt, b1, b2, d_p)  # noqa: E731
+    # Two starts: a saturating curve (b1, b2 < 0; the paper's fig:ExpDecay_Fit) reaching 95%
+    # of the rise at the end of the window, and an accelerating one (b1, b2 > 0).
+    best, errors = None, []
+    for p0 in ((-1.05 * rise if rise != 0 else -d_p, -3.0 / span),
+               (rise / (np.e - 1.0) if rise != 0 else d_p, 1.0 / span)):
+        try:
+            p, _ = curve_fit(model, ts, ys, p0=p0, maxfev=20000)
+        except (RuntimeError, ValueError) as exc:
+            errors.append(str(exc))
+            continue
+        sse = float(np.sum((ys - model(ts, *p)) ** 2))
+        if best is None or sse < best[0]:
+            best = (sse, p)
+    if best is None:
+        out["message"] = f"fit did not converge: {'; '.join(errors)}"
         return out
+    b1, b2 = best[1]
     resid = ys - _exp_model(ts, b1, b2, d_p)
     ss = np.sum((ys - ys.mean()) ** 2)
     out.update(b1=float(b1), b2=float(b2), r2=float(1.0 - resid @ resid / ss) if ss > 0 else np.nan)

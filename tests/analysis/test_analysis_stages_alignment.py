@@ -33,6 +33,9 @@ def test_exponential_fit_recovers_eq_fitting_df():
     assert fit["r2"] == pytest.approx(1.0)
     assert growth_rate(fit, [2.0])[0] == pytest.approx(b1 * b2, rel=1e-6)
     assert "fewer than 4" in fit_early_growth(t[:3], d_f[:3], D)["message"]
+    # An accelerating early stage (b1, b2 > 0) is found as well.
+    up = fit_early_growth(t, 0.001 * (np.exp(0.05 * (t - 2.0)) - 1) + D, D)
+    assert (up["b1"], up["b2"]) == pytest.approx((0.001, 0.05), rel=1e-6)
 
 
 def test_size_distribution_bins_of_0_7_dp():
