@@ -206,8 +206,7 @@ class SlabSampler:
         """Node coordinates ``xi`` (3, n) wrapped into [0, N), and the integer ``shift``
         (n,) that takes global x node indices to this slab's local ones for the periodic
         image closest to the slab's centre. The stencil geometry uses the global ``xi``
-        only, so every rank computes the same weights for a particle (up to the last bit
-        of numpy's SIMD transcendentals)."""
+        only, so every rank computes bitwise the same weights for a particle."""
         xi = np.mod(pos / self.h, self.n).T.copy()
         xi[xi >= self.n] = 0.0                   # mod of a tiny negative can round to N
         c = 0.5 * (self.nx - self.n)

@@ -22,44 +22,61 @@ signed sum of the full ball, caps ``4u(a,0,0)``, wedges ``2u(a,b,0)`` and corner
 ``u(a,b,c)`` (see :func:`cumulative_volume`).
 
 Accuracy: exact up to round-off. ``F`` is O(1) and the fractions are differences of it, so
-their absolute error is a few 1e-16; tests compare against adaptive quadrature to 1e-12.
+their absolute error is a few 1e-16; tests compare against adaptive quadrature to 1e-11.
+
+Implementation: scalar numba kernels, one particle at a time, so a particle's weights are
+bitwise the same whatever array (rank, group, order) it is computed in -- numpy's SIMD
+transcendentals are not (their last bit depends on the array layout), and that would let
+1 vs 2 ranks, or a resumed run, drift apart at round-off level.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit, vectorize
 
-BALL_VOLUME = 4.0 * np.pi / 3.0  # |B|, unit radius
+BALL_VOLUME = 4.0 * math.pi / 3.0  # |B|, unit radius
+_OPTS = dict(cache=True, nogil=True, fastmath=False, boundscheck=False)
 
 
-def _w(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The pair term ``w(x, y)`` of the corner volume, for ``x, y >= 0``.
-
-    Only meaningful where ``x^2 + y^2 <= 1``; outside, ``s`` is clamped to 0 and the value
-    is discarded by the callers' masks.
-    """
-    s = np.sqrt(np.maximum(0.0, 1.0 - x * x - y * y))
+@njit(**_OPTS)
+def _w(x, y):
+    """The pair term ``w(x, y)`` of the corner volume, ``x, y >= 0``, ``x^2 + y^2 <= 1``
+    (``s`` clamped to 0 outside; callers discard those values)."""
+    s = math.sqrt(max(0.0, 1.0 - x * x - y * y))
     xy = x * y
-    return ((0.5 * x - x ** 3 / 6.0) * np.arctan2(y, s)
-            + (0.5 * y - y ** 3 / 6.0) * np.arctan2(x, s)
-            - (np.arctan2(xy, s) - xy * s) / 3.0)
+    return ((0.5 * x - x ** 3 / 6.0) * math.atan2(y, s)
+            + (0.5 * y - y ** 3 / 6.0) * math.atan2(x, s)
+            - (math.atan2(xy, s) - xy * s) / 3.0)
 
 
-def _cap(a: np.ndarray) -> np.ndarray:
+@njit(**_OPTS)
+def _cap(a):
     """``|B ∩ {X >= a}|`` for ``0 <= a <= 1``: the spherical cap ``pi (1-a)^2 (2+a) / 3``."""
-    return np.pi * (2.0 - 3.0 * a + a ** 3) / 3.0
+    return math.pi * (2.0 - 3.0 * a + a ** 3) / 3.0
 
 
-def _wedge(a: np.ndarray, b: np.ndarray, w_ab: np.ndarray) -> np.ndarray:
+@njit(**_OPTS)
+def _wedge(a, b, w_ab):
     """``|B ∩ {X >= a, Y >= b}| = 2 u(a, b, 0)`` for ``a, b >= 0``, given ``w(a, b)``."""
-    vol = 2.0 * (np.pi / 12.0 * (2.0 - 3.0 * (a + b) + a ** 3 + b ** 3) + w_ab)
-    return np.where(a * a + b * b < 1.0, vol, 0.0)
+    if a * a + b * b >= 1.0:
+        return 0.0
+    return 2.0 * (math.pi / 12.0 * (2.0 - 3.0 * (a + b) + a ** 3 + b ** 3) + w_ab)
 
 
-def _corner(a, b, c, w_ab, w_bc, w_ca) -> np.ndarray:
+@njit(**_OPTS)
+def _corner(a, b, c, w_ab, w_bc, w_ca):
     """``|B ∩ {X >= a, Y >= b, Z >= c}| = u(a, b, c)`` for ``a, b, c >= 0``."""
-    vol = (np.pi / 12.0 * (2.0 - 3.0 * (a + b + c) + a ** 3 + b ** 3 + c ** 3)
-           + w_ab + w_bc + w_ca - a * b * c)
-    return np.where(a * a + b * b + c * c < 1.0, vol, 0.0)
+    if a * a + b * b + c * c >= 1.0:
+        return 0.0
+    return (math.pi / 12.0 * (2.0 - 3.0 * (a + b + c) + a ** 3 + b ** 3 + c ** 3)
+            + w_ab + w_bc + w_ca - a * b * c)
+
+
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def _corner_ufunc(a, b, c):
+    return _corner(a, b, c, _w(a, b), _w(b, c), _w(c, a))
 
 
 def corner_volume(a, b, c) -> np.ndarray:
@@ -71,30 +88,34 @@ def corner_volume(a, b, c) -> np.ndarray:
     a, b, c = (np.asarray(v, dtype=float) for v in (a, b, c))
     if np.any(a < 0) or np.any(b < 0) or np.any(c < 0):
         raise ValueError("corner_volume needs a, b, c >= 0 (distances from the centre)")
-    return _corner(a, b, c, _w(a, b), _w(b, c), _w(c, a))
+    return _corner_ufunc(a, b, c)
 
 
-def _axis_terms(f: np.ndarray):
-    """Per-axis ingredients of ``F`` at face coordinates ``f`` (clamped to [-1, 1]).
+@njit(**_OPTS)
+def _axis_terms(f):
+    """Ingredients of ``F`` at a face coordinate ``f`` (clamped to [-1, 1]).
 
     ``{X <= f}`` has the volume of its mirror ``{X >= -f}``. With ``a = -f``: for ``a >= 0``
     that half-space is the constrained one (sign +1); for ``a < 0`` it is the whole ball
     minus ``{X >= |a|}`` (indicator ``P = [f > 0]``, sign -1 on the constrained part).
     Returns ``(P, sign, |f|)``.
     """
-    pos = f > 0.0
-    return pos.astype(float), np.where(pos, -1.0, 1.0), np.abs(f)
+    f = min(1.0, max(-1.0, f))
+    if f > 0.0:
+        return 1.0, -1.0, f
+    return 0.0, 1.0, -f
 
 
-def cumulative_volume(x, y, z) -> np.ndarray:
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def cumulative_volume(x, y, z):
     """``F(x, y, z) = |B ∩ {X <= x, Y <= y, Z <= z}|`` for signed x, y, z (units of radius).
 
-    Arguments broadcast together; result in radius^3. ``F`` is the building block of the
-    cell fractions; exposed for tests and for readers checking the sign bookkeeping.
+    A numpy ufunc (arguments broadcast); result in radius^3. ``F`` is the building block
+    of the cell fractions; exposed for tests and for readers checking the sign bookkeeping.
     """
-    x, y, z = np.broadcast_arrays(*(np.clip(np.asarray(v, dtype=float), -1.0, 1.0)
-                                    for v in (x, y, z)))
-    (px, sx, ax), (py, sy, ay), (pz, sz, az) = (_axis_terms(v) for v in (x, y, z))
+    px, sx, ax = _axis_terms(x)
+    py, sy, ay = _axis_terms(y)
+    pz, sz, az = _axis_terms(z)
     wxy, wyz, wzx = _w(ax, ay), _w(ay, az), _w(az, ax)
     return (BALL_VOLUME * px * py * pz
             + sx * _cap(ax) * py * pz + sy * _cap(ay) * px * pz + sz * _cap(az) * px * py
@@ -104,12 +125,72 @@ def cumulative_volume(x, y, z) -> np.ndarray:
             + sx * sy * sz * _corner(ax, ay, az, wxy, wyz, wzx))
 
 
-def _embed(interior: np.ndarray, ndim_grid: int) -> np.ndarray:
-    """Pad the first ``ndim_grid`` axes of ``interior`` with one zero layer on each side."""
-    shape = tuple(k + 2 for k in interior.shape[:ndim_grid]) + interior.shape[ndim_grid:]
-    out = np.zeros(shape)
-    out[(slice(1, -1),) * ndim_grid] = interior
-    return out
+@njit(**_OPTS)
+def _cell_fractions(fx, fy, fz, out):
+    """Kernel of :func:`cell_fractions`; ``out`` (mx, my, mz, n), normalised per particle.
+
+    Per particle: the mixed difference of ``F`` over each cell, with ``F`` split into its
+    product terms (the difference of a product is the product of the differences), so the
+    transcendental pair terms are evaluated on the interior faces only (on the outer faces,
+    clamped to +-1, caps, wedges and corners vanish).
+    """
+    mx, my, mz, n = out.shape
+    m1 = max(mx, my, mz) + 1
+    P = np.zeros((3, m1))
+    S = np.zeros((3, m1))
+    A = np.zeros((3, m1))
+    dP = np.zeros((3, m1))
+    dcap = np.zeros((3, m1))
+    W = np.zeros((3, m1, m1))      # w on interior face pairs (xy, xz, yz)
+    E = np.zeros((3, m1, m1))      # signed wedge terms on face pairs, 0 on outer faces
+    C = np.zeros((m1, m1, m1))     # signed corner term on face triples, 0 on outer faces
+    dims = (mx, my, mz)
+    pairs = ((0, 1), (0, 2), (1, 2))
+    for p in range(n):
+        for ax in range(3):
+            faces = fx if ax == 0 else (fy if ax == 1 else fz)
+            m = dims[ax]
+            for j in range(m + 1):
+                P[ax, j], S[ax, j], A[ax, j] = _axis_terms(faces[j, p])
+            for i in range(m):
+                dP[ax, i] = P[ax, i + 1] - P[ax, i]
+                dcap[ax, i] = (S[ax, i + 1] * _cap(A[ax, i + 1])
+                               - S[ax, i] * _cap(A[ax, i]))
+        for q in range(3):
+            a0, a1 = pairs[q]
+            for i in range(1, dims[a0]):
+                for j in range(1, dims[a1]):
+                    W[q, i, j] = _w(A[a0, i], A[a1, j])
+                    E[q, i, j] = S[a0, i] * S[a1, j] * _wedge(A[a0, i], A[a1, j], W[q, i, j])
+        for i in range(1, mx):
+            for j in range(1, my):
+                for k in range(1, mz):
+                    C[i, j, k] = S[0, i] * S[1, j] * S[2, k] * _corner(
+                        A[0, i], A[1, j], A[2, k], W[0, i, j], W[2, j, k], W[1, i, k])
+        for i in range(mx):
+            for j in range(my):
+                for k in range(mz):
+                    vol = (C[i + 1, j + 1, k + 1] - C[i, j + 1, k + 1] - C[i + 1, j, k + 1]
+                           - C[i + 1, j + 1, k] + C[i, j, k + 1] + C[i, j + 1, k]
+                           + C[i + 1, j, k] - C[i, j, k])
+                    vol += (BALL_VOLUME * dP[0, i] + dcap[0, i]) * dP[1, j] * dP[2, k]
+                    vol += dP[0, i] * (dcap[1, j] * dP[2, k] + dP[1, j] * dcap[2, k])
+                    vol += (E[0, i + 1, j + 1] - E[0, i, j + 1] - E[0, i + 1, j]
+                            + E[0, i, j]) * dP[2, k]
+                    vol += (E[1, i + 1, k + 1] - E[1, i, k + 1] - E[1, i + 1, k]
+                            + E[1, i, k]) * dP[1, j]
+                    vol += (E[2, j + 1, k + 1] - E[2, j, k + 1] - E[2, j + 1, k]
+                            + E[2, j, k]) * dP[0, i]
+                    out[i, j, k, p] = vol
+        total = 0.0                 # normalise in a fixed order (not numpy's reduction,
+        for i in range(mx):         # whose order depends on the array shape)
+            for j in range(my):
+                for k in range(mz):
+                    total += out[i, j, k, p]
+        for i in range(mx):
+            for j in range(my):
+                for k in range(mz):
+                    out[i, j, k, p] /= total
 
 
 def cell_fractions(fx: np.ndarray, fy: np.ndarray, fz: np.ndarray) -> np.ndarray:
@@ -119,56 +200,21 @@ def cell_fractions(fx: np.ndarray, fy: np.ndarray, fz: np.ndarray) -> np.ndarray
     ----------
     fx, fy, fz : arrays (mx+1, n), (my+1, n), (mz+1, n)
         Increasing cell-face coordinates of each of ``n`` stencils along x, y, z, relative
-        to the sphere centre, in units of the radius (particle index last, so that numpy's
-        inner loops run over particles). The first face of each axis must be at or below
-        -1 and the last at or above +1 (the stencil covers the ball).
+        to the sphere centre, in units of the radius. The first face of each axis must be
+        at or below -1 and the last at or above +1 (the stencil covers the ball).
 
     Returns
     -------
-    (mx, my, mz, n) array: the fraction of the ball in cell ``[fx[j], fx[j+1]] x ...``.
-    They sum to 1 up to round-off (callers normalise).
-
-    Cost: ``F`` is a sum of products of per-axis, per-pair and corner terms, and the mixed
-    difference of a product is the product of differences; so only the corner term lives
-    on the 3-D corner grid, and the transcendental pair terms are evaluated on the
-    interior faces alone (on the outer faces, clamped to +-1, caps, wedges and corners
-    vanish).
+    (mx, my, mz, n) array: the fraction of the ball in cell ``[fx[j], fx[j+1]] x ...``,
+    normalised so that each particle's fractions sum to 1 (a correction of round-off size:
+    the raw sum telescopes to the ball's volume).
     """
-    f = [np.clip(np.asarray(v, dtype=float), -1.0, 1.0) for v in (fx, fy, fz)]
+    f = [np.ascontiguousarray(v, dtype=float) for v in (fx, fy, fz)]
     if any(v.ndim != 2 or v.shape[0] < 2 for v in f) or len({v.shape[1] for v in f}) != 1:
         raise ValueError("cell_fractions needs face arrays of shape (m+1, n), m >= 1")
     if any(np.any(v[0] > -1.0) or np.any(v[-1] < 1.0) for v in f):
         raise ValueError("cell_fractions: the stencil does not cover the sphere "
                          "(first face must be <= -1 and last >= +1 radius)")
-    P, s, a = zip(*(_axis_terms(v) for v in f))
-    dP = [np.diff(p, axis=0) for p in P]                      # (m, n): the centre's cell
-    dcap = [np.diff(si * _cap(ai), axis=0) for si, ai in zip(s, a)]
-    si = [v[1:-1] for v in s]                                  # interior faces only
-    ai = [v[1:-1] for v in a]
-
-    dwedge, w = {}, {}
-    for i, j in ((0, 1), (0, 2), (1, 2)):
-        a_i, a_j = ai[i][:, None], ai[j][None, :]
-        w[i, j] = _w(a_i, a_j)                                 # (mi-1, mj-1, n)
-        wedge = _embed(si[i][:, None] * si[j][None, :] * _wedge(a_i, a_j, w[i, j]), 2)
-        dwedge[i, j] = np.diff(np.diff(wedge, axis=0), axis=1)
-
-    def X(t):
-        return t[:, None, None]
-
-    def Y(t):
-        return t[None, :, None]
-
-    def Z(t):
-        return t[None, None, :]
-
-    corner = X(si[0]) * Y(si[1]) * Z(si[2]) * _corner(
-        X(ai[0]), Y(ai[1]), Z(ai[2]), w[0, 1][:, :, None], w[1, 2][None], w[0, 2][:, None])
-    vol = np.diff(np.diff(np.diff(_embed(corner, 3), axis=0), axis=1), axis=2)
-    dPyz = Y(dP[1]) * Z(dP[2])
-    vol += X(BALL_VOLUME * dP[0] + dcap[0]) * dPyz
-    vol += X(dP[0]) * (Y(dcap[1]) * Z(dP[2]) + Y(dP[1]) * Z(dcap[2]))
-    vol += dwedge[0, 1][:, :, None] * Z(dP[2])
-    vol += dwedge[0, 2][:, None] * Y(dP[1])
-    vol += dwedge[1, 2][None] * X(dP[0])
-    return vol / BALL_VOLUME
+    out = np.empty((f[0].shape[0] - 1, f[1].shape[0] - 1, f[2].shape[0] - 1, f[0].shape[1]))
+    _cell_fractions(f[0], f[1], f[2], out)
+    return out

@@ -118,9 +118,7 @@ def volume_stencil(xi: np.ndarray, rho: np.ndarray, widths=None):
     # cell_fractions refuses stencils too narrow to cover the sphere
     faces = [(start[a][None, :] + (np.arange(m + 1) - 0.5)[:, None] - xi[a][None, :])
              / rho[None, :] for a, m in enumerate(widths)]
-    w = cell_fractions(*faces)
-    w /= w.sum(axis=(0, 1, 2))
-    return start, w
+    return start, cell_fractions(*faces)
 
 
 def trilinear_stencil(xi: np.ndarray):

@@ -138,10 +138,9 @@ def test_two_ranks_match_one_rank(tmp_path, mpirun, child_env):
         if method in ("auto", "volume", "nearest"):
             assert np.array_equal(np.load(tmp_path / f"ids_{method}_np1.npy"),
                                   np.load(tmp_path / f"ids_{method}_np2.npy"))
-        # same weights (from global node coordinates) and node values, summed in the same
-        # order; numpy's SIMD loops may still round a transcendental's last bit differently
-        # for a particle at another array position (seen: 2e-16 for 2 of 208 particles)
-        assert np.allclose(a, b, atol=1e-15, rtol=0), method
+        # each particle's weights come from its global node coordinates, one particle at a
+        # time, and are summed in a fixed order: bitwise the same on 1 and 2 ranks
+        assert np.array_equal(a, b), method
 
 
 def test_bad_inputs_are_refused_with_clear_messages():

@@ -37,6 +37,16 @@ def test_volume_weights_sum_to_one_and_are_nonnegative(rho):
     assert w.shape[0] == volume_stencil_widths(XI, np.full(XI.shape[1], rho)).max()
 
 
+def test_volume_weights_do_not_depend_on_the_company_they_keep():
+    """A particle's weights are bitwise the same alone, in a subset or in another order
+    (needed for 1 vs 2 ranks and resumed runs to agree exactly)."""
+    rho = np.full(XI.shape[1], 0.512)
+    start, w = volume_stencil(XI, rho, (3, 3, 3))
+    for sub in (slice(4, 5), slice(7, 200, 3), np.arange(XI.shape[1])[::-1]):
+        s2, w2 = volume_stencil(XI[:, sub], rho[sub], (3, 3, 3))
+        assert np.array_equal(w2, w[..., sub]) and np.array_equal(s2, start[:, sub])
+
+
 def test_trilinear_and_nearest_weights_sum_to_one():
     for start, w in (trilinear_stencil(XI), nearest_stencil(XI)):
         assert np.allclose(w.sum(axis=(0, 1, 2)), 1.0, atol=1e-15, rtol=0)
