@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "coupler.commands.analyse",
     "coupler.commands.model",
     "coupler.commands.turbulence",
+    "coupler.commands.run",
 )
 
 

@@ -1,0 +1,45 @@
+"""``coupler run CASE.toml``: a one-way coupled flocculation run (serial or under mpirun)."""
+from __future__ import annotations
+
+import os
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "run", help="coupled run: spectral turbulence + LAMMPS particles (serial or mpirun)",
+        description="Run a coupled case: spin up (or read) the turbulence, insert the "
+                    "particles at random, then per fluid step sample the fluid velocity at "
+                    "the particles, inject the Stokes drag through fix external and run "
+                    "n_sub LAMMPS steps. Prints the stability numbers first and refuses "
+                    "combinations known to fail. Under MPI: `mpirun -np P coupler run ...` "
+                    "(the grid must be a multiple of P). Outputs: see docs/coupled_runs.md.")
+    p.add_argument("case", help="case file (TOML) with [particles] and [coupling] tables")
+    p.add_argument("--out", default=None, help="run directory (default: runs/<case name>)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the newest checkpoint in the run directory")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on screen")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from mpi4py import MPI
+
+    from ..cases import CaseError
+    from ..coupling.preflight import PreflightError
+    from ..coupling.run import ParticleBlowUp, run_case
+    from ..fluid import FluidBlowUp
+
+    comm = MPI.COMM_WORLD
+    out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
+    try:
+        run_case(args.case, out, comm, resume=args.resume, quiet=args.quiet)
+    except (CaseError, PreflightError, FileNotFoundError) as exc:
+        if comm.rank == 0:
+            print(f"coupler run: {exc}", flush=True)
+        return 2
+    except (FluidBlowUp, ParticleBlowUp) as exc:
+        if comm.rank == 0:
+            print(f"coupler run: blow-up: {exc}. The last good checkpoint in "
+                  f"{out}/checkpoints is kept; fix the case and rerun (or --resume).", flush=True)
+        return 3
+    return 0

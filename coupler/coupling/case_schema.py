@@ -1,0 +1,95 @@
+"""Case-file tables of coupled runs: ``[particles]`` and ``[coupling]``.
+
+Registered into :mod:`coupler.cases` (the one place of every key and limit) when this
+module is imported; :mod:`coupler.cases` imports it at its end. Defaults are the paper's
+(Zhao et al.: N = 10,000, D_p = 0.008, e_dry = 0.97, mu_c = 0.15, zeta_min = 0.0015 D_p,
+h_co = 0.05 D_p, dt_p = dt/15, T_c = 10 dt).
+"""
+from __future__ import annotations
+
+from ..cases import REQUIRED, Case, CaseError, Key, Section, register_section
+
+
+def _check_gaps(case: Case, n_ranks: int) -> None:
+    """`[particles] zmin < hco` and `zmin < hlub < 0.5` (pair_style floc's limits)."""
+    p = case["particles"]
+    where = case.path or "case"
+    if not p["zmin"] < p["hco"]:
+        raise CaseError(f"{where}: [particles] zmin = {p['zmin']}: must be < hco = {p['hco']}")
+    if not p["zmin"] < p["hlub"] < 0.5:
+        raise CaseError(f"{where}: [particles] hlub = {p['hlub']}: must lie in "
+                        f"(zmin = {p['zmin']}, 0.5)")
+
+
+def _check_fluid_present(case: Case, n_ranks: int) -> None:
+    """`[coupling]` needs a `[fluid]` table unless `flow` names a frozen analytic flow."""
+    if case["coupling"]["flow"] == "turbulence" and "fluid" not in case:
+        raise CaseError(f"{case.path or 'case'}: [coupling] flow = 'turbulence' needs a "
+                        f"[fluid] table")
+
+
+register_section("particles", Section(
+    doc="Primary particles and their interactions (pair_style floc, docs/pair_floc.md; "
+        "paper eqs. particle motion/rotation, F_coh). Placed at random at rest, no two "
+        "surfaces closer than `min_gap`.",
+    keys={
+        "N": Key(int, 10000, "-", "number of particles (paper: 10,000)", low=1),
+        "D_p": Key(float, 0.008, "L0", "particle diameter (paper: 0.008)", low=0.0,
+                   high=0.25, low_inclusive=False),
+        "rho_s": Key(float, REQUIRED, "rho_f", "density ratio rho_p/rho_f", low=0.0,
+                     low_inclusive=False),
+        "Co": Key(float, REQUIRED, "rho_f U0^2 L0^2", "cohesive number: maximum cohesive "
+                                                       "force (eq. Co_definition)", low=0.0),
+        "seed": Key(int, 1, "-", "seed of the random placement", low=0),
+        "min_gap": Key(float, None, "D_p", "smallest initial surface gap (default: hco)",
+                       low=0.0),
+        "edry": Key(float, 0.97, "-", "dry restitution coefficient", low=0.0, high=1.0,
+                    low_inclusive=False),
+        "friction": Key(float, 0.15, "-", "Coulomb friction coefficient", low=0.0),
+        "zmin": Key(float, 0.0015, "D_p", "roughness zeta_min", low=0.0, low_inclusive=False),
+        "hco": Key(float, 0.05, "D_p", "cohesion range h_co", low=0.0, low_inclusive=False),
+        "hlub": Key(float, 0.1, "D_p", "lubrication range h_lub", low=0.0, low_inclusive=False),
+        "lubrication": Key(str, "stable", "-", "lubrication integration (docs/pair_floc.md)",
+                           choices=("stable", "explicit", "off")),
+        "lubtangential": Key(bool, True, "-", "tangential (logarithmic) lubrication"),
+    },
+    checks=[_check_gaps]))
+
+register_section("coupling", Section(
+    doc="The one-way coupled run (SPEC.md section 5): per fluid step dt, n_sub LAMMPS "
+        "steps dt_p = dt/n_sub with Stokes drag from the fluid velocity sampled at the "
+        "particles.",
+    keys={
+        "flow": Key(str, "turbulence", "-", "carrier flow: the spectral solver of [fluid], "
+                                             "or a frozen analytic flow (no solver)",
+                    choices=("turbulence", "uniform", "taylor_green", "cellular")),
+        "flow_amplitude": Key(float, 0.05, "U0", "velocity amplitude of a frozen flow",
+                              low=0.0),
+        "flow_grid": Key(int, 32, "nodes per edge", "grid on which a frozen flow is "
+                                                     "sampled", low=4, high=1024),
+        "flow_dt": Key(float, 0.05, "T0", "fluid step of a frozen flow", low=0.0,
+                       low_inclusive=False),
+        "flow_Re": Key(float, 5000.0, "-", "Reynolds number (viscosity 1/Re of the drag) "
+                                           "of a frozen flow", low=0.0, low_inclusive=False),
+        "spinup": Key(float, 0.0, "T0", "fluid-only time before the particles are inserted "
+                                        "(ignored with fluid_checkpoint)", low=0.0),
+        "fluid_checkpoint": Key(str, None, "-", "start the fluid from this checkpoint of "
+                                                "`coupler turbulence` (stationary field)"),
+        "duration": Key(float, REQUIRED, "T0", "particle-phase duration (time after "
+                                                "insertion)", low=0.0, low_inclusive=False),
+        "n_sub": Key(int, 15, "-", "particle substeps per fluid step (paper: 15)", low=1),
+        "T_c": Key(float, None, "T0", "contact duration (default: 10 x the fluid step at "
+                                      "insertion, as in the paper)", low=0.0,
+                   low_inclusive=False),
+        "sampling": Key(str, "auto", "-", "fluid velocity at a particle: volume average "
+                                           "(needs D_p >= h), trilinear, nearest; auto = "
+                                           "volume where D_p >= h, else trilinear",
+                        choices=("auto", "volume", "trilinear", "nearest")),
+        "dump_every": Key(float, 1.0, "T0", "particle dump interval (0: none)", low=0.0),
+        "stats_every": Key(int, 10, "fluid steps", "fluid statistics interval", low=1),
+        "checkpoint_every": Key(float, 20.0, "T0", "checkpoint interval (0: end only)",
+                                low=0.0),
+        "progress_every": Key(int, 50, "fluid steps", "progress line interval", low=1),
+        "threads": Key(int, 1, "-", "FFTW threads per rank", low=0),
+    },
+    checks=[_check_fluid_present]))

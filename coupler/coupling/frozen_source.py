@@ -1,0 +1,82 @@
+"""A frozen analytic flow behind the fluid-solver interface the coupled run drives.
+
+Scenes such as Stokes relaxation (uniform flow) or tracers in a Taylor--Green or cellular
+flow need no Navier--Stokes solver: :class:`FrozenFlowSource` offers the members of
+:class:`coupler.fluid.TurbulenceSolver` that :mod:`coupler.coupling.run` uses (``step``,
+``velocity``, ``time``, ``dt``, ``cfl``, ``n``, ``x_slab``, ``nu``, checkpoints) for a
+time-independent field sampled on the same slab-decomposed grid.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from .frozen_flows import CellularFlow, TaylorGreen, UniformFlow
+from .sampling import slab_range
+
+
+def frozen_flow(name: str, amplitude: float):
+    """The analytic flow ``name`` ("uniform" along x, "taylor_green", "cellular")."""
+    if name == "uniform":
+        return UniformFlow((amplitude, 0.0, 0.0))
+    if name == "taylor_green":
+        return TaylorGreen(A=amplitude)
+    if name == "cellular":
+        return CellularFlow(A=amplitude)
+    raise ValueError(f"unknown frozen flow {name!r}")
+
+
+class FrozenFlowSource:
+    """Time-independent velocity field on the N^3 grid, fixed step ``dt`` (T0)."""
+
+    def __init__(self, flow, n_grid: int, dt: float, re: float, comm):
+        self.flow, self.n, self.comm = flow, int(n_grid), comm
+        self.nu, self.re = 1.0 / re, re
+        self.dt_fixed, self.dt, self.cfl = dt, 0.0, 0.0
+        self.time, self.step_count = 0.0, 0
+        start, nx = slab_range(self.n, comm.rank, comm.size)
+        self.x_slab = (start, start + nx)
+        self._u = flow.on_grid(self.n, start, nx)
+        self._u.setflags(write=False)
+        speed = np.abs(self._u).sum(axis=0).max() if self._u.size else 0.0
+        self._cfl_per_dt = comm.allreduce(float(speed), op=_max_op()) * self.n
+
+    @classmethod
+    def from_case(cls, case, comm) -> "FrozenFlowSource":
+        c = case["coupling"]
+        return cls(frozen_flow(c["flow"], c["flow_amplitude"]), c["flow_grid"],
+                   c["flow_dt"], c["flow_Re"], comm)
+
+    def step(self, max_dt: float | None = None) -> float:
+        """Advance the clock by ``dt`` (or ``max_dt`` if shorter); returns the step (T0)."""
+        dt = self.dt_fixed if max_dt is None else min(self.dt_fixed, max_dt)
+        self.time += dt
+        self.step_count += 1
+        self.dt, self.cfl = dt, dt * self._cfl_per_dt
+        return dt
+
+    def velocity(self) -> np.ndarray:
+        """(3, nx_local, N, N) read-only field (U0)."""
+        return self._u
+
+    def save_checkpoint(self, path: str) -> None:
+        if self.comm.rank == 0:
+            tmp = path + ".tmp"
+            with open(tmp, "w") as fh:
+                json.dump({"time": self.time, "step": self.step_count}, fh)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        self.comm.Barrier()
+
+    def load_checkpoint(self, path: str) -> None:
+        with open(path) as fh:
+            state = json.load(fh)
+        self.time, self.step_count = float(state["time"]), int(state["step"])
+
+
+def _max_op():
+    from mpi4py import MPI
+    return MPI.MAX

@@ -1,0 +1,321 @@
+"""The multiscale step loop of a one-way coupled run (SPEC.md section 5; paper section 2).
+
+Per fluid step ``dt`` (CFL <= 0.5): advance the fluid, sample its velocity at every
+particle (volume average or interpolation, :class:`coupler.coupling.sampling.SlabSampler`),
+inject it into LAMMPS (:class:`coupler.particles.drag_system.DragParticles`), run
+``n_sub`` particle steps of ``dt_p = dt / n_sub``. Fluid: x slabs over the MPI ranks;
+LAMMPS: ``processors P 1 1`` over the same ranks, so each rank samples next to its own
+particles.
+
+Run directory layout::
+
+    case.toml              the validated case, defaults filled in
+    coupler.log            everything printed (stability numbers, progress)
+    log.lammps             LAMMPS' own log
+    fluid_stats.h5         fluid statistics time series (turbulence only)
+    dumps/dump.NNNNNNNNNN.lammpstrj   particle frames (time in the header)
+    checkpoints/ckpt_NNNNNNNNNN/      lammps.restart + fluid.h5 + state.json
+    checkpoints/latest     name of the newest complete checkpoint
+    summary.json           wall-time breakdown, final floc count
+
+Checkpoints are written to a temporary directory and renamed; ``latest`` is replaced
+atomically after the rename, so a run killed at any moment resumes (``--resume``) from a
+complete checkpoint. After a checkpoint the next LAMMPS run does a full setup, exactly as a
+resumed run does, so the resumed and the uninterrupted runs take identical steps.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import sys
+import time
+
+import numpy as np
+
+from .. import cases
+from . import case_schema  # noqa: F401  -- registers [particles] and [coupling]
+from . import preflight
+from .frozen_source import FrozenFlowSource
+from .sampling import SlabSampler
+
+
+class ParticleBlowUp(RuntimeError):
+    """Particle velocities or positions became non-finite."""
+
+
+def _fmt_eta(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    s = int(seconds)
+    return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+class CoupledRun:
+    """One coupled run in ``out_dir`` for a validated ``case`` (see module docstring).
+
+    ``resume``: continue from ``out_dir/checkpoints/latest``. ``quiet``: no progress lines
+    on screen (they still go to coupler.log).
+    """
+
+    def __init__(self, case, out_dir: str, comm, resume: bool = False, quiet: bool = False):
+        self.case, self.out, self.comm = case, out_dir, comm
+        self.rank = comm.rank
+        self.resume, self.quiet = resume, quiet
+        self.p, self.c = case["particles"], case["coupling"]
+        self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
+        self._log_fh = None
+
+    # ------------------------------------------------------------------ logging
+    def log(self, msg: str, screen: bool = True) -> None:
+        if self.rank:
+            return
+        if self._log_fh is None:
+            self._log_fh = open(os.path.join(self.out, "coupler.log"), "a")
+        self._log_fh.write(msg + "\n")
+        self._log_fh.flush()
+        if screen and not self.quiet:
+            print(msg, flush=True)
+
+    # ------------------------------------------------------------------ set-up
+    def _make_fluid(self):
+        if self.c["flow"] == "turbulence":
+            from ..fluid import TurbulenceSolver
+            return TurbulenceSolver.from_case(self.case, comm=self.comm, threads=self.c["threads"])
+        return FrozenFlowSource.from_case(self.case, self.comm)
+
+    def _make_particles(self, t_c: float):
+        from ..particles.drag_system import DragParticles
+        from ..particles.floc_system import FlocPairStyle
+        from ..particles.lammps_instance import new_lammps
+        p = self.p
+        pair = FlocPairStyle(mu=self.fluid.nu, tc=t_c, edry=p["edry"], friction=p["friction"],
+                             zmin=p["zmin"], hco=p["hco"], hlub=p["hlub"],
+                             lubrication=p["lubrication"], lubtangential=p["lubtangential"],
+                             co=p["Co"])
+        lmp = new_lammps(["-log", os.path.join(self.out, "log.lammps")], comm=self.comm)
+        return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size)
+
+    def _spin_up(self) -> None:
+        c = self.c
+        if c["fluid_checkpoint"]:
+            self.fluid.load_checkpoint(c["fluid_checkpoint"])
+            self.log(f"fluid read from {c['fluid_checkpoint']} (t = {self.fluid.time:.4g})")
+            return
+        if c["spinup"] <= 0:
+            return
+        self.log(f"spinning up the fluid to t = {c['spinup']:g}")
+        t0 = time.perf_counter()
+        while self.fluid.time < c["spinup"] - 1e-12:
+            self.fluid.step(max_dt=c["spinup"] - self.fluid.time)
+            if self.fluid.step_count % (10 * c["progress_every"]) == 0:
+                self.log(f"  spin-up t = {self.fluid.time:9.4f}  dt = {self.fluid.dt:.3e}")
+        self.timers["fluid"] += time.perf_counter() - t0
+
+    def _preflight(self, dt: float, t_c: float) -> None:
+        eta = None
+        if self.c["flow"] == "turbulence":
+            from ..fluid import statistics
+            eta = statistics(self.fluid).get("eta")
+        nums = preflight.stability_numbers(self.case, dt, self.fluid.n, self.fluid.re,
+                                           cfl=self.fluid.cfl or None, eta=eta, t_c=t_c)
+        self.log("stability numbers at insertion (fluid dt = %.4g, dt_p = %.4g, T_c = %.4g):"
+                 % (dt, dt / self.c["n_sub"], t_c))
+        self.log(preflight.report(nums))
+        preflight.check(nums)
+
+    def _fresh_start(self) -> None:
+        from ..particles.placement import place_particles
+        self._spin_up()
+        # the fluid step at insertion: probe with a step of a copy-free kind -- the last
+        # spin-up step, or for a fluid at its initial state the step it would take now
+        dt = self.fluid.dt if self.fluid.dt > 0 else self._first_step_estimate()
+        t_c = self.c["T_c"] if self.c["T_c"] is not None else 10.0 * dt
+        self._preflight(dt, t_c)
+        self.state = {"insert_time": self.fluid.time, "T_c": t_c, "t": 0.0,
+                      "fluid_steps": 0, "next_dump": 0.0, "dump_index": 0,
+                      "next_checkpoint": self.c["checkpoint_every"] or math.inf}
+        d = np.full(self.p["N"], self.p["D_p"])
+        gap = (self.p["min_gap"] if self.p["min_gap"] is not None else self.p["hco"]) * self.p["D_p"]
+        positions = place_particles(d, min_gap=gap, seed=self.p["seed"])
+        self.particles = self._make_particles(t_c)
+        self.particles.create(positions, dt / self.c["n_sub"])
+        self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
+
+    def _first_step_estimate(self) -> float:
+        if isinstance(self.fluid, FrozenFlowSource):
+            return self.fluid.dt_fixed
+        return self.fluid.dt_fixed or self.fluid.dt_max
+
+    def _resume(self) -> None:
+        ckdir = os.path.join(self.out, "checkpoints")
+        latest = os.path.join(ckdir, "latest")
+        if not os.path.exists(latest):
+            raise FileNotFoundError(f"--resume: no checkpoint in {ckdir} (file 'latest' missing)")
+        with open(latest) as fh:
+            name = fh.read().strip()
+        path = os.path.join(ckdir, name)
+        with open(os.path.join(path, "state.json")) as fh:
+            self.state = json.load(fh)
+        self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
+        self.particles = self._make_particles(self.state["T_c"])
+        self.particles.from_restart(os.path.join(path, "lammps.restart"), self.state["dt_p"])
+        self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
+
+    # ------------------------------------------------------------------ output
+    def _dump(self) -> None:
+        st = self.state
+        path = os.path.join(self.out, "dumps", f"dump.{st['dump_index']:010d}.lammpstrj")
+        self.particles.write_dump(path)
+        st["dump_index"] += 1
+        st["next_dump"] += self.c["dump_every"]
+
+    def _checkpoint(self) -> None:
+        st = self.state
+        ckdir = os.path.join(self.out, "checkpoints")
+        name = f"ckpt_{st['fluid_steps']:010d}"
+        tmp = os.path.join(ckdir, "." + name + ".tmp")
+        if self.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+            os.makedirs(tmp)
+        self.comm.Barrier()
+        self.fluid.save_checkpoint(os.path.join(tmp, "fluid.h5"))
+        self.particles.write_restart(os.path.join(tmp, "lammps.restart"))
+        st["dt_p"] = self.particles.dt_p
+        if self.rank == 0:
+            with open(os.path.join(tmp, "state.json"), "w") as fh:
+                json.dump(st, fh, indent=1)
+                fh.flush()
+                os.fsync(fh.fileno())
+            final = os.path.join(ckdir, name)
+            shutil.rmtree(final, ignore_errors=True)
+            os.replace(tmp, final)
+            with open(os.path.join(ckdir, "latest.tmp"), "w") as fh:
+                fh.write(name + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(os.path.join(ckdir, "latest.tmp"), os.path.join(ckdir, "latest"))
+            for old in sorted(d for d in os.listdir(ckdir) if d.startswith("ckpt_"))[:-2]:
+                shutil.rmtree(os.path.join(ckdir, old), ignore_errors=True)
+        self.comm.Barrier()
+
+    def _n_flocs(self) -> int:
+        from ..analysis.flocs import find_flocs
+        x = self.particles.gather("x")
+        r = self.particles.gather("radius")
+        if not np.all(np.isfinite(x)):
+            raise ParticleBlowUp("non-finite particle positions")
+        return find_flocs(x, r, np.ones(3), hco=self.p["hco"]).n_flocs
+
+    # ------------------------------------------------------------------ main loop
+    def run(self) -> dict:
+        """Run to the end of the particle phase; returns the summary (also summary.json)."""
+        c, comm = self.c, self.comm
+        if self.rank == 0:
+            os.makedirs(os.path.join(self.out, "dumps"), exist_ok=True)
+            os.makedirs(os.path.join(self.out, "checkpoints"), exist_ok=True)
+            with open(os.path.join(self.out, "case.toml"), "w") as fh:
+                fh.write(cases.dump_case(self.case))
+        comm.Barrier()
+        self.fluid = self._make_fluid()
+        if self.resume:
+            self._resume()
+        else:
+            self._fresh_start()
+        stats = None
+        if c["flow"] == "turbulence":
+            from ..fluid import STAT_KEYS, statistics
+            from ..fluid.io import StatsWriter
+            stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS, comm,
+                                resume_time=self.fluid.time if self.resume else None)
+        st, n_sub = self.state, c["n_sub"]
+        duration = c["duration"]
+        wall0 = time.perf_counter()
+        t_start = st["t"]
+        if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
+            self._dump()
+        n_f = None
+        while st["t"] < duration - 1e-12:
+            t0 = time.perf_counter()
+            dt = self.fluid.step(max_dt=duration - st["t"])
+            t1 = time.perf_counter()
+            x, d = self.particles.local_state()
+            if not np.all(np.isfinite(x)):
+                raise ParticleBlowUp(f"non-finite particle positions at t = {st['t']:.6g}: "
+                                     f"check T_c/dt_p and the lubrication mode")
+            sampler = self._sampler()
+            sampler.prepare(x, d)
+            u_f = sampler.sample(self.fluid.velocity())
+            t2 = time.perf_counter()
+            self.particles.set_fluid_velocity(u_f, dt / n_sub)
+            t3 = time.perf_counter()
+            self.particles.advance(n_sub)
+            t4 = time.perf_counter()
+            st["t"] += dt
+            st["fluid_steps"] += 1
+            for k, a, b in (("fluid", t0, t1), ("sampling", t1, t2), ("injection", t2, t3),
+                            ("lammps", t3, t4)):
+                self.timers[k] += b - a
+            if stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
+                stats.append(statistics(self.fluid))
+            if c["dump_every"] > 0 and st["t"] >= st["next_dump"] - 1e-9:
+                self._dump()
+            if st["t"] >= st["next_checkpoint"] - 1e-9:
+                st["next_checkpoint"] += c["checkpoint_every"]     # saved with the state
+                self._checkpoint()
+            if st["fluid_steps"] % c["progress_every"] == 0:
+                n_f = self._n_flocs()
+                wall = time.perf_counter() - wall0
+                rate = (st["t"] - t_start) / wall if wall > 0 else 0.0
+                eta = (duration - st["t"]) / rate if rate > 0 else math.inf
+                self.log(f"t = {st['t']:9.3f} / {duration:g}  step {st['fluid_steps']:7d}  "
+                         f"dt = {dt:.3e}  N_f = {n_f:6d}  wall {_fmt_eta(wall)}  "
+                         f"ETA {_fmt_eta(eta)}")
+            self.timers["output"] += time.perf_counter() - t4
+        if stats is not None:
+            stats.close()
+        self._checkpoint()
+        n_f = self._n_flocs()
+        summary = {"t_end": st["t"], "fluid_steps": st["fluid_steps"], "N_f": n_f,
+                   "N": self.p["N"], "T_c": st["T_c"], "ranks": comm.size,
+                   "wall_s": time.perf_counter() - wall0,
+                   "timers_s": {k: comm.allreduce(v) / comm.size for k, v in self.timers.items()},
+                   "sampling_rank0": {k: (v if not isinstance(v, dict) else
+                                          {" ".join(map(str, kk)): vv for kk, vv in v.items()})
+                                      for k, v in self._sampler().summary.items()}}
+        if self.rank == 0:
+            with open(os.path.join(self.out, "summary.json"), "w") as fh:
+                json.dump(summary, fh, indent=1, default=str)
+        self.log(f"done: t = {st['t']:.6g}, N_f = {n_f}, wall {summary['wall_s']:.1f} s "
+                 f"(fluid {summary['timers_s']['fluid']:.1f}, sampling "
+                 f"{summary['timers_s']['sampling']:.1f}, injection "
+                 f"{summary['timers_s']['injection']:.1f}, LAMMPS {summary['timers_s']['lammps']:.1f}, "
+                 f"output {summary['timers_s']['output']:.1f})")
+        return summary
+
+    def _sampler(self) -> SlabSampler:
+        if getattr(self, "_sampler_obj", None) is None:
+            self._sampler_obj = SlabSampler(self.fluid.n, comm=self.comm, method=self.c["sampling"],
+                                            margin=0.5 * self.p["D_p"])
+        return self._sampler_obj
+
+    def close(self) -> None:
+        if getattr(self, "particles", None) is not None:
+            self.particles.lmp.close()
+        if self._log_fh is not None:
+            self._log_fh.close()
+
+
+def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False) -> dict:
+    """Validate the case file at ``path`` and run it (the ``coupler run`` command)."""
+    case = cases.load_case(path, n_ranks=comm.size, require=("particles", "coupling"))
+    if comm.rank == 0:
+        os.makedirs(out_dir, exist_ok=True)
+    comm.Barrier()
+    run = CoupledRun(case, out_dir, comm, resume=resume, quiet=quiet)
+    try:
+        return run.run()
+    finally:
+        run.close()
+        sys.stdout.flush()

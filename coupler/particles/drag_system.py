@@ -1,0 +1,131 @@
+"""The LAMMPS side of a coupled run: particles with pair_style floc, Stokes drag from a
+sampled fluid velocity, dumps and restarts.
+
+Drag (paper eq. particle motion): F_d = -3 pi D_p mu (u_p - u_f) = -(m/tau_p)(u_p - u_f).
+It is applied with two stock fixes whose sum is linear in the current particle velocity,
+evaluated at every substep:
+
+* ``fix drag all viscous gamma`` gives ``-gamma u_p``;
+* ``fix fluid all external pf/array 1`` carries ``+gamma u_f`` (refreshed every fluid step).
+
+With ``gamma = m (1 - exp(-dt_p/tau_p)) / dt_p`` instead of ``m/tau_p`` the velocity-Verlet
+kick reproduces the exact exponential relaxation ``u_f + (u - u_f) exp(-dt_p/tau_p)`` of the
+half-step velocities over every substep (the same device as the stable lubrication of
+pair floc), so the drag is exact for frozen u_f and stable for any tau_p/dt_p.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+
+FLUID_FIX = "fluid"
+DRAG_FIX = "drag"
+DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz"
+
+
+def exact_drag_coefficient(mass: float, tau_p: float, dt_p: float) -> float:
+    """gamma (force per velocity) giving exact exponential drag relaxation over dt_p."""
+    return mass * -math.expm1(-dt_p / tau_p) / dt_p
+
+
+class DragParticles:
+    """Monodisperse cohesive particles in LAMMPS driven by a sampled fluid velocity.
+
+    Parameters: ``lmp`` a fresh LAMMPS instance; ``pair`` the pair style; ``d_p``,
+    ``rho_s`` diameter and density ratio; ``mu`` fluid viscosity (drag); ``n_ranks`` the
+    MPI rank count (LAMMPS uses ``processors P 1 1``, aligned with the fluid's x slabs).
+    Create the atoms with :meth:`create` (fresh start) or :meth:`from_restart`.
+    """
+
+    def __init__(self, lmp, pair: FlocPairStyle, d_p: float, rho_s: float, mu: float,
+                 n_ranks: int):
+        self.lmp, self.pair = lmp, pair
+        self.d_p, self.rho_s, self.mu, self.n_ranks = d_p, rho_s, mu, n_ranks
+        self.mass = float(sphere_mass(d_p, rho_s))
+        self.tau_p = self.mass / (3.0 * math.pi * d_p * mu)
+        self.dt_p = None
+        self._gamma = None
+        self.needs_setup = True
+
+    # ---- creation ------------------------------------------------------------------
+    def create(self, positions: np.ndarray, dt_p: float) -> None:
+        """Atoms at ``positions`` (N, 3), at rest, IDs 1..N."""
+        build_spheres(self.lmp, positions, self.d_p, self.rho_s, self.pair, dt_p,
+                      skin=0.5 * self.d_p, processors=f"{self.n_ranks} 1 1")
+        self._add_fixes()
+        self.dt_p = dt_p
+
+    def from_restart(self, path: str, dt_p: float) -> None:
+        """Continue from a LAMMPS restart file written by :meth:`write_restart`."""
+        lmp = self.lmp
+        cut = self.pair.cutoff(self.d_p) + 0.5 * self.d_p
+        lmp.commands_list([
+            f"processors {self.n_ranks} 1 1", f"read_restart {path}", "comm_modify vel yes",
+            f"neighbor {0.5 * self.d_p:.17g} bin",
+            f"neigh_modify every 1 delay 0 check yes binsize {2 * cut:.17g}",
+            f"timestep {dt_p:.17g}", "fix integrate all nve/sphere"])
+        self._add_fixes()
+        self.dt_p = dt_p
+
+    def _add_fixes(self) -> None:
+        self.lmp.commands_list([
+            f"fix {FLUID_FIX} all external pf/array 1",
+            "fix ufluid all property/atom d_ufx d_ufy d_ufz",
+        ])
+
+    # ---- per fluid step ------------------------------------------------------------
+    def local_state(self):
+        """Positions (nlocal, 3) and diameters (nlocal,) of the atoms owned by this rank."""
+        nlocal = self.lmp.extract_global("nlocal")
+        x = np.array(self.lmp.numpy.extract_atom("x")[:nlocal])
+        d = 2.0 * np.array(self.lmp.numpy.extract_atom("radius")[:nlocal])
+        return x, d
+
+    def set_fluid_velocity(self, u_f: np.ndarray, dt_p: float) -> None:
+        """Inject the fluid velocity sampled at the owned atoms (in local order) and set
+        the particle step dt_p: updates the drag coefficient, the external force
+        gamma u_f and the per-atom d_ufx/d_ufy/d_ufz (dumped)."""
+        lmp = self.lmp
+        if dt_p != self.dt_p:
+            lmp.command(f"timestep {dt_p:.17g}")
+            self.dt_p = dt_p
+        gamma = exact_drag_coefficient(self.mass, self.tau_p, dt_p)
+        if gamma != self._gamma:
+            lmp.command(f"fix {DRAG_FIX} all viscous {gamma:.17g}")
+            self._gamma = gamma
+        nlocal = lmp.extract_global("nlocal")
+        if nlocal:
+            fext = lmp.numpy.fix_external_get_force(FLUID_FIX)
+            fext[:nlocal] = gamma * u_f
+            for k, name in enumerate(("d_ufx", "d_ufy", "d_ufz")):
+                lmp.numpy.extract_atom(name)[:nlocal] = u_f[:, k]
+
+    def advance(self, n_sub: int) -> None:
+        """n_sub particle steps; the first call (and the first after a restart or a
+        checkpoint) runs LAMMPS' full setup, later ones skip it (`pre no`)."""
+        if self.needs_setup:
+            self.lmp.command(f"run {n_sub} post no")
+            self.needs_setup = False
+        else:
+            self.lmp.command(f"run {n_sub} pre no post no")
+
+    # ---- output --------------------------------------------------------------------
+    def write_dump(self, path: str) -> None:
+        """One frame: ``id type radius x y z vx vy vz d_ufx d_ufy d_ufz`` with the time."""
+        self.lmp.command(f"write_dump all custom {path} {DUMP_COLUMNS} modify time yes "
+                         f"sort id format float %.10g")
+
+    def write_restart(self, path: str) -> None:
+        self.lmp.command(f"write_restart {path}")
+        self.needs_setup = True      # resumed runs start with a setup: do the same here
+
+    def gather(self, name: str) -> np.ndarray:
+        """Per-atom array of all atoms ordered by ID (on every rank)."""
+        return gather_by_id(self.lmp, name)
+
+    def time(self) -> float:
+        return float(self.lmp.extract_global("atime")) + (
+            self.lmp.extract_global("ntimestep") - self.lmp.extract_global("atimestep")) * self.dt_p
