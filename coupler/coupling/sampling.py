@@ -251,7 +251,7 @@ class SlabSampler:
         mx, my, mz, k = w.shape
         n, nx = self.n, self.nx
         sx, sy, sz = start[0], np.mod(start[1], n), np.mod(start[2], n)
-        order = np.argsort((np.clip(sx, 0, nx - 1) * n + sy) * n + sz, kind="stable")
+        order = np.argsort((np.clip(sx, 0, nx - 1) * n + sy) * n + sz)
         addr = np.empty((k, mx * my * mz), dtype=np.int64)
         node_addresses(sx[order], sy[order], sz[order], mx, my, mz, n, nx, self.g, addr)
         weights = np.ascontiguousarray(w.reshape(-1, k)[:, order].T)      # (k, S)
