@@ -21,30 +21,39 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     ``N_f,eq`` is the mean of ``N_f`` over the last ``window`` fraction of the frames;
     ``t_eq`` is the first time ``N_f <= N_f,eq`` ("when N_f first equals N_f,eq"; N_f falls
     from N). The paper reads the plateau by eye; here the window is checked for a plateau:
-    the least-squares trend of N_f across the window, relative to N_f,eq, must be below
-    ``drift_tol`` (otherwise ``reached`` is False and a warning says the run has not
-    equilibrated, as the paper's Flo5 had not by t = 20,000).
+    ``drift``, the least-squares trend of N_f across the window relative to N_f,eq, must
+    be below ``drift_tol`` plus twice its standard error (the fluctuations of a few dozen
+    flocs alone make trends of several percent). Otherwise ``reached`` is False and a
+    warning says the run has not equilibrated (as the paper's Flo5 had not by t = 20,000).
 
-    Returns dict ``N_f_eq, t_eq, reached, drift, window_start``.
+    Returns dict ``N_f_eq, t_eq, reached, drift, drift_err, window_start``.
     """
     t = np.asarray(time, dtype=float)
     n = np.asarray(n_f, dtype=float)
     if t.size < 6:
         return {"N_f_eq": np.nan, "t_eq": np.nan, "reached": False, "drift": np.nan,
-                "window_start": np.nan}
+                "drift_err": np.nan, "window_start": np.nan}
     first = int(np.floor((1.0 - window) * t.size))
     tw, nw = t[first:], n[first:]
     n_eq = float(nw.mean())
-    slope = np.polyfit(tw - tw[0], nw, 1)[0] if tw[-1] > tw[0] else 0.0
-    drift = float(slope * (tw[-1] - tw[0]) / n_eq)
-    reached = abs(drift) < drift_tol
+    span = tw[-1] - tw[0]
+    if span > 0 and tw.size > 2:
+        (slope, icpt), cov = np.polyfit(tw - tw[0], nw, 1, cov="unscaled")
+        resid = nw - (slope * (tw - tw[0]) + icpt)
+        slope_err = np.sqrt(cov[0, 0] * resid @ resid / (tw.size - 2))
+    else:
+        slope, slope_err = 0.0, 0.0
+    drift = float(slope * span / n_eq)
+    drift_err = float(slope_err * span / n_eq)
+    reached = abs(drift) < drift_tol + 2.0 * drift_err
     if not reached:
-        warnings.warn(f"N_f still drifts by {100 * drift:.1f}% across the last "
-                      f"{100 * window:.0f}% of the run: no equilibrium stage yet, N_f,eq and "
-                      "t_eq are provisional", stacklevel=2)
+        warnings.warn(f"N_f still drifts by {100 * drift:.1f}% (+- {100 * drift_err:.1f}%) "
+                      f"across the last {100 * window:.0f}% of the run: no equilibrium stage "
+                      "yet, N_f,eq and t_eq are provisional", stacklevel=2)
     hit = np.flatnonzero(n <= n_eq)
     return {"N_f_eq": n_eq, "t_eq": float(t[hit[0]]) if hit.size else np.nan,
-            "reached": bool(reached), "drift": drift, "window_start": float(tw[0])}
+            "reached": bool(reached), "drift": drift, "drift_err": drift_err,
+            "window_start": float(tw[0])}
 
 
 def _exp_model(t, b1, b2, d_p):

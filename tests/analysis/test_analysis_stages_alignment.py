@@ -22,6 +22,9 @@ def test_equilibrium_stage_of_a_relaxing_series():
     with pytest.warns(UserWarning, match="no equilibrium"):
         st = equilibrium_stage(t, 10000 * np.exp(-t / 300.0))
     assert not st["reached"]
+    # A plateau of a few dozen flocs fluctuating by 10% is an equilibrium.
+    noisy = 42 + 4 * np.random.default_rng(1).normal(size=t.size)
+    assert equilibrium_stage(t, noisy)["reached"]
 
 
 def test_exponential_fit_recovers_eq_fitting_df():
