@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "coupler.commands.model",
     "coupler.commands.turbulence",
     "coupler.commands.run",
+    "coupler.commands.demo",
 )
 
 

@@ -13,6 +13,7 @@ Run directory layout::
     coupler.log            everything printed (stability numbers, progress)
     log.lammps             LAMMPS' own log
     fluid_stats.h5         fluid statistics time series (turbulence only)
+    fluid_stats.csv        the same as a table, time from particle insertion
     dumps/dump.NNNNNNNNNN.lammpstrj   particle frames (time in the header)
     checkpoints/ckpt_NNNNNNNNNN/      lammps.restart + fluid.h5 + state.json
     checkpoints/latest     name of the newest complete checkpoint
@@ -274,6 +275,8 @@ class CoupledRun:
                          f"ETA {_fmt_eta(eta)}")
             self.timers["output"] += time.perf_counter() - t4
         if stats is not None:
+            if self.rank == 0:
+                self._write_stats_csv(stats.read())
             stats.close()
         self._checkpoint()
         n_f = self._n_flocs()
@@ -293,6 +296,16 @@ class CoupledRun:
                  f"{summary['timers_s']['injection']:.1f}, LAMMPS {summary['timers_s']['lammps']:.1f}, "
                  f"output {summary['timers_s']['output']:.1f})")
         return summary
+
+    def _write_stats_csv(self, series: dict) -> None:
+        """fluid_stats.csv: the fluid statistics as a table (read by `coupler analyse`
+        for eta), times counted from particle insertion as in the dumps."""
+        keys = [k for k in series if k != "t"]
+        t = np.asarray(series["t"]) - self.state["insert_time"]
+        with open(os.path.join(self.out, "fluid_stats.csv"), "w") as fh:
+            fh.write(",".join(["time"] + keys) + "\n")
+            for i in range(len(t)):
+                fh.write(",".join([repr(float(t[i]))] + [repr(float(series[k][i])) for k in keys]) + "\n")
 
     def _sampler(self) -> SlabSampler:
         if getattr(self, "_sampler_obj", None) is None:
