@@ -40,7 +40,8 @@ class FlocAnalysis(AnalysisBase):
     ``results.statistics``, ``.transitions``, ``.big_growth`` (or None), ``.alignment`` (or
     None): the results of the child analyses; ``results.stage`` (dict of
     :func:`stages.equilibrium_stage`), ``results.fit`` (:func:`stages.fit_early_growth` up
-    to t_eq), ``results.size_distribution`` (:func:`stages.size_distribution` over frames
+    to t_eq), ``results.growth_rate`` (dict ``time, dDf_dt`` of the fit over its window),
+    ``results.size_distribution`` (:func:`stages.size_distribution` over frames
     with t >= t_eq), ``results.d_p`` the mean primary diameter.
     """
 
@@ -67,6 +68,11 @@ class FlocAnalysis(AnalysisBase):
         radius = data.get("radius")
         self.d_p = float(2.0 * np.mean(radius)) if radius is not None else np.nan
 
+    @property
+    def analyses(self) -> tuple[str, ...]:
+        """Names of the analyses driven in this pass (keys of ``results``)."""
+        return tuple(self._children)
+
     def _prepare(self):
         for child in self._children.values():
             child.n_frames, child.frames, child.times = self.n_frames, self.frames, self.times
@@ -87,8 +93,12 @@ class FlocAnalysis(AnalysisBase):
         stage = stages.equilibrium_stage(frames["time"], frames["N_f"], self.eq_window)
         self.results.stage = stage
         t_eq = stage["t_eq"] if np.isfinite(stage["t_eq"]) else None
-        self.results.fit = stages.fit_early_growth(frames["time"], frames["D_f_mean"],
-                                                   self.d_p, t_max=t_eq)
+        fit = stages.fit_early_growth(frames["time"], frames["D_f_mean"], self.d_p, t_max=t_eq)
+        window = frames["time"][frames["time"] <= fit["t_max"]] if np.isfinite(fit["b1"]) \
+            else np.empty(0)
+        self.results.fit = fit
+        self.results.growth_rate = {"time": window,                  # fig:Df_speed_t_varying_G
+                                    "dDf_dt": stages.growth_rate(fit, window)}
         fl = self.results.statistics.flocs
         after = fl["time"] >= (t_eq if t_eq is not None else -np.inf)
         self.results.size_distribution = stages.size_distribution(fl["D_f"][after], self.d_p)

@@ -72,6 +72,8 @@ def write_hdf5(results, path: str, attrs: dict) -> str:
             g = h.create_group(name)
             for k, v in results[name].items():
                 g.attrs[k] = v
+        for k, v in results.growth_rate.items():
+            h["fit"].create_dataset(k, data=v)
         g = h.create_group("size_distribution")
         for k, v in results.size_distribution.items():
             g.create_dataset(k, data=v)

@@ -63,7 +63,7 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
         ax.legend(fontsize=7)
     paths.append(_save(fig, out_dir, "theta.png"))
 
-    fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))               # fig:temporal evolution
+    fig, axs = plt.subplots(1, 3, figsize=(13, 3.6))              # fig:temporal evolution
     ax = axs[0]
     ax.plot(t, fr["D_f_mean"], label=r"$\overline{D}_f$")
     ax.plot(t, fr["D_g_mean"], label=r"$\overline{D}_g$")
@@ -82,6 +82,11 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
     ax.plot(t, fr["n_f_lar_mean"], label=r"$\overline{n}_{f,lar}$ ($N_p\geq 3$)")
     ax.set(xlabel="t", ylabel="fractal dimension", title="floc shape")
     ax.legend(fontsize=7)
+    ax = axs[2]                                                    # fig:Df_speed_t_varying_G
+    gr = results.growth_rate
+    if gr["time"].size:
+        ax.plot(gr["time"], gr["dDf_dt"], "k-")
+    ax.set(xlabel="t", ylabel=r"$d\overline{D}_f/dt$", title="growth rate (eq:fitting_Df fit)")
     paths.append(_save(fig, out_dir, "sizes.png"))
 
     sd = results.size_distribution                                 # fig:floc_size_distribution

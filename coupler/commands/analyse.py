@@ -107,7 +107,7 @@ def run(args) -> int:
     try:
         analysis = FlocAnalysis(universe, hco=args.hco, eta=eta, dT=args.dT,
                                 gradient=args.gradient)
-        if "alignment" not in analysis._children:
+        if "alignment" not in analysis.analyses:
             print("no fluid velocity columns d_ufx d_ufy d_ufz in the dump: alignment skipped")
         analysis.run(verbose=not args.quiet)
     except (DumpFormatError, ValueError) as exc:
@@ -127,7 +127,8 @@ def run(args) -> int:
     st, fit = res.stage, res.fit
     print(f"N_f,eq = {st['N_f_eq']:.5g}, t_eq = {st['t_eq']:.5g} "
           f"(plateau {'reached' if st['reached'] else 'NOT reached'}, drift {st['drift']:.3g}); "
-          f"eq:fitting_Df b1 = {fit['b1']:.4g}, b2 = {fit['b2']:.4g} {fit['message']}")
+          f"eq:fitting_Df b1 = {fit['b1']:.4g}, b2 = {fit['b2']:.4g}, initial dD_f/dt = "
+          f"{fit['b1'] * fit['b2']:.4g} {fit['message']}")
     if res.big_growth is not None:
         print(f"mean Delta t_big,gro = {res.big_growth.mean_duration:.4g} over "
               f"{int(np.count_nonzero(~res.big_growth.episodes['censored']))} episodes")

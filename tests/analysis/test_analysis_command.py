@@ -71,6 +71,7 @@ def test_analyse_run_directory_writes_every_output(run_dir, capsys):
         assert h.attrs["eta"] == pytest.approx(0.018)
         assert "alignment/pdf" in h and "big_growth/duration" in h
         assert h["stage"].attrs["N_f_eq"] > 0
+        assert h["fit/dDf_dt"].shape == h["fit/time"].shape
     for png in ("N_f", "N_p_classes", "theta", "sizes", "size_distribution", "alignment"):
         assert (out / f"{png}.png").stat().st_size > 1000
 
