@@ -160,6 +160,63 @@ def chart(path: str) -> None:
         print(f"  |k| = {kk[i]:6.1f}: " + ", ".join(f"{m} {res[m][i]:.2e}" for m in res))
 
 
+def turbulence_like_errors(eta: float = 0.015, n_max: int = 21, per_shell: int = 16,
+                           seed: int = 3) -> None:
+    """Sampling errors for a frozen turbulence-like field resolved on 64^3.
+
+    A sum of Fourier modes, ``per_shell`` random integer wave vectors on each shell
+    ``|n| = 1 .. n_max`` (the 2/3-rule limit of 64^3), divergence-free random amplitudes
+    and phases, shell energies from a model spectrum ``k^-5/3`` with an ``exp(-5.2 k eta)``
+    dissipation range and a ``k^4`` large-scale start (Pope 2000, eq. 6.246, simplified).
+    The field is put on the grid exactly (one inverse FFT); the references at the particles
+    are the exact point value and the exact sphere average (each mode times S(|k|R)).
+    """
+    rng = np.random.default_rng(seed)
+    modes, amps, phases = [], [], []
+    for shell in range(1, n_max + 1):
+        cand = np.array([(i, j, k) for i in range(-shell, shell + 1)
+                         for j in range(-shell, shell + 1) for k in range(-shell, shell + 1)
+                         if shell - 0.5 <= np.sqrt(i * i + j * j + k * k) < shell + 0.5])
+        pick = cand[rng.choice(len(cand), size=min(per_shell, len(cand)), replace=False)]
+        k = 2 * np.pi * shell
+        energy = (k ** 4 / (1 + (k / (2 * np.pi * 2)) ** 2) ** (17 / 6)) * np.exp(-5.2 * k * eta)
+        for n in pick:
+            a = np.cross(n, rng.standard_normal(3))
+            a *= np.sqrt(2 * energy / len(pick)) / np.linalg.norm(a)
+            modes.append(n), amps.append(a), phases.append(rng.uniform(0, 2 * np.pi))
+    modes, amps, phases = np.array(modes), np.array(amps), np.array(phases)
+    kvec = 2 * np.pi * modes
+    pos = place_particles(np.full(10_000, 0.008), seed=5)
+    arg = pos @ kvec.T + phases                                       # (n_p, n_modes)
+    point = np.cos(arg) @ amps
+    R = 0.004
+    from coupler.coupling.frozen_flows import sphere_average_factor
+    sphere = (np.cos(arg) * sphere_average_factor(np.linalg.norm(kvec, axis=1) * R)) @ amps
+    u_rms = np.sqrt(np.mean(np.sum(point ** 2, axis=1)) / 3)
+
+    def on_grid(n):
+        spec = np.zeros((3, n, n, n), dtype=complex)
+        for m, a, ph in zip(modes, amps, phases):
+            spec[(slice(None),) + tuple(m % n)] += 0.5 * a * np.exp(1j * ph)
+            spec[(slice(None),) + tuple(-m % n)] += 0.5 * a * np.exp(-1j * ph)
+        return np.ascontiguousarray(np.fft.ifftn(spec, axes=(1, 2, 3)).real * n ** 3)
+
+    def rms(v):
+        return np.sqrt(np.mean(np.sum(v ** 2, axis=1)) / 3) / u_rms
+
+    print(f"turbulence-like field: {len(modes)} modes, |n| <= {n_max}, eta = {eta}, "
+          f"D_p = 0.008; errors rms/u_rms over 10,000 particles")
+    print(f"  point value vs sphere average (finite-size effect): {rms(point - sphere):.2e}")
+    for n, methods in ((128, ("volume", "trilinear", "nearest")), (64, ("trilinear", "nearest"))):
+        u = on_grid(n)
+        for m in methods:
+            got = SlabSampler(n, comm=MPI.COMM_SELF, method=m)
+            got.prepare(pos, 0.008)
+            v = got.sample(u)
+            print(f"  {n:4d}^3 {m:>9s}: vs sphere average {rms(v - sphere):.2e}, "
+                  f"vs point value {rms(v - point):.2e}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=15)
@@ -173,6 +230,7 @@ def main() -> None:
     if not args.skip_chart:
         os.makedirs(os.path.join(DOCS, "images"), exist_ok=True)
         chart(os.path.join(DOCS, "images", "coupling_sampling_error.png"))
+        turbulence_like_errors()
 
 
 if __name__ == "__main__":
