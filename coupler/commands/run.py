@@ -18,6 +18,8 @@ def register(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue from the newest checkpoint in the run directory")
     p.add_argument("--quiet", action="store_true", help="no progress lines on screen")
+    p.add_argument("--max-steps", type=int, default=None, metavar="N",
+                   help="stop after N fluid steps (profiling, smoke tests); resumable")
     p.set_defaults(func=run)
 
 
@@ -32,7 +34,8 @@ def run(args) -> int:
     comm = MPI.COMM_WORLD
     out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
-        run_case(args.case, out, comm, resume=args.resume, quiet=args.quiet)
+        run_case(args.case, out, comm, resume=args.resume, quiet=args.quiet,
+                 max_steps=args.max_steps)
     except (CaseError, PreflightError, FileNotFoundError) as exc:
         if comm.rank == 0:
             print(f"coupler run: {exc}", flush=True)

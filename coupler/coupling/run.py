@@ -210,8 +210,9 @@ class CoupledRun:
         return find_flocs(x, r, np.ones(3), hco=self.p["hco"]).n_flocs
 
     # ------------------------------------------------------------------ main loop
-    def run(self) -> dict:
-        """Run to the end of the particle phase; returns the summary (also summary.json)."""
+    def run(self, max_steps: int | None = None) -> dict:
+        """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
+        returns the summary (also written to summary.json)."""
         c, comm = self.c, self.comm
         if self.rank == 0:
             os.makedirs(os.path.join(self.out, "dumps"), exist_ok=True)
@@ -236,8 +237,9 @@ class CoupledRun:
         t_start = st["t"]
         if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
             self._dump()
-        n_f = None
-        while st["t"] < duration - 1e-12:
+        steps_left = math.inf if max_steps is None else max_steps
+        while st["t"] < duration - 1e-12 and steps_left > 0:
+            steps_left -= 1
             t0 = time.perf_counter()
             dt = self.fluid.step(max_dt=duration - st["t"])
             t1 = time.perf_counter()
@@ -320,7 +322,8 @@ class CoupledRun:
             self._log_fh.close()
 
 
-def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False) -> dict:
+def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False,
+             max_steps: int | None = None) -> dict:
     """Validate the case file at ``path`` and run it (the ``coupler run`` command)."""
     case = cases.load_case(path, n_ranks=comm.size, require=("particles", "coupling"))
     if comm.rank == 0:
@@ -328,7 +331,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     comm.Barrier()
     run = CoupledRun(case, out_dir, comm, resume=resume, quiet=quiet)
     try:
-        return run.run()
+        return run.run(max_steps)
     finally:
         run.close()
         sys.stdout.flush()
