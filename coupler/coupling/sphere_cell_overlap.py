@@ -8,7 +8,7 @@ with the sphere centred at the origin: the unit ball ``B``.
 Method (closed form, no quadrature). Let ``F(x, y, z) = |B ∩ {X<=x, Y<=y, Z<=z}|``.
 The volume of ``B`` in the box ``[x0,x1]x[y0,y1]x[z0,z1]`` is the mixed difference of
 ``F`` over the box's 8 corners, so the fractions of a whole stencil of cells follow from
-``F`` on the stencil's (m+1)^3 face corners by three ``np.diff``. ``F`` reduces to the
+``F`` on the stencil's (m+1)^3 face corners by mixed differences. ``F`` reduces to the
 volume of ``B`` in a corner region ``{X>=a, Y>=b, Z>=c}`` with ``a, b, c >= 0``,
 
     u(a,b,c) = pi/12 (2 - 3(a+b+c) + a^3+b^3+c^3) + w(a,b) + w(b,c) + w(c,a) - abc,
@@ -26,8 +26,8 @@ their absolute error is a few 1e-16; tests compare against adaptive quadrature t
 
 Implementation: scalar numba kernels, one particle at a time, so a particle's weights are
 bitwise the same whatever array (rank, group, order) it is computed in -- numpy's SIMD
-transcendentals are not (their last bit depends on the array layout), and that would let
-1 vs 2 ranks, or a resumed run, drift apart at round-off level.
+transcendentals and multi-axis sums are not (their last bit depends on the array layout),
+and that would let 1 vs 2 ranks, or a resumed run, drift apart from round-off on.
 """
 from __future__ import annotations
 
