@@ -8,6 +8,8 @@ array serves every component, so the stencil is built once per fluid step.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -62,3 +64,37 @@ def weighted_gather(field, ghost, addr, weights, rows, out):
                     acc[c] += w * ghost[c, a - L]
         for c in range(C):
             out[c, rows[p]] = acc[c]
+
+
+@njit(**_OPTS)
+def trilinear_plan(xi, shift, n, nx, g, addr, weights):
+    """Trilinear stencils built and addressed in one pass (the hot path at ``D_p < h``).
+
+    ``xi`` (3, k) global node coordinates, ``shift`` (k,) global-to-slab x offset; fills
+    ``addr`` and ``weights`` (k, 8) in the node order of :func:`node_addresses`. The
+    weights are those of :func:`coupler.coupling.stencils.trilinear_stencil`, bit for bit:
+    ``(hx hy) hz`` with ``h = (1 - t, t)``, ``t = xi - floor(xi)``.
+    """
+    L = nx * n * n
+    for p in range(xi.shape[1]):
+        fx, fy, fz = math.floor(xi[0, p]), math.floor(xi[1, p]), math.floor(xi[2, p])
+        tx, ty, tz = xi[0, p] - fx, xi[1, p] - fy, xi[2, p] - fz
+        sx = int(fx) - shift[p]
+        sy, sz = int(fy) % n, int(fz) % n
+        s = 0
+        for a in range(2):
+            x = sx + a
+            if x < 0:
+                base = L + (x + g) * n * n
+            elif x >= nx:
+                base = L + (x - nx + g) * n * n
+            else:
+                base = x * n * n
+            hx = 1.0 - tx if a == 0 else tx
+            for b in range(2):
+                y = (sy + b) % n
+                hxy = hx * (1.0 - ty if b == 0 else ty)
+                for c in range(2):
+                    addr[p, s] = base + y * n + (sz + c) % n
+                    weights[p, s] = hxy * (1.0 - tz if c == 0 else tz)
+                    s += 1

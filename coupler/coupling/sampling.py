@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from mpi4py import MPI
 
-from .gather_kernels import node_addresses, weighted_gather
+from .gather_kernels import node_addresses, trilinear_plan, weighted_gather
 from .stencils import METHODS, NEAREST, TRILINEAR, VOLUME, build_stencil, check_diameters, \
     choose_methods, stencil_extent, stencil_half_width, volume_stencil_widths
 
@@ -231,6 +231,9 @@ class SlabSampler:
             sel = np.flatnonzero(methods == m)
             if not sel.size:
                 continue
+            if m == TRILINEAR:
+                groups.append(self._trilinear_group(sel, xi[:, sel], shift[sel]))
+                continue
             if m == VOLUME:
                 widths = volume_stencil_widths(xi[:, sel], rho[sel])
                 base = widths.max() + 1
@@ -244,6 +247,19 @@ class SlabSampler:
                 start[0] -= shift[rows]                      # slab-local x nodes
                 groups.append(self._gather_plan(m, rows, start, w))
         return groups
+
+    def _trilinear_group(self, rows, xi, shift) -> _Group:
+        """Trilinear stencils in one compiled pass, particles sorted by address as in
+        :meth:`_gather_plan` (same weights as ``trilinear_stencil``, bit for bit)."""
+        n, nx = self.n, self.nx
+        key = (np.clip(np.floor(xi[0]).astype(np.int64) - shift, 0, nx - 1) * n
+               + np.floor(xi[1]).astype(np.int64)) * n + np.floor(xi[2]).astype(np.int64)
+        order = np.argsort(key)
+        addr = np.empty((rows.size, 8), dtype=np.int64)
+        weights = np.empty((rows.size, 8))
+        trilinear_plan(np.ascontiguousarray(xi[:, order]), shift[order], n, nx, self.g, addr,
+                       weights)
+        return _Group(TRILINEAR, (2, 2, 2), rows[order], addr, weights)
 
     def _gather_plan(self, method, rows, start, w) -> _Group:
         """Node addresses (k, S), particles sorted by address so that the gather walks

@@ -47,6 +47,25 @@ def test_interpolation_converges_to_the_point_value_not_the_sphere_average():
     assert _max_err("nearest", 64, D, point) > 10 * e64         # first order, much worse
 
 
+def test_sampler_equals_the_reference_stencils():
+    """The sampler's compiled paths (the fused trilinear one included) give what the
+    numpy stencils of coupler.coupling.stencils give, node by node."""
+    from coupler.coupling.stencils import nearest_stencil, trilinear_stencil, volume_stencil
+    n = 16
+    u = RNG.standard_normal((3, n, n, n))
+    xi = (POS * n).T
+    for method, (start, w) in (("trilinear", trilinear_stencil(xi)),
+                               ("nearest", nearest_stencil(xi)),
+                               ("volume", volume_stencil(xi, np.full(xi.shape[1], 0.8)))):
+        mx, my, mz, k = w.shape
+        ix = [np.mod(start[a][None, :] + np.arange(m)[:, None], n)
+              for a, m in enumerate((mx, my, mz))]
+        nodes = u[:, ix[0][:, None, None], ix[1][None, :, None], ix[2][None, None, :]]
+        ref = np.sum(w * nodes, axis=(1, 2, 3)).T
+        got = sample_velocity(u, POS, 1.6 / n, method)
+        assert np.allclose(got, ref, atol=1e-14, rtol=0), method
+
+
 def test_uniform_flow_is_sampled_exactly_by_every_method():
     u = UniformFlow((0.4, -1.0, 2.0)).on_grid(8)
     pos = RNG.uniform(-1, 2, (50, 3))
