@@ -85,6 +85,13 @@ register_section("coupling", Section(
                                            "(needs D_p >= h), trilinear, nearest; auto = "
                                            "volume where D_p >= h, else trilinear",
                         choices=("auto", "volume", "trilinear", "nearest")),
+        "time_interpolation": Key(str, "held", "-", "fluid velocity over a fluid step: held "
+                                                    "at its end-of-step value, or linear "
+                                                    "between the start and end values",
+                                  choices=("held", "linear")),
+        "drag": Key(str, "exact", "-", "drag integration: exact exponential relaxation per "
+                                       "substep, or explicit (forward Euler, unstable for "
+                                       "dt_p > 2 tau_p)", choices=("exact", "explicit")),
         "dump_every": Key(float, 1.0, "T0", "particle dump interval (0: none)", low=0.0),
         "stats_every": Key(int, 10, "fluid steps", "fluid statistics interval", low=1),
         "checkpoint_every": Key(float, 20.0, "T0", "checkpoint interval (0: end only)",

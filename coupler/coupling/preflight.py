@@ -5,8 +5,8 @@ Numbers, for a particle step dt_p = dt / n_sub:
 
 * ``CFL``                      fluid Courant number of the adaptive step (<= 0.5 by design)
 * ``tau_p/dt_p``               drag response time tau_p = rho_s D_p^2 Re / 18 per particle step;
-                               the drag is integrated exactly (exponential), so this sets
-                               accuracy, not stability
+                               the default drag is integrated exactly (exponential), so this
+                               sets accuracy, not stability; explicit drag needs >= 0.5
 * ``gamma_lub dt_p/m_eff``     squeeze resistance at the roughness, gamma = 6 pi mu R_eff^2 /
                                zeta_min, R_eff = D_p/4, m_eff = m_p/2: explicit lubrication
                                is unstable above 2 (stable lubrication holds at any value)
@@ -23,6 +23,7 @@ from dataclasses import dataclass
 EXPLICIT_LUBRICATION_LIMIT = 2.0     # |1 - gamma dt/m| <= 1 (forward Euler on g_n)
 MIN_CONTACT_STEPS = 10.0             # T_c / dt_p below which contacts are unresolved
 MIN_DRAG_STEPS = 2.0                 # tau_p / dt_p below which the drag's time dependence is lost
+EXPLICIT_DRAG_LIMIT = 0.5            # tau_p / dt_p below which forward-Euler drag is unstable
 
 
 class PreflightError(ValueError):
@@ -64,9 +65,14 @@ def stability_numbers(case, dt: float, n_grid: int, re: float, cfl: float | None
         out.append(Number("CFL", cfl, "<= 0.5", "ok" if cfl <= 0.5 + 1e-12 else "fail",
                           "fluid step"))
     r = pn["tau_p"] / dt_p
-    out.append(Number("tau_p/dt_p", r, f">= {MIN_DRAG_STEPS:g}",
-                      "ok" if r >= MIN_DRAG_STEPS else "warn",
-                      "drag integrated exactly; accuracy of the sampled u_f history"))
+    if c["drag"] == "explicit":
+        out.append(Number("tau_p/dt_p", r, f">= {EXPLICIT_DRAG_LIMIT:g} (explicit)",
+                          "ok" if r >= EXPLICIT_DRAG_LIMIT else "fail",
+                          "explicit drag: forward Euler"))
+    else:
+        out.append(Number("tau_p/dt_p", r, f">= {MIN_DRAG_STEPS:g}",
+                          "ok" if r >= MIN_DRAG_STEPS else "warn",
+                          "drag integrated exactly; accuracy of the sampled u_f history"))
     g = pn["gamma_lub_dt_over_m"]
     if p["lubrication"] == "explicit":
         status = "ok" if g <= EXPLICIT_LUBRICATION_LIMIT else "fail"

@@ -96,7 +96,8 @@ class CoupledRun:
                              lubrication=p["lubrication"], lubtangential=p["lubtangential"],
                              co=p["Co"])
         lmp = new_lammps(["-log", os.path.join(self.out, "log.lammps")], comm=self.comm)
-        return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size)
+        return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
+                             drag=self.c["drag"])
 
     def _spin_up(self) -> None:
         c = self.c
@@ -241,19 +242,26 @@ class CoupledRun:
         while st["t"] < duration - 1e-12 and steps_left > 0:
             steps_left -= 1
             t0 = time.perf_counter()
+            linear = c["time_interpolation"] == "linear"
+            if linear:        # u_f(t) at x(t), before the fluid step (no extra transform)
+                x, d = self._particle_positions(st)
+                sampler = self._sampler()
+                sampler.prepare(x, d)
+                u_start = sampler.sample(self.fluid.velocity())
+                t0b = time.perf_counter()
+                self.timers["sampling"] += t0b - t0
+                t0 = t0b
             dt = self.fluid.step(max_dt=duration - st["t"])
             t1 = time.perf_counter()
-            x, d = self.particles.local_state()
-            if not np.all(np.isfinite(x)):
-                raise ParticleBlowUp(f"non-finite particle positions at t = {st['t']:.6g}: "
-                                     f"check T_c/dt_p and the lubrication mode")
-            sampler = self._sampler()
-            sampler.prepare(x, d)
+            if not linear:
+                x, d = self._particle_positions(st)
+                sampler = self._sampler()
+                sampler.prepare(x, d)
             u_f = sampler.sample(self.fluid.velocity())
             t2 = time.perf_counter()
-            self.particles.set_fluid_velocity(u_f, dt / n_sub)
+            self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
             t3 = time.perf_counter()
-            self.particles.advance(n_sub)
+            self.particles.advance(n_sub, linear=linear)
             t4 = time.perf_counter()
             st["t"] += dt
             st["fluid_steps"] += 1
@@ -308,6 +316,13 @@ class CoupledRun:
             fh.write(",".join(["time"] + keys) + "\n")
             for i in range(len(t)):
                 fh.write(",".join([repr(float(t[i]))] + [repr(float(series[k][i])) for k in keys]) + "\n")
+
+    def _particle_positions(self, st):
+        x, d = self.particles.local_state()
+        if not np.all(np.isfinite(x)):
+            raise ParticleBlowUp(f"non-finite particle positions at t = {st['t']:.6g}: "
+                                 f"check T_c/dt_p, the drag and the lubrication mode")
+        return x, d
 
     def _sampler(self) -> SlabSampler:
         if getattr(self, "_sampler_obj", None) is None:

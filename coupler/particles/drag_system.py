@@ -11,7 +11,14 @@ evaluated at every substep:
 With ``gamma = m (1 - exp(-dt_p/tau_p)) / dt_p`` instead of ``m/tau_p`` the velocity-Verlet
 kick reproduces the exact exponential relaxation ``u_f + (u - u_f) exp(-dt_p/tau_p)`` of the
 half-step velocities over every substep (the same device as the stable lubrication of
-pair floc), so the drag is exact for frozen u_f and stable for any tau_p/dt_p.
+pair floc), so the drag is exact for frozen u_f and stable for any tau_p/dt_p. The plain
+``gamma = m/tau_p`` (``drag = "explicit"``) is forward Euler on the half-step velocities:
+unstable for dt_p/tau_p > 2 (kept to show that boundary).
+
+Over a fluid step the fluid velocity is either held at the sampled u_f (``held``) or varied
+linearly from u_f - du to u_f (``linear``, u_f(t) and u_f(t+dt) at the particle positions at
+t), refreshed at every substep; the values travel with the atoms as per-atom properties
+``d_ufx..`` and ``d_dux..``, so migration between ranks within the fluid step is harmless.
 """
 from __future__ import annotations
 
@@ -23,7 +30,7 @@ from .floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
 
 FLUID_FIX = "fluid"
 DRAG_FIX = "drag"
-DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz"
+DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz"   # u_f at the step's end
 
 
 def exact_drag_coefficient(mass: float, tau_p: float, dt_p: float) -> float:
@@ -41,8 +48,10 @@ class DragParticles:
     """
 
     def __init__(self, lmp, pair: FlocPairStyle, d_p: float, rho_s: float, mu: float,
-                 n_ranks: int):
-        self.lmp, self.pair = lmp, pair
+                 n_ranks: int, drag: str = "exact"):
+        if drag not in ("exact", "explicit"):
+            raise ValueError(f"drag integration {drag!r}: must be 'exact' or 'explicit'")
+        self.lmp, self.pair, self.drag = lmp, pair, drag
         self.d_p, self.rho_s, self.mu, self.n_ranks = d_p, rho_s, mu, n_ranks
         self.mass = float(sphere_mass(d_p, rho_s))
         self.tau_p = self.mass / (3.0 * math.pi * d_p * mu)
@@ -73,7 +82,7 @@ class DragParticles:
     def _add_fixes(self) -> None:
         self.lmp.commands_list([
             f"fix {FLUID_FIX} all external pf/array 1",
-            "fix ufluid all property/atom d_ufx d_ufy d_ufz",
+            "fix ufluid all property/atom d_ufx d_ufy d_ufz d_dux d_duy d_duz",
         ])
 
     # ---- per fluid step ------------------------------------------------------------
@@ -84,33 +93,60 @@ class DragParticles:
         d = 2.0 * np.array(self.lmp.numpy.extract_atom("radius")[:nlocal])
         return x, d
 
-    def set_fluid_velocity(self, u_f: np.ndarray, dt_p: float) -> None:
-        """Inject the fluid velocity sampled at the owned atoms (in local order) and set
-        the particle step dt_p: updates the drag coefficient, the external force
-        gamma u_f and the per-atom d_ufx/d_ufy/d_ufz (dumped)."""
+    def set_fluid_velocity(self, u_f: np.ndarray, dt_p: float, du: np.ndarray | None = None) -> None:
+        """Inject the fluid velocity sampled at the owned atoms (local order) and set the
+        particle step dt_p: updates the drag coefficient, the per-atom u_f (dumped as
+        d_ufx d_ufy d_ufz) and, for linear time interpolation, the change du over the fluid
+        step, and the external force gamma u_f."""
         lmp = self.lmp
         if dt_p != self.dt_p:
             lmp.command(f"timestep {dt_p:.17g}")
             self.dt_p = dt_p
-        gamma = exact_drag_coefficient(self.mass, self.tau_p, dt_p)
+        if self.drag == "exact":
+            gamma = exact_drag_coefficient(self.mass, self.tau_p, dt_p)
+        else:
+            gamma = self.mass / self.tau_p          # 3 pi D mu
         if gamma != self._gamma:
             lmp.command(f"fix {DRAG_FIX} all viscous {gamma:.17g}")
             self._gamma = gamma
         nlocal = lmp.extract_global("nlocal")
         if nlocal:
-            fext = lmp.numpy.fix_external_get_force(FLUID_FIX)
-            fext[:nlocal] = gamma * u_f
-            for k, name in enumerate(("d_ufx", "d_ufy", "d_ufz")):
-                lmp.numpy.extract_atom(name)[:nlocal] = u_f[:, k]
+            for k in range(3):
+                lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[k])[:nlocal] = u_f[:, k]
+                lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[k])[:nlocal] = (
+                    0.0 if du is None else du[:, k])
+            lmp.numpy.fix_external_get_force(FLUID_FIX)[:nlocal] = gamma * u_f
 
-    def advance(self, n_sub: int) -> None:
-        """n_sub particle steps; the first call (and the first after a restart or a
-        checkpoint) runs LAMMPS' full setup, later ones skip it (`pre no`)."""
+    def _set_external_fraction(self, s: float) -> None:
+        """External force gamma (u_f - (1 - s) du) from the per-atom properties."""
+        lmp = self.lmp
+        nlocal = lmp.extract_global("nlocal")
+        if not nlocal:
+            return
+        fext = lmp.numpy.fix_external_get_force(FLUID_FIX)
+        for k in range(3):
+            uf = lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[k])[:nlocal]
+            du = lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[k])[:nlocal]
+            fext[:nlocal, k] = self._gamma * (uf - (1.0 - s) * du)
+
+    def _run(self, n: int) -> None:
         if self.needs_setup:
-            self.lmp.command(f"run {n_sub} post no")
+            self.lmp.command(f"run {n} post no")
             self.needs_setup = False
         else:
-            self.lmp.command(f"run {n_sub} pre no post no")
+            self.lmp.command(f"run {n} pre no post no")
+
+    def advance(self, n_sub: int, linear: bool = False) -> None:
+        """n_sub particle steps with the injected fluid velocity held (one LAMMPS run) or,
+        ``linear``, refreshed at the middle of every substep (n_sub runs of one step). The
+        first run (and the first after a restart or a checkpoint) does LAMMPS' full setup,
+        later ones skip it (`pre no`)."""
+        if not linear:
+            self._run(n_sub)
+            return
+        for k in range(n_sub):
+            self._set_external_fraction((k + 0.5) / n_sub)
+            self._run(1)
 
     # ---- output --------------------------------------------------------------------
     def write_dump(self, path: str) -> None:

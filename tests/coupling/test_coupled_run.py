@@ -157,3 +157,27 @@ def test_bad_cases_are_refused(tmp_path):
                          {"flow": "uniform", "duration": 1.0, "T_c": 0.01, "flow_dt": 0.045})
     with pytest.raises(PreflightError, match=r"T_c/dt_p = 3.33"):
         run_case(contact, str(tmp_path / "o5"), MPI.COMM_WORLD, quiet=True)
+
+
+def test_linear_time_interpolation_and_explicit_drag_rungs(tmp_path):
+    """Ladder rungs run: in a uniform (time-independent) flow, linear interpolation of u_f
+    over the fluid step equals holding it, and explicit drag at tau_p/dt_p ~ 16 stays within
+    the first-order error dt_p/(2 tau_p) of the exact relaxation."""
+    U, re, rho, d = 0.05, 5000.0, 2.65, 0.008
+    base = {"flow": "uniform", "flow_amplitude": U, "flow_dt": 0.045, "flow_Re": re,
+            "flow_grid": 16, "duration": 0.27, "dump_every": 0.27, "checkpoint_every": 0.0}
+    out = {}
+    for name, extra in (("held", {}), ("linear", {"time_interpolation": "linear"}),
+                        ("explicit", {"drag": "explicit"})):
+        case = write_case(tmp_path / f"{name}.toml", {"N": 10, "rho_s": rho, "Co": 0.0},
+                          {**base, **extra})
+        run_case(case, str(tmp_path / name), MPI.COMM_WORLD, quiet=True)
+        out[name] = read_dumps(tmp_path / name)[1][-1]
+    np.testing.assert_allclose(out["linear"][:, 3:9], out["held"][:, 3:9], rtol=0, atol=1e-12)
+    tau = rho * d**2 * re / 18
+    exact = U * (1 - np.exp(-0.27 / tau))
+    err = np.abs(out["explicit"][:, 6] - exact).max() / U
+    # forward Euler: (1 - h)^n against exp(-n h), h = dt_p/tau: error ~ exp(-t/tau) (t/tau) h/2
+    h = 0.003 / tau
+    bound = np.exp(-0.27 / tau) * (0.27 / tau) * h / 2
+    assert 0.3 * bound < err < 2 * bound
