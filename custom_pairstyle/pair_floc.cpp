@@ -373,11 +373,13 @@ void PairFloc::compute(int eflag, int vflag)
           p.mt = 1.0 / (ta + tb);
           p.cn = exact_decay_fraction(gamma_n, dt, p.mn);
           p.ct = exact_decay_fraction(gamma_t, dt, p.mt);
-          p.sa_n = ia * p.mn;
-          p.sb_n = ib * p.mn;
-          p.sa_t = ta * p.mt;
-          p.sb_t = tb * p.mt;
-          p.bound = 0.0;
+          // constraint shares: normal (1/m_a)/(1/m_a + 1/m_b), tangential with rotation
+          p.qa_n = std::sqrt(p.cn * ia * p.mn);
+          p.qb_n = std::sqrt(p.cn * ib * p.mn);
+          p.qa_t = std::sqrt(p.ct * ta * p.mt);
+          p.qb_t = std::sqrt(p.ct * tb * p.mt);
+          p.own_a = p.qa_n + 2.0 * p.qa_t;    // one normal and two tangential constraints
+          p.own_b = p.qb_n + 2.0 * p.qb_t;
           lubpairs.push_back(p);
         }
       }
@@ -414,24 +416,21 @@ void PairFloc::add_lubrication_stable(int nlocal)
   grow_atom_arrays();
   for (int i = 0; i < nall; i++) atom_load[i] = atom_bound[i] = 0.0;
 
-  auto own = [](double c, double s_n, double ct, double s_t) {
-    return std::sqrt(c * s_n) + 2.0 * std::sqrt(ct * s_t);    // one normal, two tangential constraints
-  };
   for (const LubPair &p : lubpairs) {
-    atom_load[p.a] += own(p.cn, p.sa_n, p.ct, p.sa_t);
-    atom_load[p.b] += own(p.cn, p.sb_n, p.ct, p.sb_t);
+    atom_load[p.a] += p.own_a;
+    atom_load[p.b] += p.own_b;
   }
   comm_array = atom_load;
   comm->forward_comm(this);
 
-  for (LubPair &p : lubpairs) {
-    const double other_a = std::max(0.0, atom_load[p.a] - own(p.cn, p.sa_n, p.ct, p.sa_t));
-    const double other_b = std::max(0.0, atom_load[p.b] - own(p.cn, p.sb_n, p.ct, p.sb_t));
-    const double bn = p.cn + std::sqrt(p.cn * p.sa_n) * other_a + std::sqrt(p.cn * p.sb_n) * other_b;
-    const double bt = p.ct + std::sqrt(p.ct * p.sa_t) * other_a + std::sqrt(p.ct * p.sb_t) * other_b;
-    p.bound = std::max(bn, bt);
-    atom_bound[p.a] = std::max(atom_bound[p.a], p.bound);
-    atom_bound[p.b] = std::max(atom_bound[p.b], p.bound);
+  for (const LubPair &p : lubpairs) {
+    const double other_a = std::max(0.0, atom_load[p.a] - p.own_a);
+    const double other_b = std::max(0.0, atom_load[p.b] - p.own_b);
+    const double bn = p.cn + p.qa_n * other_a + p.qb_n * other_b;
+    const double bt = p.ct + p.qa_t * other_a + p.qb_t * other_b;
+    const double bound = std::max(bn, bt);
+    atom_bound[p.a] = std::max(atom_bound[p.a], bound);
+    atom_bound[p.b] = std::max(atom_bound[p.b], bound);
   }
   comm_array = atom_bound;
   comm->forward_comm(this);

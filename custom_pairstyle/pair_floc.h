@@ -65,8 +65,8 @@ class PairFloc : public Pair {
     double vn, gt[3];         // normal and tangential relative surface velocity (a - b)
     double mn, mt;            // reduced masses for normal and tangential relative motion
     double cn, ct;            // fraction of vn and gt removed in one step (exact decay)
-    double sa_n, sb_n, sa_t, sb_t;    // share of each atom in the two constraints
-    double bound;             // Gershgorin row bound of this pair's constraints
+    double qa_n, qb_n, qa_t, qb_t;    // sqrt(c * share of atom a or b) per constraint kind
+    double own_a, own_b;      // this pair's contribution to atom_load of a and b
   };
   std::vector<LubPair> lubpairs;
   int nmax_comm;
