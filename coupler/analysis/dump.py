@@ -173,6 +173,7 @@ class FlocDumpReader(ReaderBase):
                                   f"({sorted(n)}); floc transitions need a fixed set of atoms")
         self._n_atoms = n.pop()
         self._handles = {}
+        self._dt = self._get_dt()
         self.ts = self._Timestep(self._n_atoms, **self._ts_kwargs)
         self.ts.frame = -1
         self._read_frame(0)
@@ -194,6 +195,10 @@ class FlocDumpReader(ReaderBase):
     def times(self) -> np.ndarray:
         """Time of every frame (simulation units)."""
         return np.asarray(self._times)
+
+    def _get_dt(self) -> float:
+        """Median time between frames (simulation units); 1 for a single frame."""
+        return float(np.median(np.diff(self._times))) if len(self._times) > 1 else 1.0
 
     def _reopen(self):
         self.ts.frame = -1
@@ -235,6 +240,7 @@ class FlocDumpReader(ReaderBase):
             ts.data["radius"] = 0.5 * ts.data["diameter"]
         ts.data["step"] = fr.step
         ts.data["time"] = self._times[frame]
+        ts.data["dt"] = self._dt
         lo, hi = np.asarray(fr.lo), np.asarray(fr.hi)
         length = hi - lo
         ts.dimensions = [*length, 90.0, 90.0, 90.0]
@@ -301,6 +307,6 @@ def require_columns(ts, names, purpose: str) -> None:
     ``ts`` lacks and what needs them."""
     missing = [n for n in names if n not in ts.data]
     if missing:
-        have = [k for k in ts.data if k not in ("step", "time", "positions", "periodic")]
+        have = [k for k in ts.data if k not in ("step", "time", "dt", "positions", "periodic")]
         raise DumpFormatError(f"dump has no per-atom column {', '.join(repr(m) for m in missing)}"
                               f", needed for {purpose} (columns present: {' '.join(have)})")

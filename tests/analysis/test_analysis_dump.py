@@ -27,6 +27,7 @@ def test_time_header_extra_columns_and_id_order(tmp_path):
     assert u.trajectory.n_frames == 3 and u.atoms.n_atoms == 5
     np.testing.assert_array_equal(u.atoms.ids, np.arange(1, 6))
     np.testing.assert_allclose(u.atoms.radii, 0.004)
+    assert u.trajectory.dt == pytest.approx(0.25)              # median frame interval
     for k, ts in enumerate(u.trajectory):
         assert ts.time == pytest.approx(0.25 * k)
         assert ts.data["step"] == 100 * k
