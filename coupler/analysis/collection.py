@@ -34,6 +34,8 @@ class FlocAnalysis(AnalysisBase):
     alignment : None (when the dump has ``d_ufx d_ufy d_ufz`` and eta is known), True or
         False. ``gradient``, ``align_dt``: see :class:`FlocAlignment`.
     eq_window : fraction of the run that defines N_f,eq (see :func:`stages.equilibrium_stage`)
+    time_tol : frame-pairing tolerance of the transitions (see :class:`FlocTransitions`);
+        with ``run(step=k)`` pass half the analysed frame interval
 
     Results
     -------
@@ -47,14 +49,16 @@ class FlocAnalysis(AnalysisBase):
 
     def __init__(self, universe, hco: float = HCO_DEFAULT, eta: float | None = None,
                  dT: float = 3.0, alignment: bool | None = None, gradient: str = "paper",
-                 align_dt: float | None = None, eq_window: float = 1.0 / 3.0, **kwargs):
+                 align_dt: float | None = None, eq_window: float = 1.0 / 3.0,
+                 time_tol: float | None = None, **kwargs):
         super().__init__(universe.trajectory, **kwargs)
         self.finder = FlocFinder(hco)
         self.eta = eta
         self.eq_window = eq_window
         self._children = {
             "statistics": FlocStatistics(universe, eta=eta, finder=self.finder),
-            "transitions": FlocTransitions(universe, dT=dT, eta=eta, finder=self.finder),
+            "transitions": FlocTransitions(universe, dT=dT, eta=eta, time_tol=time_tol,
+                                           finder=self.finder),
         }
         data = universe.trajectory.ts.data
         if eta is not None:

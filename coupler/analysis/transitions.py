@@ -15,6 +15,7 @@ Singletons can only be id or ad. Atoms are matched by LAMMPS id (the reader sort
 """
 from __future__ import annotations
 
+import warnings
 from collections import deque
 from dataclasses import dataclass
 
@@ -135,8 +136,13 @@ class FlocTransitions(AnalysisBase):
         self._buffer.append((t, flocs.labels, flocs.d_f))
 
     def _conclude(self):
-        self.results.table = {c: np.array([r[c] for r in self._rows], dtype=float)
-                              for c in TRANSITION_COLUMNS}
+        tab = {c: np.array([r[c] for r in self._rows], dtype=float) for c in TRANSITION_COLUMNS}
+        self.results.table = tab
+        off = np.abs(tab["t_end"] - tab["t_start"] - self.dT)
+        if off.size and off.max() > 1e-6 * self.dT:
+            warnings.warn(f"transition intervals differ from dT = {self.dT:g} by up to "
+                          f"{off.max():.3g} (no frame exactly dT apart): dump at a multiple "
+                          "of dT for exact intervals", stacklevel=2)
         del self._buffer, self._rows
 
 

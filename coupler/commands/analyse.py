@@ -37,6 +37,8 @@ def register(sub) -> None:
     p.add_argument("--gradient", choices=("paper", "coarse"), default="paper",
                    help="velocity-difference tensor for the alignment: the paper's "
                         "definition (default) or the coarse-grained least-squares gradient")
+    p.add_argument("--stride", type=int, default=1, metavar="K",
+                   help="analyse every K-th frame (memory: ~60 bytes per floc per frame)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -71,7 +73,7 @@ def run(args) -> int:
     from coupler.analysis.dump import DumpFormatError, dump_paths
     from coupler.analysis.output import write_hdf5, write_tables
 
-    for name in ("hco", "dT"):
+    for name in ("hco", "dT", "stride"):
         if not getattr(args, name) > 0:
             print(f"coupler analyse: --{name} must be positive, got {getattr(args, name)}",
                   file=sys.stderr)
@@ -105,11 +107,13 @@ def run(args) -> int:
           f"eta = {eta:g} ({eta_source}); h_co/D = {args.hco:g}; dT = {args.dT:g}")
     t0 = _time.perf_counter()
     try:
+        spacing = float(np.median(np.diff(times))) if times.size > 1 else 0.0
         analysis = FlocAnalysis(universe, hco=args.hco, eta=eta, dT=args.dT,
-                                gradient=args.gradient)
+                                gradient=args.gradient,
+                                time_tol=0.5 * args.stride * spacing if args.stride > 1 else None)
         if "alignment" not in analysis.analyses:
             print("no fluid velocity columns d_ufx d_ufy d_ufz in the dump: alignment skipped")
-        analysis.run(verbose=not args.quiet)
+        analysis.run(step=args.stride, verbose=not args.quiet)
     except (DumpFormatError, ValueError) as exc:
         print(f"coupler analyse: {exc}", file=sys.stderr)
         return 2

@@ -76,6 +76,17 @@ def test_analyse_run_directory_writes_every_output(run_dir, capsys):
         assert (out / f"{png}.png").stat().st_size > 1000
 
 
+def test_analyse_stride_keeps_transitions(run_dir):
+    path, n, sizes = run_dir
+    out = path / "strided"
+    assert main(["analyse", str(path), "--out", str(out), "--dT", "1.0", "--stride", "2",
+                 "--quiet", "--no-plots"]) == 0
+    frames = read_csv(out / "frames.csv")
+    assert [float(r["time"]) for r in frames] == [0.5 * k for k in range(0, len(sizes), 2)]
+    tr = read_csv(out / "transitions.csv")
+    assert [float(r["t_end"]) - float(r["t_start"]) for r in tr] == [1.0] * (len(frames) - 1)
+
+
 def test_analyse_needs_eta(tmp_path, capsys):
     write_dump(tmp_path / "a.lammpstrj", [{"positions": np.full((3, 3), 0.5) + np.eye(3) * 0.1,
                                            "time": 0.0}])

@@ -59,6 +59,10 @@ def test_transitions_from_dump_frames(tmp_path):
     tab = FlocTransitions(u, dT=1.5).run().results.table
     assert tab["t_start"].tolist() == [0.0, 1.5]
     assert tab["theta_id"][0] == 1.0 and np.isnan(tab["theta_big"][0])
+    # No frame 1.2 apart: nearest frames (1.5 apart) are paired, with a warning.
+    with pytest.warns(UserWarning, match="differ from dT"):
+        tab = FlocTransitions(u, dT=1.2).run().results.table
+    assert (tab["t_end"] - tab["t_start"]).tolist() == [1.5, 1.5]
 
 
 def test_fraction_identities_on_random_frames():
