@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "coupler.commands.turbulence",
     "coupler.commands.run",
     "coupler.commands.demo",
+    "coupler.commands.plan",
 )
 
 

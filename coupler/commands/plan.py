@@ -1,0 +1,78 @@
+"""``coupler plan CASE.toml``: stability numbers, cost and the cheapest adequate fidelity."""
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "plan", help="without running: stability numbers, estimated cost, cheapest fidelity",
+        description="Estimate the fluid step a coupled case will run with, print its "
+                    "stability numbers (the checks of `coupler run`), measure this "
+                    "machine's cost per unit simulated time with a short calibration, and "
+                    "for --tolerance pick the cheapest configuration of the fidelity "
+                    "ladder (docs/fidelity.md) whose measured errors meet it. Exit code 2 "
+                    "if the case would be refused.")
+    p.add_argument("case")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="largest relative error accepted in N_f, mean D_f and n_f,lar "
+                        "(against the most faithful rung)")
+    p.add_argument("--no-calibrate", action="store_true",
+                   help="skip the timing calibration (seconds to a minute at 128^3)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..cases import CaseError, load_case
+    from ..coupling import case_schema  # noqa: F401
+    from ..coupling import planner, preflight
+
+    try:
+        case = load_case(args.case, require=("particles", "coupling"))
+    except CaseError as exc:
+        print(f"coupler plan: {exc}")
+        return 2
+    est = planner.fluid_estimate(case)
+    c, p = case["coupling"], case["particles"]
+    print(f"case {case.label()}: fluid estimate from {est['source']}")
+    if est["eta"] is not None:
+        print(f"  u_rms = {est['u_rms']:.4g}, eta = {est['eta']:.4g}, epsilon = {est['epsilon']:.4g}")
+    print(f"  fluid step dt = {est['dt']:.4g}, particle step dt_p = {est['dt'] / c['n_sub']:.4g}")
+    nums = planner.stability(case, est)
+    print(preflight.report(nums))
+    refused = [n for n in nums if n.status == "fail"]
+    if refused:
+        try:
+            preflight.check(nums)
+        except preflight.PreflightError as exc:
+            print(f"coupler run would refuse this case: {exc}")
+    if not args.no_calibrate:
+        grid = est["grid"]
+        grids = sorted({grid, 32, 64} if case.get("fluid") else {grid})
+        print(f"calibrating this machine (grids {grids}, {p['N']} particles) ...", flush=True)
+        costs = planner.calibrate_costs(case, grids)
+        method = c["sampling"] if c["sampling"] != "auto" else (
+            "volume" if p["D_p"] * grid >= 1 else "trilinear")
+        cpt = planner.cost_per_time(costs, grid, method, c["n_sub"], est["dt"],
+                                    linear=c["time_interpolation"] == "linear")
+        print(f"  fluid step {costs['fluid'][grid] * 1e3:.1f} ms, LAMMPS step "
+              f"{costs['lammps_step'] * 1e3:.2f} ms, sampling "
+              f"{costs['sampling'].get((grid, method), 0.0) * 1e3:.1f} ms")
+        print(f"  estimated cost: {cpt:.3g} s per unit time, {cpt * c['duration'] / 3600:.3g} h "
+              f"for duration {c['duration']:g} (+ spin-up), 1 rank")
+    if args.tolerance is not None:
+        ladder = planner.read_ladder()
+        scene = planner.scene_for(case)
+        if not ladder:
+            print("no fidelity-ladder measurements shipped (coupler/scenes/fidelity_ladder.csv);"
+                  " run benchmarks/fidelity.py")
+        else:
+            best = planner.cheapest_rung(ladder, scene, args.tolerance)
+            if best is None:
+                print(f"no measured rung of the {scene} ladder meets tolerance {args.tolerance:g}: "
+                      f"use the most faithful configuration")
+            else:
+                print(f"cheapest rung of the {scene} ladder within {args.tolerance:g}: "
+                      f"{best['rung']} ({best['settings']}); measured cost "
+                      f"{float(best['cost_ratio']):.2f} x the most faithful, errors N_f "
+                      f"{float(best['err_N_f']):.3f}, D_f {float(best['err_D_f']):.3f}, n_f,lar "
+                      f"{float(best['err_n_f_lar']):.3f}")
+    return 2 if refused else 0

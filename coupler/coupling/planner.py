@@ -1,0 +1,164 @@
+"""Planning a coupled run without running it (issue 8, `coupler plan`): the fluid step and
+Kolmogorov scale it will see, its stability numbers, its cost on this machine, and the
+cheapest rung of the fidelity ladder that meets an error tolerance.
+
+* Fluid estimate: from a ``[coupling] fluid_checkpoint`` (exact), else from the paper's
+  table 2 when (Re, D_s) is one of its rows, else from the Eswaran & Pope (1988) dissipation
+  estimate with ``k = 1.6 (epsilon / k_0)^(2/3)`` (calibrated on Tur5 and Tur8, +-20%). The
+  fluid step is ``dt = min(dt_max, CFL h / (4 u_rms))`` (SPEC.md: u_max ~ 4 u_rms).
+* Cost: a short calibration on this machine -- a few fluid steps on the case's grid, 50
+  LAMMPS steps of N dilute particles, one sampling call -- combined as
+  ``cost per unit time = (t_fluid + t_sampling + n_sub t_lammps) / dt``.
+* Ladder: the errors of each rung against the most faithful one, measured by
+  ``benchmarks/fidelity.py`` and shipped as ``coupler/scenes/fidelity_ladder.csv``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+
+import numpy as np
+
+from . import preflight
+
+LADDER_CSV = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                          "scenes", "fidelity_ladder.csv")
+K_FROM_EPSILON = 1.6        # k = C (epsilon/k_0)^(2/3); C = 1.37 (Tur5) .. 2.0 (Tur8)
+
+
+def fluid_estimate(case, comm=None) -> dict:
+    """u_rms, eta, epsilon and the fluid step dt expected at particle insertion.
+
+    Returns a dict with ``u_rms, eta, epsilon, dt, source`` (a sentence)."""
+    c = case["coupling"]
+    if c["flow"] != "turbulence":
+        return {"u_rms": c["flow_amplitude"], "eta": None, "epsilon": None,
+                "dt": c["flow_dt"], "re": c["flow_Re"], "grid": c["flow_grid"],
+                "source": f"frozen {c['flow']} flow, fixed step"}
+    fl = case["fluid"]
+    re, d_s, n = fl["Re"], fl["D_s"], fl["grid"]
+    h = 1.0 / n
+    if c["fluid_checkpoint"]:
+        from mpi4py import MPI
+
+        from ..fluid import TurbulenceSolver, statistics
+        solver = TurbulenceSolver.from_case(case, comm=comm or MPI.COMM_WORLD,
+                                            effort="FFTW_ESTIMATE")
+        solver.load_checkpoint(c["fluid_checkpoint"])
+        st = statistics(solver)
+        u_rms, eta, eps = st["u_rms"], st["eta"], st["epsilon"]
+        source = f"fluid checkpoint {c['fluid_checkpoint']}"
+    else:
+        from ..models.paper_cases import TURBULENCE
+        row = next((v for v in TURBULENCE.values()
+                    if math.isclose(v[0], re, rel_tol=1e-9) and math.isclose(v[1], d_s, rel_tol=1e-9)),
+                   None)
+        if row is not None:
+            eta, u_rms = row[3], row[4]
+            eps = 1.0 / (re**3 * eta**4)            # eta = (nu^3/epsilon)^(1/4)
+            source = "paper table tab:single-phase turbulence simulations"
+        else:
+            from ..fluid.forcing import eswaran_pope_epsilon, forced_modes
+            sigma2 = d_s / (fl["T_L"] * re**3)
+            eps = eswaran_pope_epsilon(sigma2, fl["T_L"], 2 * len(forced_modes(fl["k_f"])))
+            u_rms = math.sqrt(2.0 / 3.0 * K_FROM_EPSILON * (eps / (2 * math.pi)) ** (2.0 / 3.0))
+            eta = (1.0 / (re**3 * eps)) ** 0.25
+            source = "Eswaran-Pope estimate (+-20%); run `coupler turbulence` for exact numbers"
+    dt = min(fl["dt_max"], fl["cfl"] * h / (4.0 * u_rms)) if fl["dt_fixed"] is None else fl["dt_fixed"]
+    return {"u_rms": u_rms, "eta": eta, "epsilon": eps, "dt": dt, "re": re, "grid": n,
+            "source": source}
+
+
+def calibrate_costs(case, grids, comm=None) -> dict:
+    """Measured seconds per fluid step on each grid, per LAMMPS step of the case's N
+    particles, and per sampling call (volume and trilinear), on this machine."""
+    from mpi4py import MPI
+
+    from ..fluid import TurbulenceSolver
+    from ..particles.floc_system import FlocPairStyle, build_spheres
+    from ..particles.lammps_instance import new_lammps
+    from ..particles.placement import place_particles
+    from .sampling import SlabSampler
+
+    comm = comm or MPI.COMM_WORLD
+    fl, p = case.get("fluid"), case["particles"]
+    out = {"fluid": {}, "sampling": {}}
+    for n in grids:
+        if fl is None:
+            out["fluid"][n] = 0.0
+            continue
+        solver = TurbulenceSolver(n, fl["Re"], fl["D_s"], comm=comm, seed=fl["seed"],
+                                  init="random", init_urms=0.02, effort="FFTW_ESTIMATE")
+        solver.step()                        # first step: JIT compilation, plan warm-up
+        t0 = time.perf_counter()
+        for _ in range(3):
+            solver.step()
+        out["fluid"][n] = (time.perf_counter() - t0) / 3
+        u = np.array(solver.velocity())
+        x = np.random.default_rng(0).random((p["N"], 3))
+        for method in ("volume", "trilinear"):
+            if method == "volume" and p["D_p"] * n < 1.0:
+                continue
+            s = SlabSampler(n, comm=comm, method=method)
+            s.prepare(x, p["D_p"])           # first call: JIT compilation
+            s.sample(u)
+            t0 = time.perf_counter()
+            s.prepare(x, p["D_p"])
+            s.sample(u)
+            out["sampling"][(n, method)] = time.perf_counter() - t0
+    d = np.full(p["N"], p["D_p"])
+    pos = place_particles(d, min_gap=p["hco"] * p["D_p"], seed=0)
+    lmp = new_lammps(comm=comm)
+    pair = FlocPairStyle(mu=1e-4, tc=0.5, co=p["Co"])
+    build_spheres(lmp, pos, p["D_p"], p["rho_s"], pair, 0.003,
+                  v=0.02 * np.random.default_rng(1).standard_normal(pos.shape),
+                  skin=0.5 * p["D_p"], processors=f"{comm.size} 1 1")
+    lmp.command("run 10")
+    t0 = time.perf_counter()
+    lmp.command("run 50 pre no post no")
+    out["lammps_step"] = (time.perf_counter() - t0) / 50
+    lmp.close()
+    return out
+
+
+def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
+                  linear: bool = False) -> float:
+    """Wall seconds per unit simulated time of a configuration."""
+    sampling = costs["sampling"].get((grid, method), costs["sampling"].get((grid, "trilinear"), 0.0))
+    per_step = costs["fluid"][grid] + sampling * (2 if linear else 1) + n_sub * costs["lammps_step"]
+    return per_step / dt
+
+
+def read_ladder(path: str = LADDER_CSV) -> list[dict]:
+    """Measured ladder rows (scene, rung, settings, cost ratio, errors); [] if absent."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def cheapest_rung(ladder: list[dict], scene: str, tolerance: float) -> dict | None:
+    """The rung of ``scene`` with the smallest measured cost whose largest relative error
+    (N_f, mean D_f, n_f,lar) is within ``tolerance``; None when no measurement fits."""
+    ok = [r for r in ladder if r["scene"] == scene and r["status"] == "ok"
+          and max(float(r["err_N_f"]), float(r["err_D_f"]), float(r["err_n_f_lar"])) <= tolerance]
+    return min(ok, key=lambda r: float(r["cost_ratio"])) if ok else None
+
+
+def scene_for(case) -> str:
+    """Which measured ladder applies: the Flo13-like (St ~ 2) or the Flo9-like (St << 1) one."""
+    est = fluid_estimate(case)
+    p = case["particles"]
+    if est["eta"] is None:
+        return "Flo9"
+    tau_p = p["rho_s"] * p["D_p"] ** 2 * est["re"] / 18.0
+    tau_eta = est["eta"] ** 2 * est["re"]                  # (nu/epsilon)^(1/2) = Re eta^2
+    return "Flo13" if tau_p / tau_eta > 0.5 else "Flo9"
+
+
+def stability(case, est) -> list:
+    """Pre-flight numbers at the estimated insertion step."""
+    return preflight.stability_numbers(case, est["dt"], est["grid"], est["re"],
+                                       cfl=None, eta=est["eta"])

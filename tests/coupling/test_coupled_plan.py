@@ -1,0 +1,66 @@
+"""`coupler plan`: estimates, refusals and the ladder choice (issue 8)."""
+import os
+
+import pytest
+
+from coupler.cases import load_case
+from coupler.cli import main
+from coupler.coupling import case_schema  # noqa: F401
+from coupler.coupling import planner
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_paper_case_estimate_uses_table_2():
+    est = planner.fluid_estimate(load_case(os.path.join(REPO, "cases", "Flo9.toml")))
+    assert est["u_rms"] == 0.022 and est["eta"] == 0.018
+    assert est["dt"] == pytest.approx(0.5 / 128 / (4 * 0.022))
+
+
+def test_eswaran_pope_estimate_is_close_to_table_2(tmp_path):
+    """A case whose (Re, D_s) is not a paper row: the E-P estimate, checked here on Tur6's
+    parameters slightly perturbed, lands within 25% of the table's u_rms and eta."""
+    text = open(os.path.join(REPO, "cases", "Flo10.toml")).read().replace("D_s = 100000.0",
+                                                                           "D_s = 100001.0")
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    est = planner.fluid_estimate(load_case(str(path)))
+    assert est["u_rms"] == pytest.approx(3.2e-2, rel=0.25)
+    assert est["eta"] == pytest.approx(1.48e-2, rel=0.1)
+
+
+def test_plan_refuses_explicit_lubrication_at_flo9(tmp_path, capsys):
+    text = open(os.path.join(REPO, "cases", "Flo9.toml")).read().replace(
+        "seed = 1\n", 'seed = 1\nlubrication = "explicit"\n', 1)
+    path = tmp_path / "explicit.toml"
+    path.write_text(text)
+    assert main(["plan", str(path), "--no-calibrate"]) == 2
+    out = capsys.readouterr().out
+    assert "gamma_lub dt_p/m_eff = 10.47 violates <= 2 (explicit)" in out
+
+
+def test_plan_accepts_the_paper_case(capsys):
+    assert main(["plan", os.path.join(REPO, "cases", "Flo9.toml"), "--no-calibrate"]) == 0
+    assert "tau_p/dt_p" in capsys.readouterr().out
+
+
+def test_cheapest_rung_choice():
+    ladder = [
+        {"scene": "Flo9", "rung": "faithful", "settings": "", "status": "ok", "cost_ratio": "1",
+         "err_N_f": "0", "err_D_f": "0", "err_n_f_lar": "0"},
+        {"scene": "Flo9", "rung": "grid 64", "settings": "", "status": "ok", "cost_ratio": "0.2",
+         "err_N_f": "0.05", "err_D_f": "0.02", "err_n_f_lar": "0.01"},
+        {"scene": "Flo9", "rung": "grid 32", "settings": "", "status": "ok", "cost_ratio": "0.05",
+         "err_N_f": "0.3", "err_D_f": "0.1", "err_n_f_lar": "0.1"},
+        {"scene": "Flo9", "rung": "explicit", "settings": "", "status": "refused",
+         "cost_ratio": "0.01", "err_N_f": "0", "err_D_f": "0", "err_n_f_lar": "0"},
+    ]
+    assert planner.cheapest_rung(ladder, "Flo9", 0.1)["rung"] == "grid 64"
+    assert planner.cheapest_rung(ladder, "Flo9", 0.5)["rung"] == "grid 32"
+    assert planner.cheapest_rung(ladder, "Flo9", 0.001)["rung"] == "faithful"
+    assert planner.cheapest_rung(ladder, "Flo13", 0.5) is None
+
+
+def test_scene_classes():
+    assert planner.scene_for(load_case(os.path.join(REPO, "cases", "Flo9.toml"))) == "Flo9"
+    assert planner.scene_for(load_case(os.path.join(REPO, "cases", "Flo13.toml"))) == "Flo13"
