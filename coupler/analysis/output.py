@@ -19,11 +19,14 @@ def write_csv(path: str, table: dict, columns) -> None:
     """Write ``table`` (dict of equal-length arrays) as CSV with a header row; integers as
     integers, floats with 10 significant digits, NaN as ``nan``."""
     fmt = ",".join("%d" if c in _INT_COLUMNS else "%.10g" for c in columns) + "\n"
-    cols = [np.asarray(table[c]).tolist() for c in columns]
+    arrays = [np.asarray(table[c]) for c in columns]
+    n = arrays[0].size if arrays else 0
     tmp = path + ".tmp"
     with open(tmp, "w") as f:
         f.write(",".join(columns) + "\n")
-        f.writelines(fmt % row for row in zip(*cols))
+        for start in range(0, n, 100_000):        # chunks: Python floats cost 24 bytes each
+            cols = [a[start:start + 100_000].tolist() for a in arrays]
+            f.writelines(fmt % row for row in zip(*cols))
     os.replace(tmp, path)
 
 

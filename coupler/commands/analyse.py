@@ -38,7 +38,7 @@ def register(sub) -> None:
                    help="velocity-difference tensor for the alignment: the paper's "
                         "definition (default) or the coarse-grained least-squares gradient")
     p.add_argument("--stride", type=int, default=1, metavar="K",
-                   help="analyse every K-th frame (memory: ~60 bytes per floc per frame)")
+                   help="analyse every K-th frame (memory: ~70 bytes per floc per frame)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

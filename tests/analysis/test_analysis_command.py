@@ -109,3 +109,12 @@ def test_analyse_refuses_bad_options(tmp_path, capsys):
     assert "--hco" in capsys.readouterr().err
     assert main(["analyse", str(tmp_path / "none.lammpstrj"), "--eta", "0.02"]) == 2
     assert "no such dump file" in capsys.readouterr().err
+
+
+def test_csv_writer_chunks_keep_every_row(tmp_path):
+    from coupler.analysis.output import write_csv
+    n = 250_001                                       # more than two 100,000-row chunks
+    write_csv(str(tmp_path / "x.csv"), {"frame": np.arange(n) % 7, "D_f": np.linspace(0, 1, n)},
+              ("frame", "D_f"))
+    rows = read_csv(tmp_path / "x.csv")
+    assert len(rows) == n and rows[-1] == {"frame": str((n - 1) % 7), "D_f": "1"}
