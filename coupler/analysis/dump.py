@@ -172,7 +172,7 @@ class FlocDumpReader(ReaderBase):
             raise DumpFormatError(f"{paths[0]}: the number of atoms changes between frames "
                                   f"({sorted(n)}); floc transitions need a fixed set of atoms")
         self._n_atoms = n.pop()
-        self._handles = {}
+        self._handle = None        # (path, file): one open file (runs dump one file per frame)
         self._dt = self._get_dt()
         self.ts = self._Timestep(self._n_atoms, **self._ts_kwargs)
         self.ts.frame = -1
@@ -204,9 +204,10 @@ class FlocDumpReader(ReaderBase):
         self.ts.frame = -1
 
     def close(self):
-        for h in getattr(self, "_handles", {}).values():
-            h.close()
-        self._handles = {}
+        handle = getattr(self, "_handle", None)
+        if handle is not None:
+            handle[1].close()
+        self._handle = None
 
     def _read_next_timestep(self, ts=None):
         if self.ts.frame + 1 >= self.n_frames:
@@ -215,9 +216,10 @@ class FlocDumpReader(ReaderBase):
 
     def _read_frame(self, frame: int):
         fr = self._frames[frame]
-        h = self._handles.get(fr.path)
-        if h is None:
-            h = self._handles[fr.path] = open(fr.path, "rb")
+        if self._handle is None or self._handle[0] != fr.path:
+            self.close()
+            self._handle = (fr.path, open(fr.path, "rb"))
+        h = self._handle[1]
         h.seek(fr.offset)
         raw = h.read(fr.nbytes)
         ncol = len(fr.columns)

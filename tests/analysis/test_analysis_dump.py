@@ -53,6 +53,20 @@ def test_several_files_in_time_order_and_repeated_step_skipped(tmp_path):
     np.testing.assert_allclose(u.trajectory.times, [0, 0.25, 0.5, 0.75])
 
 
+def test_run_directory_with_one_file_per_frame(tmp_path):
+    """The coupler's layout: dumps/dump.NNNNNNNNNN.lammpstrj, one frame per file."""
+    (tmp_path / "dumps").mkdir()
+    fr = frames(30)
+    for k, f in enumerate(fr):
+        write_dump(tmp_path / "dumps" / f"dump.{100 * k:010d}.lammpstrj", [f])
+    u = open_dumps(str(tmp_path))
+    assert u.trajectory.n_frames == 30
+    for k, ts in enumerate(u.trajectory):
+        np.testing.assert_allclose(ts.data["positions"], fr[k]["positions"], rtol=4.5e-16)
+    np.testing.assert_allclose(u.trajectory[7].data["positions"], fr[7]["positions"],
+                               rtol=4.5e-16)
+
+
 def test_scaled_coordinates_and_box_origin(tmp_path):
     fr = frames(1)
     box = (-0.5, 1.5)                                     # edge 2, origin -0.5
