@@ -74,7 +74,8 @@ register_section("coupling", Section(
         "spinup": Key(float, 0.0, "T0", "fluid-only time before the particles are inserted "
                                         "(ignored with fluid_checkpoint)", low=0.0),
         "fluid_checkpoint": Key(str, None, "-", "start the fluid from this checkpoint of "
-                                                "`coupler turbulence` (stationary field)"),
+                                                "`coupler turbulence` (stationary field; "
+                                                "another grid's is regridded spectrally)"),
         "duration": Key(float, REQUIRED, "T0", "particle-phase duration (time after "
                                                 "insertion)", low=0.0, low_inclusive=False),
         "n_sub": Key(int, 15, "-", "particle substeps per fluid step (paper: 15)", low=1),

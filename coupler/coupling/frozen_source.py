@@ -71,7 +71,8 @@ class FrozenFlowSource:
             os.replace(tmp, path)
         self.comm.Barrier()
 
-    def load_checkpoint(self, path: str) -> None:
+    def load_checkpoint(self, path: str, regrid: bool = False) -> None:
+        """Restore the clock (``regrid`` is accepted for interface parity; unused)."""
         with open(path) as fh:
             state = json.load(fh)
         self.time, self.step_count = float(state["time"]), int(state["step"])

@@ -102,7 +102,7 @@ class CoupledRun:
     def _spin_up(self) -> None:
         c = self.c
         if c["fluid_checkpoint"]:
-            self.fluid.load_checkpoint(c["fluid_checkpoint"])
+            self.fluid.load_checkpoint(c["fluid_checkpoint"], regrid=True)
             self.log(f"fluid read from {c['fluid_checkpoint']} (t = {self.fluid.time:.4g})")
             return
         if c["spinup"] <= 0:
