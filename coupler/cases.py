@@ -327,5 +327,12 @@ register_section("run", Section(
     checks=[_check_window]))
 
 
+# Tables of the other parts of the model, registered by their owners' modules.
+from .coupling import case_schema  # noqa: E402,F401  ([particles], [coupling])
+
+
 if __name__ == "__main__":
-    sys.stdout.write(schema_markdown())
+    # `python -m coupler.cases`: run as __main__, so document the imported module's schema
+    # (which holds every registered table)
+    from coupler import cases as _registered
+    sys.stdout.write(_registered.schema_markdown())
