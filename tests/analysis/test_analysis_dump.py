@@ -166,3 +166,22 @@ def test_compiled_number_parser_specials_and_errors():
                      (b"1 e5 3", "unreadable"), (b"1 2", "2 values"), (b"1 2 3 4", "more")):
         with pytest.raises(ValueError, match=msg):
             parse_numbers(bad, 3)
+
+
+def test_analyses_also_run_on_mdanalysis_own_lammpsdump_reader(tmp_path):
+    """Dumps without ITEM: TIME can go through MDAnalysis' LAMMPSDUMP reader too (float32
+    positions, radius via additional_columns)."""
+    import warnings
+
+    import MDAnalysis as mda
+    d = 0.008
+    x = np.array([[0.5, 0.5, 0.5], [0.5 + d, 0.5, 0.5], [0.2, 0.2, 0.2]])
+    path = write_dump(tmp_path / "m.lammpstrj", [{"positions": x, "step": 0},
+                                                 {"positions": x, "step": 10}])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")            # guessed masses, no dt: not ours
+        u = mda.Universe(str(path), topology_format="LAMMPSDUMP", format="LAMMPSDUMP",
+                         additional_columns=["radius"])
+        fr = FlocStatistics(u).run().results.frames
+    assert fr["N_f"].tolist() == [2, 2]
+    np.testing.assert_allclose(fr["D_f_max"], 2 * d, rtol=1e-5)      # float32 positions
