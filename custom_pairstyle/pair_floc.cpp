@@ -187,6 +187,24 @@ void PairFloc::grow_atom_arrays()
   memory->create(atom_bound, nmax_comm, "pair:atom_bound");
 }
 
+/* Relative velocity of the surfaces of a and b at the contact (or gap) point, whose lever
+   arms are la and lb: g = v_a - v_b - (la omega_a + lb omega_b) x n. Returns its normal
+   component g.n (< 0 approaching) and stores the tangential part in gt. */
+double PairFloc::surface_velocity(int a, int b, const double *n, double la, double lb,
+                                  double *gt) const
+{
+  double **v = atom->v, **omega = atom->omega;
+  double vrel[3], w[3], wxn[3];
+  for (int d = 0; d < 3; d++) {
+    vrel[d] = v[a][d] - v[b][d];
+    w[d] = la * omega[a][d] + lb * omega[b][d];
+  }
+  cross3(w, n, wxn);
+  const double vn = dot3(vrel, n);
+  for (int d = 0; d < 3; d++) gt[d] = vrel[d] - wxn[d] - vn * n[d];
+  return vn;
+}
+
 /* Force F on a (and -F on b), with the torques of its tangential part ft acting at the
    contact point: lever arms la + lb = r keep angular momentum exactly conserved. */
 void PairFloc::apply_pair_force(int a, int b, int nlocal, const double *fa, const double *n,
@@ -217,7 +235,6 @@ void PairFloc::apply_pair_force(int a, int b, int nlocal, const double *fa, cons
 void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, double zeta,
                        double &fn, double *ft, double &energy)
 {
-  double **v = atom->v, **omega = atom->omega;
   double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
   const double radsum = radius[a] + radius[b];
@@ -225,14 +242,8 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double meff = rmass[a] * rmass[b] / (rmass[a] + rmass[b]);
   const double delta = -zeta;
 
-  double vrel[3], w[3], wxn[3], gt[3];
-  for (int d = 0; d < 3; d++) {
-    vrel[d] = v[a][d] - v[b][d];
-    w[d] = la * omega[a][d] + lb * omega[b][d];
-  }
-  cross3(w, n, wxn);
-  const double vn = dot3(vrel, n);
-  for (int d = 0; d < 3; d++) gt[d] = vrel[d] - wxn[d] - vn * n[d];
+  double gt[3];
+  const double vn = surface_velocity(a, b, n, la, lb, gt);
 
   double *ha = (a < nlocal) ? history->find(a, tag[b]) : nullptr;
   double *hb = (b < nlocal) ? history->find(b, tag[a]) : nullptr;
@@ -296,7 +307,7 @@ void PairFloc::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
 
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  double **x = atom->x;
   double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
   int *type = atom->type;
@@ -342,14 +353,8 @@ void PairFloc::compute(int eflag, int vflag)
       if (lub_mode != LUB_OFF && mu > 0.0 && zeta > 0.0 && zeta <= hlub_frac * radsum) {
         const double gap = std::max(zeta, zmin_frac * radsum);
         const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
-        double vrel[3], w[3], wxn[3], gt[3];
-        for (int d = 0; d < 3; d++) {
-          vrel[d] = v[a][d] - v[b][d];
-          w[d] = la * omega[a][d] + lb * omega[b][d];
-        }
-        cross3(w, n, wxn);
-        const double vn = dot3(vrel, n);
-        for (int d = 0; d < 3; d++) gt[d] = vrel[d] - wxn[d] - vn * n[d];
+        double gt[3];
+        const double vn = surface_velocity(a, b, n, la, lb, gt);
         const double reff = radius[a] * radius[b] / radsum;
         const double gamma_n = squeeze_resistance(mu, reff, gap);
         const double gamma_t = lub_tangential ? shear_resistance(mu, radius[a], radius[b], gap) : 0.0;

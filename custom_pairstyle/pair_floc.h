@@ -82,6 +82,7 @@ class PairFloc : public Pair {
   void apply_pair_force(int a, int b, int nlocal, const double *fa, const double *n, double la,
                         double lb, const double *ft);
   double inertia(int i) const;
+  double surface_velocity(int a, int b, const double *n, double la, double lb, double *gt) const;
 };
 
 }    // namespace LAMMPS_NS
