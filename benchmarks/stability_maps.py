@@ -1,0 +1,455 @@
+"""Measured stability maps of the three stiff particle-side terms, against their analytic
+limits, with the paper's cases Flo1-Flo15 marked (issue 8; SPEC.md section 4 "Stability
+facts").
+
+    nice -n 10 python benchmarks/stability_maps.py [--out docs]
+
+(a) Drag, (dt_p, tau_p) plane: one of the paper's particles released at rest in a uniform
+    fluid velocity U (DragParticles, the coupled run's LAMMPS side), ``drag = "explicit"``
+    (forward Euler, gamma = m/tau_p) and ``"exact"`` (exponential). The slip w = v - U obeys
+    w_{k+1} = r w_k; the measured r is compared with 1 - dt_p/tau_p (explicit) and
+    exp(-dt_p/tau_p) (exact). Analytic limit of explicit drag: |1 - dt_p/tau_p| <= 1, i.e.
+    dt_p/tau_p <= 2 (overshoot, r < 0, already beyond dt_p/tau_p = 1).
+(b) Lubrication, (dt_p, gamma_lub/m_eff) plane: two of the paper's spheres at surface gap
+    zeta_min/2, where the squeeze resistance gamma_lub = 6 pi mu R_eff^2 / zeta_min is held
+    constant (docs/pair_floc.md), approaching slowly; gamma_lub/m_eff is set through mu. The
+    relative normal velocity obeys g_{k+1} = r g_k: r = 1 - gamma dt_p/m_eff (explicit),
+    exp(-gamma dt_p/m_eff) (stable). Analytic limit of the explicit update:
+    gamma dt_p/m_eff <= 2.
+(c) Contact, T_c/dt_p: dry head-on collisions (collide()) at 2..300 steps per contact, for
+    several phases of the first overlap within a step; restitution and duration error.
+    Analytic stability estimate (velocity Verlet on the Hertz oscillator at its stiffest
+    point, the largest overlap): omega_max dt_p < 2 with omega_max^2 = (3/2) k_n
+    delta_max^{1/2} / m_eff, i.e. T_c/dt_p > omega_max T_c / 2 ~ 2.0 (derived in
+    :func:`contact_stability_steps`). Accuracy criterion of the pre-flight: T_c/dt_p >= 10.
+
+Paper cases: dt = CFL h / u_max with CFL 0.5, u_max = 4 u_rms, 128^3, dt_p = dt/15,
+T_c = 10 dt (as tests/coupling/test_coupled_cases.py; numbers from
+coupler.coupling.preflight).
+
+Writes docs/stability_map_{drag,lubrication,contact}.png and .csv and
+docs/stability_map_cases.csv; prints a summary table. About a minute on one loaded core.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from coupler.cases import load_case
+from coupler.coupling import case_schema  # noqa: F401  (registers [particles], [coupling])
+from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_LIMIT,
+                                        MIN_CONTACT_STEPS, particle_numbers, stability_numbers)
+from coupler.models.paper_cases import FLOCCULATION, TURBULENCE
+from coupler.particles.collisions import collide
+from coupler.particles.drag_system import DragParticles
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.lammps_instance import new_lammps
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+D_P, RHO_S, ZMIN = 0.008, 2.65, 0.0015      # the paper's particles (zeta_min = 0.0015 D_p)
+GROWTH_TOL = 1e-9     # |r| > 1 + this is growth (r is measured to round-off, ~1e-12)
+
+
+# --------------------------------------------------------------------------- helpers
+def step_ratio(series, floor):
+    """Per-step ratio r of a geometric series x_{k+1} = r x_k of full-step velocities
+    (median of the ratios whose denominator exceeds ``floor``). The first step is skipped:
+    velocity Verlet starts with a half kick, x_1 = (1 - c/2)^2 x_0 for x_{k+1} = (1 - c) x_k
+    on the half steps. NaN when the series is non-finite."""
+    s = np.asarray(series, dtype=float)
+    if not np.all(np.isfinite(s)):
+        return math.nan
+    a, b = s[1:-1], s[2:]
+    ok = np.abs(a) > floor
+    if not ok.any():                     # decayed to round-off within one step
+        return 0.0
+    return float(np.median(b[ok] / a[ok]))
+
+
+def classify(r):
+    """'unstable' (|r| > 1 or non-finite), 'overshoot' (-1 <= r < 0: the sign of the slip
+    flips every step, which the exact solution never does) or 'monotone'. A ratio within
+    GROWTH_TOL of zero is round-off of a slip removed in one step (stable lubrication at
+    large gamma dt/m), not an overshoot."""
+    if not math.isfinite(r) or abs(r) > 1.0 + GROWTH_TOL:
+        return "unstable"
+    return "overshoot" if r < -GROWTH_TOL else "monotone"
+
+
+# --------------------------------------------------------------------------- (a) drag
+def drag_ratio(dt_p, tau_p, drag, steps=12, U=1e-12):
+    """Measured slip ratio r per particle step of a particle released at rest in the
+    uniform flow U (U0), response time tau_p (T0), step dt_p (T0). The recurrence is linear,
+    so a tiny U lets the slip grow by 1e12 without the particle moving far. Two particles far
+    apart (a single atom does not receive the fix external force, docs/stability_maps.md)."""
+    m = float(sphere_mass(D_P, RHO_S))
+    mu = m / (3.0 * math.pi * D_P * tau_p)          # tau_p = m / (3 pi D_p mu)
+    lmp = new_lammps()
+    try:
+        part = DragParticles(lmp, FlocPairStyle(mu=mu, tc=150 * dt_p, lubrication="off"),
+                             D_P, RHO_S, mu, 1, drag=drag)
+        part.create(np.array([[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]]), dt_p)
+        part.set_fluid_velocity(np.full((2, 3), [U, 0.0, 0.0]), dt_p)
+        w = [-U]
+        for _ in range(steps):
+            try:
+                part.advance(1)
+            except Exception:            # lost atoms after a blow-up
+                return math.nan
+            w.append(part.gather("v")[0, 0] - U)
+            if not math.isfinite(w[-1]) or (len(w) > 3 and abs(w[-1]) > 1e12 * U):
+                break
+        return step_ratio(w, 1e-10 * U)
+    finally:
+        lmp.close()
+
+
+# --------------------------------------------------------------------------- (b) lubrication
+def lubrication_ratio(dt_p, gamma_over_m, mode, steps=12):
+    """Measured ratio r per step of the relative normal velocity of two of the paper's
+    spheres at surface gap zeta_min/2 (squeeze resistance held at its zeta_min value),
+    gamma_lub/m_eff in 1/T0, step dt_p (T0), ``mode`` "explicit" or "stable"."""
+    m_eff = float(sphere_mass(D_P, RHO_S)) / 2.0
+    r_eff, zeta_min = D_P / 4.0, ZMIN * D_P
+    mu = gamma_over_m * m_eff * zeta_min / (6.0 * math.pi * r_eff**2)   # Cox squeeze law
+    gap = 0.5 * zeta_min
+    g0 = 1e-20 * gap / dt_p          # linear recurrence: tiny g keeps the gap in place
+    pair = FlocPairStyle(mu=mu, tc=150 * dt_p, lubrication=mode, lubtangential=False)
+    x = [[0.5, 0.5, 0.5], [0.5 + D_P + gap, 0.5, 0.5]]
+    v = [[0.5 * g0, 0, 0], [-0.5 * g0, 0, 0]]
+    lmp = new_lammps()
+    try:
+        build_spheres(lmp, x, D_P, RHO_S, pair, dt_p, v=v, skin=0.5 * D_P)
+        lmp.command("run 0")
+        g = [g0]
+        for _ in range(steps):
+            try:
+                lmp.command("run 1 pre no post no")
+            except Exception:
+                return math.nan
+            vs = gather_by_id(lmp, "v")
+            g.append(vs[0, 0] - vs[1, 0])
+            if not math.isfinite(g[-1]) or (len(g) > 3 and abs(g[-1]) > 1e12 * g0):
+                break
+        return step_ratio(g, 1e-10 * g0)
+    finally:
+        lmp.close()
+
+
+# --------------------------------------------------------------------------- (c) contact
+RAY = dict(A=0.716, B=0.830, C=0.744, alpha=1.111, tau0=3.218)     # Ray et al. 2015 fit
+
+
+def contact_stability_steps(edry):
+    """T_c/dt_p at which velocity Verlet on the calibrated Hertz contact reaches
+    omega_max dt_p = 2 (the linear stability limit), omega_max the frequency at the largest
+    overlap: with k_n = m/sqrt(u t*^5) (Biegert et al. eq. 21) the undamped Hertz collision
+    lasts T_H = tau0 t* and omega_max T_H = sqrt(3/2) (5/4)^{1/10} tau0 = 4.03 (energy
+    balance m u^2/2 = (2/5) k_n delta_max^{5/2}); t* = sqrt(1 - A lam - B lam^2) T_c/tau0."""
+    eta = math.log(edry) ** 2
+    a2 = (RAY["alpha"] * RAY["tau0"]) ** 2
+    lam = (-RAY["C"] * eta / 2 + math.sqrt(RAY["C"] ** 2 * eta**2 / 4 + a2 * eta)) / a2
+    t_h_over_tc = math.sqrt(1 - RAY["A"] * lam - RAY["B"] * lam**2)
+    omega_th = math.sqrt(1.5) * 1.25**0.1 * RAY["tau0"]
+    return omega_th / t_h_over_tc / 2.0
+
+
+def contact_errors(nsub, edry, u=0.01, tc=0.015, phases=(0.1, 0.3, 0.5, 0.7, 0.9)):
+    """Dry head-on collisions at T_c/dt_p = ``nsub`` (need not be an integer) for several
+    phases of the first overlap within a step (starting gap (3 + phase) steps of travel).
+    Returns the worst relative restitution error, the worst relative duration error and the
+    largest restitution e_max; e_max > 1 means the integrated contact created energy (the
+    unstable regime of the discrete oscillator). A collision that never ends counts as
+    e_max = inf."""
+    e_err, t_err, e_max = 0.0, 0.0, 0.0
+    for ph in phases:
+        dt = tc / nsub
+        with np.errstate(all="ignore"):
+            try:
+                out = collide(u, tc=tc, nsub=nsub, edry=edry, gap0=(3 + ph) * u * dt,
+                              max_steps=int(max(200, 20 * nsub)))
+            except Exception:            # lost atoms
+                return math.inf, math.inf, math.inf
+        e = -(out["v"][0, 0] - out["v"][1, 0]) / u
+        if out["duration"] is None or not np.isfinite(e):
+            return math.inf, math.inf, math.inf
+        e_err = max(e_err, abs(e / edry - 1.0))
+        t_err = max(t_err, abs(out["duration"] / tc - 1.0))
+        e_max = max(e_max, e)
+    return e_err, t_err, e_max
+
+
+# --------------------------------------------------------------------------- paper cases
+def paper_case_numbers():
+    """Per paper case: dt_p, tau_p, gamma_lub/m_eff and the pre-flight numbers."""
+    rows = []
+    for name, (tur, *_rest) in FLOCCULATION.items():
+        case = load_case(os.path.join(REPO, "cases", f"{name}.toml"))
+        n, re = case["fluid"]["grid"], case["fluid"]["Re"]
+        dt = 0.5 * (1.0 / n) / (4.0 * TURBULENCE[tur][4])
+        nums = {x.name: x.value for x in stability_numbers(case, dt, n, re)}
+        dt_p = dt / case["coupling"]["n_sub"]
+        p = case["particles"]
+        pn = particle_numbers(re, p["rho_s"], p["D_p"], dt_p, p["zmin"])
+        rows.append(dict(case=name, dt_p=dt_p, tau_p=pn["tau_p"],
+                         gamma_over_m=pn["gamma_lub_dt_over_m"] / dt_p,
+                         tau_over_dt=nums["tau_p/dt_p"],
+                         gamma_dt_over_m=nums["gamma_lub dt_p/m_eff"],
+                         tc_over_dt=nums["T_c/dt_p"]))
+    return rows
+
+
+def mark_cases(ax, xs, ys, names):
+    ax.plot(xs, ys, "k*", ms=9, zorder=5, label="paper cases Flo1-15")
+    seen = {}
+    for x, y, nm in zip(xs, ys, names):
+        key = (round(math.log10(x), 2), round(math.log10(y), 2))
+        seen.setdefault(key, []).append(nm[3:])
+    for (lx, ly), nms in seen.items():
+        ax.annotate("Flo" + ",".join(nms), (10**lx, 10**ly), fontsize=6,
+                    xytext=(4, 3), textcoords="offset points")
+
+
+COLORS = {"monotone": "tab:green", "overshoot": "tab:orange", "unstable": "tab:red"}
+
+
+def draw_map(ax, xs, ys, classes, title):
+    for cls, col in COLORS.items():
+        sel = [i for i, c in enumerate(classes) if c == cls]
+        if sel:
+            ax.scatter(np.array(xs)[sel], np.array(ys)[sel], c=col, s=22, marker="s",
+                       alpha=0.55, label=f"measured: {cls}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_title(title, fontsize=9)
+
+
+# --------------------------------------------------------------------------- main
+def bisect_boundary(fail, lo, hi, rel=1e-7):
+    """Smallest x in [lo, hi] with fail(x) (fail(lo) False, fail(hi) True), geometric."""
+    while hi / lo > 1 + rel:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if fail(mid) else (mid, hi)
+    return math.sqrt(lo * hi)
+
+
+def drag_map(out, cases_rows):
+    tau = np.logspace(-3, 0, 7)
+    dtp = np.logspace(-4, -1, 13)
+    rows = []
+    for mode in ("explicit", "exact"):
+        for t in tau:
+            for d in dtp:
+                r = drag_ratio(d, t, mode)
+                rows.append((mode, d, t, d / t, r, classify(r)))
+    # measured boundary of explicit drag: bisection in dt_p at each tau_p that has one
+    bnd = []
+    for t in tau[:4]:
+        crit = bisect_boundary(lambda d: classify(drag_ratio(d, t, "explicit")) == "unstable",
+                               1.0 * t, 4.0 * t)
+        bnd.append((t, crit))
+    exact_fail = [r for r in rows if r[0] == "exact" and r[5] == "unstable"]
+    exact_max = max(r[3] for r in rows if r[0] == "exact")
+    with open(os.path.join(out, "stability_map_drag.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["drag", "dt_p", "tau_p", "dt_p_over_tau_p", "measured_ratio", "class"])
+        w.writerows(rows)
+        w.writerow([])
+        w.writerow(["explicit_boundary_tau_p", "measured_dt_p_crit", "dt_p_crit_over_tau_p"])
+        w.writerows([(t, c, c / t) for t, c in bnd])
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.3), sharey=True)
+    for ax, mode in zip(axs, ("explicit", "exact")):
+        sel = [r for r in rows if r[0] == mode]
+        draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
+                 f"drag = \"{mode}\"")
+        line = np.logspace(-4.5, 0.5, 10)
+        ax.plot(line, line / 2, "r-", lw=1.5, label="analytic: dt_p/tau_p = 2")
+        ax.plot(line, line, "--", color="tab:orange", lw=1, label="dt_p/tau_p = 1 (overshoot)")
+        if mode == "explicit":
+            ax.plot([c for _, c in bnd], [t for t, _ in bnd], "kx", ms=8, mew=2,
+                    label="measured boundary (bisection)")
+        mark_cases(ax, [c["dt_p"] for c in cases_rows], [c["tau_p"] for c in cases_rows],
+                   [c["case"] for c in cases_rows])
+        ax.set_xlim(5e-5, 0.2)
+        ax.set_ylim(5e-4, 2)
+        ax.set_xlabel("particle step dt_p [T0]")
+    axs[0].set_ylabel("drag response time tau_p [T0]")
+    axs[0].legend(fontsize=6, loc="upper left")
+    fig.suptitle("Stokes drag: a particle released in a uniform flow", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "stability_map_drag.png"), dpi=130)
+    plt.close(fig)
+    ratio_err = max(abs(r[4] - (1 - r[3])) for r in rows
+                    if r[0] == "explicit" and math.isfinite(r[4]) and r[3] < 2)
+    return dict(boundary=[c / t for t, c in bnd], exact_fail=len(exact_fail),
+                exact_max=exact_max, ratio_err=ratio_err)
+
+
+def lubrication_map(out, cases_rows):
+    gm = np.logspace(1, 5, 9)
+    dtp = np.logspace(-5, -1, 13)
+    rows = []
+    for mode in ("explicit", "stable"):
+        for g in gm:
+            for d in dtp:
+                r = lubrication_ratio(d, g, mode)
+                rows.append((mode, d, g, g * d, r, classify(r)))
+    bnd = []
+    for d in (1e-4, 1e-3, 1e-2):
+        crit = bisect_boundary(
+            lambda g: classify(lubrication_ratio(d, g, "explicit")) == "unstable",
+            1.0 / d, 4.0 / d)
+        bnd.append((d, crit))
+    stable_fail = [r for r in rows if r[0] == "stable" and r[5] == "unstable"]
+    with open(os.path.join(out, "stability_map_lubrication.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["lubrication", "dt_p", "gamma_lub_over_m_eff", "gamma_dt_over_m",
+                    "measured_ratio", "class"])
+        w.writerows(rows)
+        w.writerow([])
+        w.writerow(["explicit_boundary_dt_p", "measured_gamma_over_m_crit", "gamma_dt_over_m_crit"])
+        w.writerows([(d, c, c * d) for d, c in bnd])
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.3), sharey=True)
+    for ax, mode in zip(axs, ("explicit", "stable")):
+        sel = [r for r in rows if r[0] == mode]
+        draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
+                 f"lubrication {mode}")
+        line = np.logspace(-5.5, -0.5, 10)
+        ax.plot(line, 2 / line, "r-", lw=1.5, label="analytic: gamma dt_p/m_eff = 2")
+        ax.plot(line, 1 / line, "--", color="tab:orange", lw=1,
+                label="gamma dt_p/m_eff = 1 (reversal)")
+        if mode == "explicit":
+            ax.plot([d for d, _ in bnd], [c for _, c in bnd], "kx", ms=8, mew=2,
+                    label="measured boundary (bisection)")
+        mark_cases(ax, [c["dt_p"] for c in cases_rows], [c["gamma_over_m"] for c in cases_rows],
+                   [c["case"] for c in cases_rows])
+        ax.set_xlim(5e-6, 0.2)
+        ax.set_ylim(5, 2e5)
+        ax.set_xlabel("particle step dt_p [T0]")
+    axs[0].set_ylabel("gamma_lub / m_eff at zeta_min [1/T0]")
+    axs[0].legend(fontsize=6, loc="lower left")
+    fig.suptitle("Squeeze lubrication: an isolated pair at gap zeta_min/2", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "stability_map_lubrication.png"), dpi=130)
+    plt.close(fig)
+    return dict(boundary=[c * d for d, c in bnd], stable_fail=len(stable_fail))
+
+
+def contact_map(out, cases_rows):
+    steps = [1, 1.25, 1.5, 1.75, 2, 2.25, 2.5, 2.75, 3, 3.5, 4, 5, 6, 8, 10, 12, 15, 20, 30,
+             50, 75, 100, 150, 300]
+    rows = []
+    for edry in (0.97, 0.5):
+        for n in steps:
+            rows.append((edry, n) + contact_errors(n, edry))
+    with open(os.path.join(out, "stability_map_contact.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["edry", "Tc_over_dt_p", "max_rel_restitution_error",
+                    "max_rel_duration_error", "max_restitution"])
+        w.writerows(rows)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
+    for edry, mk in ((0.97, "o-"), (0.5, "s--")):
+        sel = [r for r in rows if r[0] == edry]
+        n = np.array([r[1] for r in sel], dtype=float)
+        axs[0].loglog(n, np.clip([r[2] for r in sel], 1e-6, 1e2), mk, ms=4,
+                      label=f"e_dry = {edry}")
+        axs[1].loglog(n, np.clip([r[3] for r in sel], 1e-6, 1e2), mk, ms=4,
+                      label=f"e_dry = {edry}")
+        gain = [(r[1], r[2]) for r in sel if r[4] > 1.0]
+        if gain:
+            axs[0].plot(*zip(*gain), "rx", ms=8, mew=2,
+                        label=f"energy gain e > 1 (e_dry {edry})")
+    tcs = sorted({round(c["tc_over_dt"], 6) for c in cases_rows})
+    for ax in axs:
+        ax.axvline(contact_stability_steps(0.97), color="r", lw=1.5,
+                   label=f"analytic: omega_max dt_p = 2 ({contact_stability_steps(0.97):.2f})")
+        ax.axvline(MIN_CONTACT_STEPS, color="k", ls="--", lw=1,
+                   label=f"pre-flight limit T_c/dt_p = {MIN_CONTACT_STEPS:g}")
+        for t in tcs:
+            ax.axvline(t, color="k", ls=":", lw=1.5, label=f"paper Flo1-15: {t:g}")
+        ax.set_xlabel("steps per contact T_c/dt_p")
+    axs[0].axhline(0.01, color="gray", lw=0.8)
+    axs[0].set_ylabel("max |e/e_dry - 1| over 5 impact phases")
+    axs[1].set_ylabel("max |duration/T_c - 1|")
+    axs[0].legend(fontsize=6)
+    fig.suptitle("Dry head-on contact (Hertz + dashpot calibrated per collision), u_in = 0.01",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "stability_map_contact.png"), dpi=130)
+    plt.close(fig)
+
+    def resolved_from(edry, tol, col):
+        """Smallest T_c/dt_p from which on every larger one has error < tol."""
+        sel = [r for r in rows if r[0] == edry]
+        ok = [r[1] for i, r in enumerate(sel) if all(s[col] < tol for s in sel[i:])]
+        return ok[0] if ok else math.nan
+
+    def gain_up_to(edry):
+        sel = [r[1] for r in rows if r[0] == edry and r[4] > 1.0]
+        return max(sel) if sel else math.nan
+    return dict(e1=resolved_from(0.97, 0.01, 2), e1_05=resolved_from(0.5, 0.01, 2),
+                t5=resolved_from(0.97, 0.05, 3), gain=gain_up_to(0.97), gain05=gain_up_to(0.5),
+                at=[r for r in rows if r[1] in (2, 10, 150)])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default=os.path.join(REPO, "docs"))
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    t0 = time.perf_counter()
+    cases_rows = paper_case_numbers()
+    with open(os.path.join(args.out, "stability_map_cases.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(cases_rows[0]))
+        w.writeheader()
+        w.writerows(cases_rows)
+    drag = drag_map(args.out, cases_rows)
+    t1 = time.perf_counter()
+    lub = lubrication_map(args.out, cases_rows)
+    t2 = time.perf_counter()
+    con = contact_map(args.out, cases_rows)
+    t3 = time.perf_counter()
+
+    print("paper cases (dt = 0.5 h / (4 u_rms), 128^3, dt_p = dt/15, T_c = 10 dt):")
+    print(f"  {'case':6s} {'dt_p':>9s} {'tau_p/dt_p':>11s} {'gamma dt_p/m_eff':>17s} "
+          f"{'T_c/dt_p':>9s}  explicit lubrication")
+    for c in cases_rows:
+        verdict = "UNSTABLE" if c["gamma_dt_over_m"] > EXPLICIT_LUBRICATION_LIMIT else (
+            "reverses g_n" if c["gamma_dt_over_m"] > 1 else "ok")
+        print(f"  {c['case']:6s} {c['dt_p']:9.3g} {c['tau_over_dt']:11.3g} "
+              f"{c['gamma_dt_over_m']:17.3g} {c['tc_over_dt']:9.3g}  {verdict}")
+    print()
+    print(f"{'term':12s} {'analytic limit':28s} {'measured':34s} {'time':>6s}")
+    print(f"{'drag expl.':12s} {'dt_p/tau_p <= 2':28s} "
+          f"{'dt_p/tau_p = ' + ', '.join(f'{b:.5f}' for b in drag['boundary']):34s} {t1 - t0:5.1f}s")
+    print(f"{'':12s} {'r = 1 - dt_p/tau_p':28s} {'max |r - (1 - dt/tau)| = %.1e' % drag['ratio_err']:34s}")
+    print(f"{'drag exact':12s} {'none':28s} "
+          f"{'%d unstable up to dt_p/tau_p = %.0f' % (drag['exact_fail'], drag['exact_max']):34s}")
+    print(f"{'lub. expl.':12s} {'gamma dt_p/m_eff <= 2':28s} "
+          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.5f}' for b in lub['boundary']):34s} {t2 - t1:5.1f}s")
+    print(f"{'lub. stable':12s} {'none':28s} {'%d unstable on the map' % lub['stable_fail']:34s}")
+    print(f"{'contact':12s} {'T_c/dt_p > %.2f (Verlet)' % contact_stability_steps(0.97):28s} "
+          f"{'e > 1 (energy gain) up to %g' % con['gain']:34s} {t3 - t2:5.1f}s")
+    print(f"{'':12s} {'(e_dry 0.5: %.2f)' % contact_stability_steps(0.5):28s} "
+          f"{'e_dry 0.5: e > 1 up to %g' % con['gain05']:34s}")
+    print(f"{'':12s} {'pre-flight: T_c/dt_p >= 10':28s} "
+          f"{'|e/e_dry-1| < 1%% from %g (0.5: %g)' % (con['e1'], con['e1_05']):34s}")
+    print(f"{'':12s} {'':28s} {'|T/T_c-1| < 5%% from %g' % con['t5']:34s}")
+    for r in con["at"]:
+        print(f"    e_dry {r[0]:4.2f}, T_c/dt_p = {r[1]:3g}: |e/e_dry - 1| <= {r[2]:.3g}, "
+              f"|T/T_c - 1| <= {r[3]:.3g}, max e {r[4]:.3g}")
+    print(f"wrote {args.out}/stability_map_{{drag,lubrication,contact,cases}}.csv and .png "
+          f"({t3 - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
