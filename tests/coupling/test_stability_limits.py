@@ -1,0 +1,217 @@
+"""The analytic stability limits of the particle-side terms (SPEC.md section 4, "Stability
+facts"; issue 8), pinned by short runs, and the pre-flight refusing exactly the
+combinations beyond them. The maps around these limits: benchmarks/stability_maps.py,
+docs/stability_maps.md.
+
+Velocity Verlet applies a velocity-linear force F = -gamma x (x a slip or a relative
+velocity) on the half-step velocities, so x_{k+1/2} = r x_{k-1/2} with r = 1 - gamma dt/m
+for the explicit force (forward Euler: unstable for gamma dt/m > 2) and r = exp(-gamma dt/m)
+for the exact-exponential forms of drag and lubrication. The full-step velocities LAMMPS
+reports follow the same ratio after the first step.
+"""
+import math
+import os
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from coupler.coupling.preflight import PreflightError
+from coupler.coupling.run import run_case
+from coupler.particles.collisions import collide
+from coupler.particles.drag_system import DragParticles
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.lammps_instance import new_lammps
+
+D_P, RHO_S, ZMIN, RE = 0.008, 2.65, 0.0015, 5000.0     # the paper's Flo9 particles
+M_P = math.pi * RHO_S * D_P**3 / 6.0
+TAU_P = RHO_S * D_P**2 * RE / 18.0                       # Stokes response time
+# squeeze resistance at the roughness over the reduced mass of equal spheres (Cox 1967):
+# gamma = 6 pi mu R_eff^2 / zeta_min, R_eff = D_p/4, zeta_min = zmin D_p, m_eff = m_p/2
+GAMMA_OVER_M = 6.0 * math.pi / RE * (D_P / 4.0) ** 2 / (ZMIN * D_P) / (M_P / 2.0)
+
+
+def ratios(series):
+    """Per-step ratios x_{k+1}/x_k after the first (half-kick) step."""
+    s = np.asarray(series)
+    with np.errstate(invalid="ignore", divide="ignore"):      # 0/0 once decayed to zero
+        return s[2:] / s[1:-1]
+
+
+def drag_slip(h, drag, steps=40, U=1e-9):
+    """Slip v - U of a particle released at rest in a uniform flow U, at every particle step
+    dt_p = h tau_p. Two particles far apart: a lone atom gets no fix-external force (see
+    docs/stability_maps.md)."""
+    dt_p = h * TAU_P
+    lmp = new_lammps()
+    part = DragParticles(lmp, FlocPairStyle(mu=1 / RE, tc=150 * dt_p, lubrication="off"),
+                         D_P, RHO_S, 1 / RE, 1, drag=drag)
+    part.create(np.array([[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]]), dt_p)
+    part.set_fluid_velocity(np.full((2, 3), [U, 0.0, 0.0]), dt_p)
+    w = [-U]
+    for _ in range(steps):
+        part.advance(1)
+        w.append(part.gather("v")[0, 0] - U)
+    lmp.close()
+    return np.array(w)
+
+
+@pytest.mark.parametrize("h", [1.9, 2.1])
+def test_explicit_drag_growth_factor_is_one_minus_dt_over_tau(h):
+    w = drag_slip(h, "explicit")
+    # the recurrence is exact up to round-off of the velocity updates (~1e-15 per step)
+    np.testing.assert_allclose(ratios(w), 1.0 - h, rtol=0, atol=1e-9)
+    if h < 2:      # |r| = 0.9: decays (with a sign flip every step)
+        assert abs(w[-1]) < 0.02 * abs(w[1])
+    else:          # |r| = 1.1: 1.1^39 = 41-fold growth
+        assert abs(w[-1]) > 30 * abs(w[1])
+
+
+@pytest.mark.parametrize("h", [2.1, 20.0])
+def test_exact_drag_decays_beyond_the_explicit_limit(h):
+    w = drag_slip(h, "exact", steps=4)
+    r = ratios(w)
+    r = r[np.abs(w[1:-1]) > 1e-6 * abs(w[0])]            # before round-off is reached
+    assert r.size >= 1
+    # w ~ exp(-20) U is a difference of numbers ~U: relative round-off ~1e-16/exp(-20)
+    np.testing.assert_allclose(r, math.exp(-h), rtol=1e-6)
+
+
+def pair_relative_velocity(g_dt_over_m, mode, steps=40):
+    """Relative normal velocity, per step, of two Flo9 spheres at surface gap zeta_min/2
+    (squeeze resistance held at its zeta_min value) approaching slowly, with the particle
+    step chosen so that gamma_lub dt_p / m_eff = g_dt_over_m. The relative velocity is tiny
+    so that even a 1e12-fold growth leaves the gap in place."""
+    dt_p = g_dt_over_m / GAMMA_OVER_M
+    gap = 0.5 * ZMIN * D_P
+    g0 = 1e-20 * gap / dt_p
+    pair = FlocPairStyle(mu=1 / RE, tc=150 * dt_p, lubrication=mode, lubtangential=False)
+    lmp = new_lammps()
+    build_spheres(lmp, [[0.5, 0.5, 0.5], [0.5 + D_P + gap, 0.5, 0.5]], D_P, RHO_S, pair, dt_p,
+                  v=[[0.5 * g0, 0, 0], [-0.5 * g0, 0, 0]], skin=0.5 * D_P)
+    lmp.command("run 0")
+    g = [g0]
+    for _ in range(steps):
+        lmp.command("run 1 pre no post no")
+        v = gather_by_id(lmp, "v")
+        g.append(v[0, 0] - v[1, 0])
+    lmp.close()
+    return np.array(g)
+
+
+@pytest.mark.parametrize("G", [1.9, 2.1])
+def test_explicit_lubrication_limit_is_two(G):
+    g = pair_relative_velocity(G, "explicit")
+    np.testing.assert_allclose(ratios(g), 1.0 - G, rtol=0, atol=1e-9)
+    if G < 2:
+        assert abs(g[-1]) < 0.02 * abs(g[1])
+    else:
+        assert abs(g[-1]) > 30 * abs(g[1])
+
+
+def test_stable_lubrication_holds_far_beyond_the_explicit_limit():
+    """gamma dt_p/m_eff = 20 (the paper's Flo1-5 have 19): the exact decay exp(-20) per
+    step, never a reversal of the relative velocity."""
+    g = pair_relative_velocity(20.0, "stable", steps=4)
+    assert np.all(np.isfinite(g))
+    assert g[2] / g[1] == pytest.approx(math.exp(-20.0), rel=1e-6)
+    assert np.all(np.abs(g[2:]) <= 1e-8 * abs(g[1]))
+
+
+def restitution_over_phases(steps_per_contact, edry=0.97, u=0.01, tc=0.015):
+    """Restitution e = -u_n,after/u_n,before of dry head-on collisions at T_c/dt_p =
+    steps_per_contact for five phases of the first overlap within a step, and durations."""
+    es, ts = [], []
+    for phase in (0.1, 0.3, 0.5, 0.7, 0.9):
+        dt = tc / steps_per_contact
+        out = collide(u, tc=tc, nsub=steps_per_contact, edry=edry, gap0=(3 + phase) * u * dt,
+                      max_steps=int(max(200, 20 * steps_per_contact)))
+        es.append(-(out["v"][0, 0] - out["v"][1, 0]) / u)
+        ts.append(out["duration"] / tc)
+    return np.array(es), np.array(ts)
+
+
+@pytest.mark.parametrize("steps", [10, 15, 150])
+def test_resolved_contacts_keep_restitution(steps):
+    """T_c/dt_p >= 10 (the pre-flight limit): restitution within 1% of e_dry and duration
+    within 2% of T_c for every impact phase. Velocity Verlet is second order, its error
+    ~ (omega_max dt_p)^2 with omega_max T_c = 4.03 (Hertz at the largest overlap): 0.16 at
+    10 steps; measured 0.27% (e) and 0.7% (duration) there, so 1% / 2% leave a factor ~3
+    (benchmarks/stability_maps.py, docs/stability_map_contact.csv)."""
+    e, t = restitution_over_phases(steps)
+    np.testing.assert_allclose(e, 0.97, rtol=0.01)
+    np.testing.assert_allclose(t, 1.0, atol=0.02)
+
+
+def test_unresolved_contacts_gain_energy():
+    """T_c/dt_p = 2, the analytic limit omega_max dt_p = 2 of the Hertz oscillator: the
+    restitution is off by more than half and some collisions create energy (e > 1)."""
+    e, _ = restitution_over_phases(2)
+    assert np.abs(e / 0.97 - 1).max() > 0.5
+    assert e.max() > 1.0
+
+
+# --------------------------------------------------------------------------- pre-flight
+def frozen_case(path, particles, coupling):
+    """A small uniform-flow case (no fluid solver): 10 particles, 3 fluid steps, no output."""
+    p = {"N": 10, "rho_s": RHO_S, "Co": 0.0, **particles}
+    c = {"flow": "uniform", "flow_amplitude": 0.01, "flow_Re": RE, "flow_grid": 16,
+         "dump_every": 0.0, "checkpoint_every": 0.0, **coupling}
+    c.setdefault("duration", 3 * c["flow_dt"])
+    fmt = lambda v: f'"{v}"' if isinstance(v, str) else repr(v)      # noqa: E731
+    lines = ["[case]", f'name = "{os.path.basename(str(path))[:-5]}"', "[particles]"]
+    lines += [f"{k} = {fmt(v)}" for k, v in p.items()] + ["[coupling]"]
+    lines += [f"{k} = {fmt(v)}" for k, v in c.items()]
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def run_or_refusal(tmp_path, name, particles, coupling):
+    """None if the case ran to its end, else the pre-flight's message."""
+    case = frozen_case(tmp_path / f"{name}.toml", particles, coupling)
+    try:
+        summary = run_case(case, str(tmp_path / name), MPI.COMM_WORLD, quiet=True)
+    except PreflightError as exc:
+        return str(exc)
+    assert summary["fluid_steps"] == 3
+    return None
+
+
+def test_preflight_refuses_explicit_drag_beyond_dt_p_2_tau_p(tmp_path):
+    # n_sub = 2, T_c = 20 dt_p, so only the drag is at stake
+    for ratio, refused in ((0.45, True), (0.55, False)):
+        dt_p = TAU_P / ratio
+        msg = run_or_refusal(tmp_path, f"drag{ratio}", {}, {
+            "drag": "explicit", "flow_dt": 2 * dt_p, "n_sub": 2, "T_c": 20 * dt_p})
+        if refused:
+            assert msg is not None and f"tau_p/dt_p = {ratio:g} violates >= 0.5 (explicit)" in msg
+        else:
+            assert msg is None
+    # the default exact drag has no such limit
+    assert run_or_refusal(tmp_path, "exact", {}, {
+        "flow_dt": 2 * TAU_P / 0.45, "n_sub": 2, "T_c": 40 * TAU_P / 0.45}) is None
+
+
+def test_preflight_refuses_explicit_lubrication_beyond_two(tmp_path):
+    for g, refused in ((2.1, True), (1.9, False)):
+        dt_p = g / GAMMA_OVER_M
+        msg = run_or_refusal(tmp_path, f"lub{g}", {"lubrication": "explicit"},
+                             {"flow_dt": 15 * dt_p, "n_sub": 15})
+        if refused:
+            assert msg is not None and f"gamma_lub dt_p/m_eff = {g:g} violates <= 2 (explicit)" in msg
+        else:
+            assert msg is None
+    # stable lubrication at the same step as Flo1-5 (gamma dt_p/m_eff = 19) is accepted
+    assert run_or_refusal(tmp_path, "stable", {}, {"flow_dt": 15 * 19 / GAMMA_OVER_M,
+                                                   "n_sub": 15}) is None
+
+
+def test_preflight_refuses_fewer_than_ten_steps_per_contact(tmp_path):
+    dt_p = 0.003
+    for steps, refused in ((9.5, True), (10.5, False)):
+        msg = run_or_refusal(tmp_path, f"tc{steps}", {},
+                             {"flow_dt": 15 * dt_p, "n_sub": 15, "T_c": steps * dt_p})
+        if refused:
+            assert msg is not None and f"T_c/dt_p = {steps:g} violates >= 10" in msg
+        else:
+            assert msg is None
