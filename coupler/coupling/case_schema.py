@@ -95,6 +95,8 @@ register_section("coupling", Section(
                                        "dt_p > 2 tau_p)", choices=("exact", "explicit")),
         "dump_every": Key(float, 1.0, "T0", "particle dump interval (0: none)", low=0.0),
         "stats_every": Key(int, 10, "fluid steps", "fluid statistics interval", low=1),
+        "snapshot_every": Key(float, 0.0, "T0", "fluid velocity snapshot (HDF5 + XDMF) "
+                                                "interval (0: only at the end)", low=0.0),
         "checkpoint_every": Key(float, 20.0, "T0", "checkpoint interval (0: end only)",
                                 low=0.0),
         "progress_every": Key(int, 50, "fluid steps", "progress line interval", low=1),

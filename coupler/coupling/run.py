@@ -15,6 +15,8 @@ Run directory layout::
     fluid_stats.h5         fluid statistics time series (turbulence only)
     fluid_stats.csv        the same as a table, time from particle insertion
     dumps/dump.NNNNNNNNNN.lammpstrj   particle frames (time in the header)
+    snapshots/snapshot_NNNN.h5 + .xmf  fluid velocity and vorticity (turbulence only;
+                                       snapshots.xmf opens the series in ParaView)
     checkpoints/ckpt_NNNNNNNNNN/      lammps.restart + fluid.h5 + state.json
     checkpoints/latest     name of the newest complete checkpoint
     summary.json           wall-time breakdown, final floc count
@@ -137,6 +139,7 @@ class CoupledRun:
         self._preflight(dt, t_c)
         self.state = {"insert_time": self.fluid.time, "T_c": t_c, "t": 0.0,
                       "fluid_steps": 0, "next_dump": 0.0, "dump_index": 0,
+                      "next_snapshot": self.c["snapshot_every"] or math.inf, "snapshot_index": 0,
                       "next_checkpoint": self.c["checkpoint_every"] or math.inf}
         d = np.full(self.p["N"], self.p["D_p"])
         gap = (self.p["min_gap"] if self.p["min_gap"] is not None else self.p["hco"]) * self.p["D_p"]
@@ -172,6 +175,16 @@ class CoupledRun:
         self.particles.write_dump(path)
         st["dump_index"] += 1
         st["next_dump"] += self.c["dump_every"]
+
+    def _snapshot(self) -> None:
+        from ..fluid import write_snapshot
+        st = self.state
+        directory = os.path.join(self.out, "snapshots")
+        if self.rank == 0:
+            os.makedirs(directory, exist_ok=True)
+        self.comm.Barrier()
+        write_snapshot(self.fluid, directory, st["snapshot_index"])
+        st["snapshot_index"] += 1
 
     def _checkpoint(self) -> None:
         st = self.state
@@ -272,6 +285,9 @@ class CoupledRun:
                 stats.append(statistics(self.fluid))
             if c["dump_every"] > 0 and st["t"] >= st["next_dump"] - 1e-9:
                 self._dump()
+            if stats is not None and st["t"] >= st["next_snapshot"] - 1e-9:
+                st["next_snapshot"] += c["snapshot_every"]
+                self._snapshot()
             if st["t"] >= st["next_checkpoint"] - 1e-9:
                 st["next_checkpoint"] += c["checkpoint_every"]     # saved with the state
                 self._checkpoint()
@@ -288,6 +304,7 @@ class CoupledRun:
             if self.rank == 0:
                 self._write_stats_csv(stats.read())
             stats.close()
+            self._snapshot()
         self._checkpoint()
         n_f = self._n_flocs()
         summary = {"t_end": st["t"], "fluid_steps": st["fluid_steps"], "N_f": n_f,

@@ -108,6 +108,12 @@ def test_one_vs_two_ranks(tmp_path, mpirun, child_env):
     print(f"1 vs 2 ranks after t = {t1[-1]:.3f}: max |dx|, |dv| = {diff:.2e}")
     assert diff < 1e-9
     assert np.abs(f1[-1][:, 6:9]).max() > 1e-3           # the fluid moved the particles
+    for np_ in (1, 2):                                  # run directory contents
+        out = tmp_path / f"out{np_}"
+        for name in ("case.toml", "coupler.log", "log.lammps", "fluid_stats.h5",
+                     "fluid_stats.csv", "summary.json", "snapshots/snapshots.xmf",
+                     "checkpoints/latest"):
+            assert (out / name).exists(), name
 
 
 def test_resume_after_kill_equals_uninterrupted(tmp_path, child_env):
