@@ -51,6 +51,29 @@ def run_grid(case, n, start, dt, horizon, every):
                 cost_per_time=wall / steps / dt_cfl, **avg)
 
 
+def plot(res, stem, case, horizon):
+    """Error against the finest grid versus cost per unit time (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ref = max(res, key=lambda r: r["grid"])
+    others = [r for r in res if r is not ref]
+    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    for k, mk in (("eta", "o"), ("epsilon", "s"), ("u_rms", "^")):
+        ax.loglog([r["cost_per_time"] for r in others],
+                  [max(r[f"err_{k}"], 1e-15) for r in others], mk + "-", label=k)
+    for r in others:
+        ax.annotate(f"{int(r['grid'])}$^3$", (r["cost_per_time"], max(r["err_eta"], 1e-15)),
+                    textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_xlabel("cost per unit simulated time at CFL 0.5 [s, 1 core]")
+    ax.set_ylabel(f"relative error vs {int(ref['grid'])}$^3$")
+    ax.set_title(f"{case}: speed vs accuracy (same start, same forcing, "
+                 f"{horizon:g} time units)", fontsize=10)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(stem + ".png", dpi=110)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--case", default="Tur5")
@@ -59,7 +82,14 @@ def main():
     ap.add_argument("--dt", type=float, default=0.02)
     ap.add_argument("--horizon", type=float, default=5.0)
     ap.add_argument("--every", type=int, default=5)
+    ap.add_argument("--replot", action="store_true", help="only redraw the PNG from the CSV")
     a = ap.parse_args()
+    stem = os.path.join(REPO, "docs", f"fluid_speed_accuracy_{a.case}")
+    if a.replot:
+        with open(stem + ".csv") as fh:
+            res = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+        plot(res, stem, a.case, a.horizon)
+        return
     case = load_case(os.path.join(REPO, "cases", f"{a.case}.toml"))
     res = []
     for n in map(int, a.grids.split(",")):
@@ -72,29 +102,11 @@ def main():
     for r in res:
         for k in ("eta", "epsilon", "u_rms"):
             r[f"err_{k}"] = abs(r[k] / ref[k] - 1.0)
-    stem = os.path.join(REPO, "docs", f"fluid_speed_accuracy_{a.case}")
     with open(stem + ".csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(res[0]))
         w.writeheader()
         w.writerows(res)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.5, 4.8))
-    others = [r for r in res if r is not ref]
-    for k, mk in (("eta", "o"), ("epsilon", "s"), ("u_rms", "^")):
-        ax.loglog([r["cost_per_time"] for r in others],
-                  [max(r[f"err_{k}"], 1e-6) for r in others], mk + "-", label=k)
-    for r in others:
-        ax.annotate(f"{r['grid']}$^3$", (r["cost_per_time"], max(r["err_eta"], 1e-6)),
-                    textcoords="offset points", xytext=(4, 4), fontsize=8)
-    ax.set_xlabel("cost per unit simulated time at CFL 0.5 [s, 1 core]")
-    ax.set_ylabel(f"relative error vs {ref['grid']}$^3$")
-    ax.set_title(f"{a.case}: speed vs accuracy (same start, same forcing, "
-                 f"{a.horizon:g} time units)")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(stem + ".png", dpi=110)
+    plot(res, stem, a.case, a.horizon)
     print(f"wrote {stem}.csv/.png")
 
 
