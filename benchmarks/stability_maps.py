@@ -60,17 +60,17 @@ GROWTH_TOL = 1e-9     # |r| > 1 + this is growth (r is measured to round-off, ~1
 
 
 # --------------------------------------------------------------------------- helpers
-def step_ratio(series, floor):
+def step_ratio(series):
     """Per-step ratio r of a geometric series x_{k+1} = r x_k of full-step velocities
-    (median of the ratios whose denominator exceeds ``floor``). The first step is skipped:
+    (median of the ratios with a non-zero denominator). The first step is skipped:
     velocity Verlet starts with a half kick, x_1 = (1 - c/2)^2 x_0 for x_{k+1} = (1 - c) x_k
     on the half steps. NaN when the series is non-finite."""
     s = np.asarray(series, dtype=float)
     if not np.all(np.isfinite(s)):
         return math.nan
     a, b = s[1:-1], s[2:]
-    ok = np.abs(a) > floor
-    if not ok.any():                     # decayed to round-off within one step
+    ok = a != 0.0
+    if not ok.any():                     # removed within one step
         return 0.0
     return float(np.median(b[ok] / a[ok]))
 
@@ -86,10 +86,11 @@ def classify(r):
 
 
 # --------------------------------------------------------------------------- (a) drag
-def drag_ratio(dt_p, tau_p, drag, steps=12, U=1e-12):
-    """Measured slip ratio r per particle step of a particle released at rest in the
-    uniform flow U (U0), response time tau_p (T0), step dt_p (T0). The recurrence is linear,
-    so a tiny U lets the slip grow by 1e12 without the particle moving far. Two particles far
+def drag_ratio(dt_p, tau_p, drag, steps=12, w0=1e-12):
+    """Measured slip ratio r per particle step of a particle with slip w0 (U0) in a fluid at
+    rest, response time tau_p (T0), step dt_p (T0). The fluid at rest keeps the slip free of
+    cancellation (the full-step slip vanishes as (1 - dt_p/2tau_p)^2 near the limit), and
+    the tiny w0 lets it grow 1e12-fold without the particle moving far. Two particles far
     apart (a single atom does not receive the fix external force, docs/stability_maps.md)."""
     m = float(sphere_mass(D_P, RHO_S))
     mu = m / (3.0 * math.pi * D_P * tau_p)          # tau_p = m / (3 pi D_p mu)
@@ -98,17 +99,18 @@ def drag_ratio(dt_p, tau_p, drag, steps=12, U=1e-12):
         part = DragParticles(lmp, FlocPairStyle(mu=mu, tc=150 * dt_p, lubrication="off"),
                              D_P, RHO_S, mu, 1, drag=drag)
         part.create(np.array([[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]]), dt_p)
-        part.set_fluid_velocity(np.full((2, 3), [U, 0.0, 0.0]), dt_p)
-        w = [-U]
+        lmp.numpy.extract_atom("v")[:2] = [[w0, 0.0, 0.0], [w0, 0.0, 0.0]]
+        part.set_fluid_velocity(np.zeros((2, 3)), dt_p)
+        w = [w0]
         for _ in range(steps):
             try:
                 part.advance(1)
             except Exception:            # lost atoms after a blow-up
                 return math.nan
-            w.append(part.gather("v")[0, 0] - U)
-            if not math.isfinite(w[-1]) or (len(w) > 3 and abs(w[-1]) > 1e12 * U):
+            w.append(part.gather("v")[0, 0])
+            if not math.isfinite(w[-1]) or (len(w) > 3 and abs(w[-1]) > 1e12 * w0):
                 break
-        return step_ratio(w, 1e-10 * U)
+        return step_ratio(w)
     finally:
         lmp.close()
 
@@ -140,7 +142,7 @@ def lubrication_ratio(dt_p, gamma_over_m, mode, steps=12):
             g.append(vs[0, 0] - vs[1, 0])
             if not math.isfinite(g[-1]) or (len(g) > 3 and abs(g[-1]) > 1e12 * g0):
                 break
-        return step_ratio(g, 1e-10 * g0)
+        return step_ratio(g)
     finally:
         lmp.close()
 
@@ -166,11 +168,11 @@ def contact_stability_steps(edry):
 def contact_errors(nsub, edry, u=0.01, tc=0.015, phases=(0.1, 0.3, 0.5, 0.7, 0.9)):
     """Dry head-on collisions at T_c/dt_p = ``nsub`` (need not be an integer) for several
     phases of the first overlap within a step (starting gap (3 + phase) steps of travel).
-    Returns the worst relative restitution error, the worst relative duration error and the
-    largest restitution e_max; e_max > 1 means the integrated contact created energy (the
-    unstable regime of the discrete oscillator). A collision that never ends counts as
-    e_max = inf."""
-    e_err, t_err, e_max = 0.0, 0.0, 0.0
+    Returns the worst relative restitution error (against e_dry), the worst relative
+    duration error (against T_c), and the smallest and largest restitution e_min, e_max;
+    e_max > 1 means the integrated contact created energy (the unstable regime of the
+    discrete oscillator). A collision that never ends counts as e = inf."""
+    e_err, t_err, e_min, e_max = 0.0, 0.0, math.inf, 0.0
     for ph in phases:
         dt = tc / nsub
         with np.errstate(all="ignore"):
@@ -178,14 +180,14 @@ def contact_errors(nsub, edry, u=0.01, tc=0.015, phases=(0.1, 0.3, 0.5, 0.7, 0.9
                 out = collide(u, tc=tc, nsub=nsub, edry=edry, gap0=(3 + ph) * u * dt,
                               max_steps=int(max(200, 20 * nsub)))
             except Exception:            # lost atoms
-                return math.inf, math.inf, math.inf
+                return (math.inf,) * 4
         e = -(out["v"][0, 0] - out["v"][1, 0]) / u
         if out["duration"] is None or not np.isfinite(e):
-            return math.inf, math.inf, math.inf
+            return (math.inf,) * 4
         e_err = max(e_err, abs(e / edry - 1.0))
         t_err = max(t_err, abs(out["duration"] / tc - 1.0))
-        e_max = max(e_max, e)
-    return e_err, t_err, e_max
+        e_min, e_max = min(e_min, e), max(e_max, e)
+    return e_err, t_err, e_min, e_max
 
 
 # --------------------------------------------------------------------------- paper cases
@@ -349,22 +351,28 @@ def contact_map(out, cases_rows):
              50, 75, 100, 150, 300]
     rows = []
     for edry in (0.97, 0.5):
-        for n in steps:
-            rows.append((edry, n) + contact_errors(n, edry))
+        sel = [(edry, n) + contact_errors(n, edry) for n in steps]
+        # discretisation error: against the finest step (Ray's fit itself is off by 1.4% at
+        # e_dry = 0.5, docs/pair_floc.md), e_ref = mean restitution at the finest step
+        e_ref = 0.5 * (sel[-1][4] + sel[-1][5])
+        rows += [r[:4] + (max(abs(r[4] - e_ref), abs(r[5] - e_ref)) / e_ref, r[5])
+                 for r in sel]
     with open(os.path.join(out, "stability_map_contact.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["edry", "Tc_over_dt_p", "max_rel_restitution_error",
-                    "max_rel_duration_error", "max_restitution"])
+                    "max_rel_duration_error", "max_rel_error_vs_finest_step", "max_restitution"])
         w.writerows(rows)
     fig, axs = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
-    for edry, mk in ((0.97, "o-"), (0.5, "s--")):
+    for edry, mk, col in ((0.97, "o-", "tab:blue"), (0.5, "s--", "tab:orange")):
         sel = [r for r in rows if r[0] == edry]
         n = np.array([r[1] for r in sel], dtype=float)
-        axs[0].loglog(n, np.clip([r[2] for r in sel], 1e-6, 1e2), mk, ms=4,
+        axs[0].loglog(n, np.clip([r[2] for r in sel], 1e-6, 1e2), mk, color=col, ms=4,
                       label=f"e_dry = {edry}")
-        axs[1].loglog(n, np.clip([r[3] for r in sel], 1e-6, 1e2), mk, ms=4,
+        axs[1].loglog(n, np.clip([r[3] for r in sel], 1e-6, 1e2), mk, color=col, ms=4,
                       label=f"e_dry = {edry}")
-        gain = [(r[1], r[2]) for r in sel if r[4] > 1.0]
+        axs[0].loglog(n, np.clip([r[4] for r in sel], 1e-6, 1e2), mk[0] + ":", color=col,
+                      ms=3, lw=0.8, alpha=0.6, label=f"e_dry = {edry}: against the finest step")
+        gain = [(r[1], r[2]) for r in sel if r[5] > 1.0]
         if gain:
             axs[0].plot(*zip(*gain), "rx", ms=8, mew=2,
                         label=f"energy gain e > 1 (e_dry {edry})")
@@ -378,7 +386,7 @@ def contact_map(out, cases_rows):
             ax.axvline(t, color="k", ls=":", lw=1.5, label=f"paper Flo1-15: {t:g}")
         ax.set_xlabel("steps per contact T_c/dt_p")
     axs[0].axhline(0.01, color="gray", lw=0.8)
-    axs[0].set_ylabel("max |e/e_dry - 1| over 5 impact phases")
+    axs[0].set_ylabel("max relative restitution error (5 impact phases)")
     axs[1].set_ylabel("max |duration/T_c - 1|")
     axs[0].legend(fontsize=6)
     fig.suptitle("Dry head-on contact (Hertz + dashpot calibrated per collision), u_in = 0.01",
@@ -394,9 +402,9 @@ def contact_map(out, cases_rows):
         return ok[0] if ok else math.nan
 
     def gain_up_to(edry):
-        sel = [r[1] for r in rows if r[0] == edry and r[4] > 1.0]
+        sel = [r[1] for r in rows if r[0] == edry and r[5] > 1.0]
         return max(sel) if sel else math.nan
-    return dict(e1=resolved_from(0.97, 0.01, 2), e1_05=resolved_from(0.5, 0.01, 2),
+    return dict(e1=resolved_from(0.97, 0.01, 2), e1_05=resolved_from(0.5, 0.01, 4),
                 t5=resolved_from(0.97, 0.05, 3), gain=gain_up_to(0.97), gain05=gain_up_to(0.5),
                 at=[r for r in rows if r[1] in (2, 10, 150)])
 
@@ -430,23 +438,25 @@ def main():
     print()
     print(f"{'term':12s} {'analytic limit':28s} {'measured':34s} {'time':>6s}")
     print(f"{'drag expl.':12s} {'dt_p/tau_p <= 2':28s} "
-          f"{'dt_p/tau_p = ' + ', '.join(f'{b:.5f}' for b in drag['boundary']):34s} {t1 - t0:5.1f}s")
+          f"{'dt_p/tau_p = ' + ', '.join(f'{b:.7f}' for b in drag['boundary']):34s} {t1 - t0:5.1f}s")
     print(f"{'':12s} {'r = 1 - dt_p/tau_p':28s} {'max |r - (1 - dt/tau)| = %.1e' % drag['ratio_err']:34s}")
     print(f"{'drag exact':12s} {'none':28s} "
           f"{'%d unstable up to dt_p/tau_p = %.0f' % (drag['exact_fail'], drag['exact_max']):34s}")
     print(f"{'lub. expl.':12s} {'gamma dt_p/m_eff <= 2':28s} "
-          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.5f}' for b in lub['boundary']):34s} {t2 - t1:5.1f}s")
+          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.7f}' for b in lub['boundary']):34s} {t2 - t1:5.1f}s")
     print(f"{'lub. stable':12s} {'none':28s} {'%d unstable on the map' % lub['stable_fail']:34s}")
     print(f"{'contact':12s} {'T_c/dt_p > %.2f (Verlet)' % contact_stability_steps(0.97):28s} "
           f"{'e > 1 (energy gain) up to %g' % con['gain']:34s} {t3 - t2:5.1f}s")
     print(f"{'':12s} {'(e_dry 0.5: %.2f)' % contact_stability_steps(0.5):28s} "
           f"{'e_dry 0.5: e > 1 up to %g' % con['gain05']:34s}")
     print(f"{'':12s} {'pre-flight: T_c/dt_p >= 10':28s} "
-          f"{'|e/e_dry-1| < 1%% from %g (0.5: %g)' % (con['e1'], con['e1_05']):34s}")
+          f"{'|e/e_dry-1| < 1%% from %g' % con['e1']:34s}")
+    print(f"{'':12s} {'':28s} {'e_dry 0.5: 1%% of finest from %g' % con['e1_05']:34s}")
     print(f"{'':12s} {'':28s} {'|T/T_c-1| < 5%% from %g' % con['t5']:34s}")
     for r in con["at"]:
-        print(f"    e_dry {r[0]:4.2f}, T_c/dt_p = {r[1]:3g}: |e/e_dry - 1| <= {r[2]:.3g}, "
-              f"|T/T_c - 1| <= {r[3]:.3g}, max e {r[4]:.3g}")
+        print(f"    e_dry {r[0]:4.2f}, T_c/dt_p = {r[1]:3g}: |e/e_dry - 1| <= {r[2]:.3g} "
+              f"({r[4]:.3g} against the finest step), |T/T_c - 1| <= {r[3]:.3g}, "
+              f"max e {r[5]:.3g}")
     print(f"wrote {args.out}/stability_map_{{drag,lubrication,contact,cases}}.csv and .png "
           f"({t3 - t0:.0f} s)")
 
