@@ -15,7 +15,9 @@ facts").
     constant (docs/pair_floc.md), approaching slowly; gamma_lub/m_eff is set through mu. The
     relative normal velocity obeys g_{k+1} = r g_k: r = 1 - gamma dt_p/m_eff (explicit),
     exp(-gamma dt_p/m_eff) (stable). Analytic limit of the explicit update:
-    gamma dt_p/m_eff <= 2.
+    gamma dt_p/m_eff <= 2. The same in a compact floc (a sphere with its 12 fcc neighbours,
+    every bond at gap zeta_min/2): 4/lambda_max of the bond Laplacian (0.729), measured by
+    the growth of random velocities between steps 1000 and 2000.
 (c) Contact, T_c/dt_p: dry head-on collisions (collide()) at 2..300 steps per contact, for
     several phases of the first overlap within a step; restitution and duration error.
     Analytic stability estimate (velocity Verlet on the Hertz oscillator at its stiffest
@@ -143,6 +145,81 @@ def lubrication_ratio(dt_p, gamma_over_m, mode, steps=12):
             if not math.isfinite(g[-1]) or (len(g) > 3 and abs(g[-1]) > 1e12 * g0):
                 break
         return step_ratio(g)
+    finally:
+        lmp.close()
+
+
+def fcc_cluster(gap_frac):
+    """Centres (13, 3) of a sphere and its 12 face-centred-cubic neighbours (a cuboctahedron:
+    12 centre bonds and 24 shell bonds), all at surface gap gap_frac D_p."""
+    s = D_P * (1 + gap_frac) / math.sqrt(2)
+    shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]
+    shell += [(a, 0, b) for a in (-s, s) for b in (-s, s)]
+    shell += [(0, a, b) for a in (-s, s) for b in (-s, s)]
+    return np.array([(0.0, 0.0, 0.0)] + shell) + 0.5
+
+
+def bond_laplacian(x, bond=1.1 * D_P):
+    """Bond Laplacian of the normal projections of equal spheres at centres x (n, 3):
+    K = sum over bonds (centre distance < ``bond``) of (e_i - e_j)(e_i - e_j)^T x n n^T,
+    (3n, 3n). The explicit squeeze update of a cluster is v <- v - (gamma dt_p/m) K v
+    (SPEC.md section 4). Returns (K, number of bonds)."""
+    n = len(x)
+    k = np.zeros((3 * n, 3 * n))
+    bonds = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            r = x[i] - x[j]
+            dist = np.linalg.norm(r)
+            if dist < bond:
+                bonds += 1
+                p = np.outer(r, r) / dist**2
+                for a, b, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+                    k[3 * a:3 * a + 3, 3 * b:3 * b + 3] += sign * p
+    return k, bonds
+
+
+def cluster_limit(x):
+    """Analytic limit of explicit squeeze lubrication in a cluster of equal spheres, in the
+    pair number gamma dt_p/m_eff: stable for (gamma dt_p/m) lambda_max(K) <= 2, i.e.
+    gamma dt_p/m_eff <= 4/lambda_max (m_eff = m/2; an isolated pair has lambda_max = 2,
+    limit 2). Returns (4/lambda_max, number of bonds)."""
+    k, bonds = bond_laplacian(x)
+    return 4.0 / np.linalg.eigvalsh(k).max(), bonds
+
+
+def cluster_growth(dt_p, g_dt_over_m, mode, steps=1000, seed=0):
+    """Growth |v(2 steps)| / |v(steps)| (inf once 1e10) of the 13-sphere cluster at gap
+    zeta_min/2 (every bond at the held squeeze resistance) from tiny random velocities that
+    change gaps; gamma dt_p/m_eff = g_dt_over_m is set through mu. The ratio between two
+    late times removes the factor (1 - c lambda/2) by which the full-step velocities
+    suppress the critical mode near the limit. Stable: < 1 (or 1 once only the round-off
+    residue of undamped, gap-preserving motion is left); unstable: > 1."""
+    m_eff = float(sphere_mass(D_P, RHO_S)) / 2.0
+    mu = g_dt_over_m / dt_p * m_eff * ZMIN * D_P / (6.0 * math.pi * (D_P / 4.0) ** 2)
+    x = fcc_cluster(0.5 * ZMIN)
+    # velocities in the range of K: no rigid-body or floppy (gap-preserving) motion, which
+    # lubrication leaves undamped and which would mask the decay or growth
+    k, _ = bond_laplacian(x)
+    v = k @ np.random.default_rng(seed).standard_normal(3 * len(x))
+    v = 1e-20 * v.reshape(x.shape) / np.abs(v).max()
+    pair = FlocPairStyle(mu=mu, tc=150 * dt_p, lubrication=mode, lubtangential=False)
+    lmp = new_lammps()
+    try:
+        build_spheres(lmp, x, D_P, RHO_S, pair, dt_p, v=v, skin=0.5 * D_P)
+        lmp.command("run 0")
+        v0 = np.linalg.norm(gather_by_id(lmp, "v"))
+        norms, chunk = [], 50
+        for k in range(2 * steps // chunk):
+            try:
+                lmp.command(f"run {chunk} pre no post no")
+            except Exception:
+                return math.inf
+            norms.append(np.linalg.norm(gather_by_id(lmp, "v")))
+            if not math.isfinite(norms[-1]) or norms[-1] > 1e10 * v0:
+                return math.inf       # blown up (before the positions change)
+        a, b = norms[steps // chunk - 1], norms[-1]
+        return b / a if a > 0 else 0.0
     finally:
         lmp.close()
 
@@ -312,6 +389,15 @@ def lubrication_map(out, cases_rows):
             1.0 / d, 4.0 / d)
         bnd.append((d, crit))
     stable_fail = [r for r in rows if r[0] == "stable" and r[5] == "unstable"]
+    g_cluster, n_bonds = cluster_limit(fcc_cluster(0.5 * ZMIN))
+    cbnd = []
+    for d in (1e-4, 1e-3, 1e-2):
+        crit = bisect_boundary(lambda g: cluster_growth(d, g, "explicit") > 1.0 + GROWTH_TOL,
+                               0.25 * g_cluster, 2.0, rel=1e-6)
+        cbnd.append((d, crit))
+    cluster_gs = [0.1, 0.5, 2.0, 20.0, 200.0, 2000.0]
+    cluster_stable = [(g, cluster_growth(1e-3, g, "stable")) for g in cluster_gs]
+    cluster_explicit = [(g, cluster_growth(1e-3, g, "explicit")) for g in cluster_gs]
     with open(os.path.join(out, "stability_map_lubrication.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["lubrication", "dt_p", "gamma_lub_over_m_eff", "gamma_dt_over_m",
@@ -320,6 +406,13 @@ def lubrication_map(out, cases_rows):
         w.writerow([])
         w.writerow(["explicit_boundary_dt_p", "measured_gamma_over_m_crit", "gamma_dt_over_m_crit"])
         w.writerows([(d, c, c * d) for d, c in bnd])
+        w.writerow([])
+        w.writerow(["cluster13_explicit_boundary_dt_p", "measured_gamma_over_m_crit",
+                    "gamma_dt_over_m_crit", "analytic_4_over_lambda_max"])
+        w.writerows([(d, c / d, c, g_cluster) for d, c in cbnd])
+        w.writerow([])
+        w.writerow(["cluster13_gamma_dt_over_m", "growth_stable", "growth_explicit"])
+        w.writerows([(g, rs, re) for (g, rs), (_, re) in zip(cluster_stable, cluster_explicit)])
     fig, axs = plt.subplots(1, 2, figsize=(10, 4.3), sharey=True)
     for ax, mode in zip(axs, ("explicit", "stable")):
         sel = [r for r in rows if r[0] == mode]
@@ -332,6 +425,13 @@ def lubrication_map(out, cases_rows):
         if mode == "explicit":
             ax.plot([d for d, _ in bnd], [c for _, c in bnd], "kx", ms=8, mew=2,
                     label="measured boundary (bisection)")
+            ax.plot(line, g_cluster / line, "m-", lw=1.2,
+                    label=f"13-sphere cluster: 4/lambda_max = {g_cluster:.3f}")
+            ax.plot([d for d, _ in cbnd], [c / d for d, c in cbnd], "m+", ms=10, mew=2,
+                    label="13-sphere cluster, measured")
+        else:
+            ax.text(1e-5, 8, "13-sphere cluster: no growth up to gamma dt_p/m_eff = "
+                    f"{max(g for g, r in cluster_stable if r <= 1.0 + GROWTH_TOL):g} (measured)", fontsize=7, color="m")
         mark_cases(ax, [c["dt_p"] for c in cases_rows], [c["gamma_over_m"] for c in cases_rows],
                    [c["case"] for c in cases_rows])
         ax.set_xlim(5e-6, 0.2)
@@ -339,11 +439,14 @@ def lubrication_map(out, cases_rows):
         ax.set_xlabel("particle step dt_p [T0]")
     axs[0].set_ylabel("gamma_lub / m_eff at zeta_min [1/T0]")
     axs[0].legend(fontsize=6, loc="lower left")
-    fig.suptitle("Squeeze lubrication: an isolated pair at gap zeta_min/2", fontsize=10)
+    fig.suptitle("Squeeze lubrication at gap zeta_min/2: an isolated pair (squares), a sphere with its 12 fcc "
+                 "neighbours (magenta)", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability_map_lubrication.png"), dpi=130)
     plt.close(fig)
-    return dict(boundary=[c * d for d, c in bnd], stable_fail=len(stable_fail))
+    return dict(boundary=[c * d for d, c in bnd], stable_fail=len(stable_fail),
+                cluster=g_cluster, bonds=n_bonds, cluster_boundary=[c for _, c in cbnd],
+                cluster_stable=cluster_stable)
 
 
 def contact_map(out, cases_rows):
@@ -445,6 +548,10 @@ def main():
     print(f"{'lub. expl.':12s} {'gamma dt_p/m_eff <= 2':28s} "
           f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.7f}' for b in lub['boundary']):34s} {t2 - t1:5.1f}s")
     print(f"{'lub. stable':12s} {'none':28s} {'%d unstable on the map' % lub['stable_fail']:34s}")
+    print(f"{'lub. expl.':12s} {'13-sphere cluster: %.4f' % lub['cluster']:28s} "
+          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.4f}' for b in lub['cluster_boundary']):34s}")
+    print(f"{'lub. stable':12s} {'13-sphere cluster: none':28s} "
+          f"{'growth per 1000 steps <= %.2g up to %g' % (max(r for _, r in lub['cluster_stable']), max(g for g, _ in lub['cluster_stable'])):34s}")
     print(f"{'contact':12s} {'T_c/dt_p > %.2f (Verlet)' % contact_stability_steps(0.97):28s} "
           f"{'e > 1 (energy gain) up to %g' % con['gain']:34s} {t3 - t2:5.1f}s")
     print(f"{'':12s} {'(e_dry 0.5: %.2f)' % contact_stability_steps(0.5):28s} "
