@@ -4,8 +4,9 @@ facts").
 
     nice -n 10 python benchmarks/stability_maps.py [--out docs]
 
-(a) Drag, (dt_p, tau_p) plane: one of the paper's particles released at rest in a uniform
-    fluid velocity U (DragParticles, the coupled run's LAMMPS side), ``drag = "explicit"``
+(a) Drag, (dt_p, tau_p) plane: the slip w of one of the paper's particles relaxing towards
+    the fluid velocity (a fluid at rest, Galilean-equivalent to a particle released in a
+    uniform flow; DragParticles, the coupled run's LAMMPS side), ``drag = "explicit"``
     (forward Euler, gamma = m/tau_p) and ``"exact"`` (exponential). The slip w = v - U obeys
     w_{k+1} = r w_k; the measured r is compared with 1 - dt_p/tau_p (explicit) and
     exp(-dt_p/tau_p) (exact). Analytic limit of explicit drag: |1 - dt_p/tau_p| <= 1, i.e.
@@ -363,7 +364,7 @@ def drag_map(out, cases_rows):
         ax.set_xlabel("particle step dt_p [T0]")
     axs[0].set_ylabel("drag response time tau_p [T0]")
     axs[0].legend(fontsize=6, loc="upper left")
-    fig.suptitle("Stokes drag: a particle released in a uniform flow", fontsize=10)
+    fig.suptitle("Stokes drag: the slip of a particle relaxing in a uniform flow", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability_map_drag.png"), dpi=130)
     plt.close(fig)
@@ -430,8 +431,9 @@ def lubrication_map(out, cases_rows):
             ax.plot([d for d, _ in cbnd], [c / d for d, c in cbnd], "m+", ms=10, mew=2,
                     label="13-sphere cluster, measured")
         else:
-            ax.text(1e-5, 8, "13-sphere cluster: no growth up to gamma dt_p/m_eff = "
-                    f"{max(g for g, r in cluster_stable if r <= 1.0 + GROWTH_TOL):g} (measured)", fontsize=7, color="m")
+            g_ok = max(g for g, r in cluster_stable if r <= 1.0 + GROWTH_TOL)
+            ax.text(1e-5, 8, f"13-sphere cluster: no growth up to gamma dt_p/m_eff = {g_ok:g} "
+                    "(measured)", fontsize=7, color="m")
         mark_cases(ax, [c["dt_p"] for c in cases_rows], [c["gamma_over_m"] for c in cases_rows],
                    [c["case"] for c in cases_rows])
         ax.set_xlim(5e-6, 0.2)
@@ -439,8 +441,8 @@ def lubrication_map(out, cases_rows):
         ax.set_xlabel("particle step dt_p [T0]")
     axs[0].set_ylabel("gamma_lub / m_eff at zeta_min [1/T0]")
     axs[0].legend(fontsize=6, loc="lower left")
-    fig.suptitle("Squeeze lubrication at gap zeta_min/2: an isolated pair (squares), a sphere with its 12 fcc "
-                 "neighbours (magenta)", fontsize=10)
+    fig.suptitle("Squeeze lubrication at gap zeta_min/2: an isolated pair (squares), a sphere "
+                 "with its 12 fcc neighbours (magenta)", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability_map_lubrication.png"), dpi=130)
     plt.close(fig)
@@ -539,27 +541,31 @@ def main():
         print(f"  {c['case']:6s} {c['dt_p']:9.3g} {c['tau_over_dt']:11.3g} "
               f"{c['gamma_dt_over_m']:17.3g} {c['tc_over_dt']:9.3g}  {verdict}")
     print()
-    print(f"{'term':12s} {'analytic limit':28s} {'measured':34s} {'time':>6s}")
-    print(f"{'drag expl.':12s} {'dt_p/tau_p <= 2':28s} "
-          f"{'dt_p/tau_p = ' + ', '.join(f'{b:.7f}' for b in drag['boundary']):34s} {t1 - t0:5.1f}s")
-    print(f"{'':12s} {'r = 1 - dt_p/tau_p':28s} {'max |r - (1 - dt/tau)| = %.1e' % drag['ratio_err']:34s}")
-    print(f"{'drag exact':12s} {'none':28s} "
-          f"{'%d unstable up to dt_p/tau_p = %.0f' % (drag['exact_fail'], drag['exact_max']):34s}")
-    print(f"{'lub. expl.':12s} {'gamma dt_p/m_eff <= 2':28s} "
-          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.7f}' for b in lub['boundary']):34s} {t2 - t1:5.1f}s")
-    print(f"{'lub. stable':12s} {'none':28s} {'%d unstable on the map' % lub['stable_fail']:34s}")
-    print(f"{'lub. expl.':12s} {'13-sphere cluster: %.4f' % lub['cluster']:28s} "
-          f"{'gamma dt_p/m_eff = ' + ', '.join(f'{b:.4f}' for b in lub['cluster_boundary']):34s}")
-    print(f"{'lub. stable':12s} {'13-sphere cluster: none':28s} "
-          f"{'growth per 1000 steps <= %.2g up to %g' % (max(r for _, r in lub['cluster_stable']), max(g for g, _ in lub['cluster_stable'])):34s}")
-    print(f"{'contact':12s} {'T_c/dt_p > %.2f (Verlet)' % contact_stability_steps(0.97):28s} "
-          f"{'e > 1 (energy gain) up to %g' % con['gain']:34s} {t3 - t2:5.1f}s")
-    print(f"{'':12s} {'(e_dry 0.5: %.2f)' % contact_stability_steps(0.5):28s} "
-          f"{'e_dry 0.5: e > 1 up to %g' % con['gain05']:34s}")
-    print(f"{'':12s} {'pre-flight: T_c/dt_p >= 10':28s} "
-          f"{'|e/e_dry-1| < 1%% from %g' % con['e1']:34s}")
-    print(f"{'':12s} {'':28s} {'e_dry 0.5: 1%% of finest from %g' % con['e1_05']:34s}")
-    print(f"{'':12s} {'':28s} {'|T/T_c-1| < 5%% from %g' % con['t5']:34s}")
+
+    def row(term, analytic, measured, seconds=None):
+        print(f"{term:12s} {analytic:30s} {measured:40s}" + (
+            f" {seconds:5.1f} s" if seconds is not None else ""))
+    fmt = lambda xs, d: ", ".join(f"{x:.{d}f}" for x in xs)       # noqa: E731
+    row("term", "analytic limit", "measured")
+    row("drag expl.", "dt_p/tau_p <= 2", "dt_p/tau_p = " + fmt(drag["boundary"], 7), t1 - t0)
+    row("", "r = 1 - dt_p/tau_p", f"max |r - (1 - dt_p/tau_p)| = {drag['ratio_err']:.1e}")
+    row("drag exact", "none", f"{drag['exact_fail']} unstable up to dt_p/tau_p = "
+        f"{drag['exact_max']:.0f}")
+    row("lub. expl.", "gamma dt_p/m_eff <= 2", "gamma dt_p/m_eff = " + fmt(lub["boundary"], 7),
+        t2 - t1)
+    row("", f"13-sphere cluster: {lub['cluster']:.6f}",
+        "gamma dt_p/m_eff = " + fmt(lub["cluster_boundary"], 6))
+    row("lub. stable", "none", f"{lub['stable_fail']} unstable on the map (pair)")
+    row("", "13-sphere cluster: none", "growth over 1000 steps <= %.1g up to %g" % (
+        max(r for _, r in lub["cluster_stable"]), max(g for g, _ in lub["cluster_stable"])))
+    row("contact", f"T_c/dt_p > {contact_stability_steps(0.97):.2f} (Verlet)",
+        f"e > 1 (energy gain) up to T_c/dt_p = {con['gain']:g}", t3 - t2)
+    row("", f"e_dry 0.5: {contact_stability_steps(0.5):.2f}",
+        f"e_dry 0.5: e > 1 up to {con['gain05']:g}")
+    row("", f"pre-flight: T_c/dt_p >= {MIN_CONTACT_STEPS:g}",
+        f"|e/e_dry - 1| < 1% from T_c/dt_p = {con['e1']:g}")
+    row("", "", f"e_dry 0.5: 1% of the finest step from {con['e1_05']:g}")
+    row("", "", f"|T/T_c - 1| < 5% from {con['t5']:g}")
     for r in con["at"]:
         print(f"    e_dry {r[0]:4.2f}, T_c/dt_p = {r[1]:3g}: |e/e_dry - 1| <= {r[2]:.3g} "
               f"({r[4]:.3g} against the finest step), |T/T_c - 1| <= {r[3]:.3g}, "
