@@ -118,6 +118,70 @@ def test_stable_lubrication_holds_far_beyond_the_explicit_limit():
     assert np.all(np.abs(g[2:]) <= 1e-8 * abs(g[1]))
 
 
+def fcc_cluster_and_limit():
+    """A sphere and its 12 fcc neighbours at gap zeta_min/2 (36 bonds), and the analytic limit
+    of explicit squeeze lubrication there: the update v <- v - (gamma dt/m) K v, K the bond
+    Laplacian of the normal projections (SPEC.md section 4), is stable for
+    (gamma dt/m) lambda_max(K) <= 2, i.e. gamma dt/m_eff <= 4/lambda_max (pair: 4/2 = 2)."""
+    s = D_P * (1 + 0.5 * ZMIN) / math.sqrt(2)
+    shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]
+    shell += [(a, 0, b) for a in (-s, s) for b in (-s, s)]
+    shell += [(0, a, b) for a in (-s, s) for b in (-s, s)]
+    x = np.array([(0.0, 0.0, 0.0)] + shell) + 0.5
+    k = np.zeros((39, 39))
+    for i in range(13):
+        for j in range(i + 1, 13):
+            r = x[i] - x[j]
+            if np.linalg.norm(r) < 1.1 * D_P:
+                p = np.outer(r, r) / (r @ r)
+                for a, b, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+                    k[3 * a:3 * a + 3, 3 * b:3 * b + 3] += sign * p
+    return x, k, 4.0 / np.linalg.eigvalsh(k).max()
+
+
+def cluster_growth(g_dt_over_m, mode, steps=100):
+    """|v(2 steps)| / |v(steps)| of the cluster from tiny velocities in the range of K (no
+    rigid-body or gap-preserving motion, which lubrication does not damp; only its round-off
+    residue, which holds a decayed ratio at 1 + O(1e-16))."""
+    x, k, _ = fcc_cluster_and_limit()
+    dt_p = g_dt_over_m / GAMMA_OVER_M
+    v = k @ np.random.default_rng(1).standard_normal(39)
+    pair = FlocPairStyle(mu=1 / RE, tc=150 * dt_p, lubrication=mode, lubtangential=False)
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, RHO_S, pair, dt_p, v=1e-20 * v.reshape(13, 3) / np.abs(v).max(),
+                  skin=0.5 * D_P)
+    norms = []
+    for run in ("run 0", f"run {steps} pre no post no", f"run {steps} pre no post no"):
+        lmp.command(run)
+        norms.append(np.linalg.norm(gather_by_id(lmp, "v")))
+    lmp.close()
+    return norms[2] / norms[1]
+
+
+def test_explicit_lubrication_limit_in_a_compact_floc():
+    """In a sphere with 12 close neighbours the explicit limit drops from 2 to
+    4/lambda_max = 0.729: stable at 0.95 of it, growing at 1.05 of it (|1 - 1.05 x 2| = 1.1
+    per step: 1e4 over 100 steps, still far from moving the spheres)."""
+    _, _, limit = fcc_cluster_and_limit()
+    assert limit == pytest.approx(0.7289, abs=1e-4)
+    assert cluster_growth(0.95 * limit, "explicit") <= 1.0 + 1e-9
+    assert cluster_growth(1.05 * limit, "explicit") > 1e3
+
+
+def test_stable_lubrication_holds_in_a_compact_floc():
+    """The stable scheme at Flo1-5's gamma dt_p/m_eff = 19, and at 1.9 (which the pre-flight
+    accepts for explicit lubrication: its limit is the isolated pair's) where the explicit
+    update blows up in the cluster."""
+    assert cluster_growth(19.0, "stable") <= 1.0 + 1e-9
+    assert cluster_growth(1.9, "stable") <= 1.0 + 1e-9
+    with np.errstate(all="ignore"):
+        try:
+            grew = cluster_growth(1.9, "explicit", steps=20) > 1e3
+        except Exception:                      # lost atoms: blown up
+            grew = True
+    assert grew
+
+
 def restitution_over_phases(steps_per_contact, edry=0.97, u=0.01, tc=0.015):
     """Restitution e = -u_n,after/u_n,before of dry head-on collisions at T_c/dt_p =
     steps_per_contact for five phases of the first overlap within a step, and durations."""
