@@ -94,7 +94,7 @@ def drag_ratio(dt_p, tau_p, drag, steps=12, w0=1e-12):
     rest, response time tau_p (T0), step dt_p (T0). The fluid at rest keeps the slip free of
     cancellation (the full-step slip vanishes as (1 - dt_p/2tau_p)^2 near the limit), and
     the tiny w0 lets it grow 1e12-fold without the particle moving far. Two particles far
-    apart (a single atom does not receive the fix external force, docs/stability_maps.md)."""
+    apart (a lone atom loses the fix external force at the first setup, docs/stability_maps.md)."""
     m = float(sphere_mass(D_P, RHO_S))
     mu = m / (3.0 * math.pi * D_P * tau_p)          # tau_p = m / (3 pi D_p mu)
     lmp = new_lammps()

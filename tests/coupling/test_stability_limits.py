@@ -40,8 +40,8 @@ def ratios(series):
 
 def drag_slip(h, drag, steps=40, U=1e-9):
     """Slip v - U of a particle released at rest in a uniform flow U, at every particle step
-    dt_p = h tau_p. Two particles far apart: a lone atom gets no fix-external force (see
-    docs/stability_maps.md)."""
+    dt_p = h tau_p. Two particles far apart: a lone atom loses the fix-external force at the
+    first setup (docs/stability_maps.md)."""
     dt_p = h * TAU_P
     lmp = new_lammps()
     part = DragParticles(lmp, FlocPairStyle(mu=1 / RE, tc=150 * dt_p, lubrication="off"),
