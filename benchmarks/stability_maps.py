@@ -352,7 +352,8 @@ def drag_map(out, cases_rows):
         draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
                  f"drag = \"{mode}\"")
         line = np.logspace(-4.5, 0.5, 10)
-        ax.plot(line, line / 2, "r-", lw=1.5, label="analytic: dt_p/tau_p = 2")
+        ax.plot(line, line * EXPLICIT_DRAG_LIMIT, "r-", lw=1.5,
+                label="analytic: dt_p/tau_p = 2 (pre-flight refuses beyond)")
         ax.plot(line, line, "--", color="tab:orange", lw=1, label="dt_p/tau_p = 1 (overshoot)")
         if mode == "explicit":
             ax.plot([c for _, c in bnd], [t for t, _ in bnd], "kx", ms=8, mew=2,
@@ -420,7 +421,8 @@ def lubrication_map(out, cases_rows):
         draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
                  f"lubrication {mode}")
         line = np.logspace(-5.5, -0.5, 10)
-        ax.plot(line, 2 / line, "r-", lw=1.5, label="analytic: gamma dt_p/m_eff = 2")
+        ax.plot(line, EXPLICIT_LUBRICATION_LIMIT / line, "r-", lw=1.5,
+                label="analytic: gamma dt_p/m_eff = 2 (pre-flight limit)")
         ax.plot(line, 1 / line, "--", color="tab:orange", lw=1,
                 label="gamma dt_p/m_eff = 1 (reversal)")
         if mode == "explicit":

@@ -20,7 +20,7 @@ from coupler.coupling.preflight import PreflightError
 from coupler.coupling.run import run_case
 from coupler.particles.collisions import collide
 from coupler.particles.drag_system import DragParticles
-from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id
 from coupler.particles.lammps_instance import new_lammps
 
 D_P, RHO_S, ZMIN, RE = 0.008, 2.65, 0.0015, 5000.0     # the paper's Flo9 particles
@@ -262,7 +262,8 @@ def test_preflight_refuses_explicit_lubrication_beyond_two(tmp_path):
         msg = run_or_refusal(tmp_path, f"lub{g}", {"lubrication": "explicit"},
                              {"flow_dt": 15 * dt_p, "n_sub": 15})
         if refused:
-            assert msg is not None and f"gamma_lub dt_p/m_eff = {g:g} violates <= 2 (explicit)" in msg
+            assert msg is not None
+            assert f"gamma_lub dt_p/m_eff = {g:g} violates <= 2 (explicit)" in msg
         else:
             assert msg is None
     # stable lubrication at the same step as Flo1-5 (gamma dt_p/m_eff = 19) is accepted
