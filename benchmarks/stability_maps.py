@@ -346,7 +346,7 @@ def drag_map(out, cases_rows):
         w.writerow([])
         w.writerow(["explicit_boundary_tau_p", "measured_dt_p_crit", "dt_p_crit_over_tau_p"])
         w.writerows([(t, c, c / t) for t, c in bnd])
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4.3), sharey=True)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.8), sharey=True)
     for ax, mode in zip(axs, ("explicit", "exact")):
         sel = [r for r in rows if r[0] == mode]
         draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
@@ -364,9 +364,9 @@ def drag_map(out, cases_rows):
         ax.set_ylim(5e-4, 2)
         ax.set_xlabel("particle step dt_p [T0]")
     axs[0].set_ylabel("drag response time tau_p [T0]")
-    axs[0].legend(fontsize=6, loc="upper left")
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=7)
     fig.suptitle("Stokes drag: the slip of a particle relaxing in a uniform flow", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(os.path.join(out, "stability_map_drag.png"), dpi=130)
     plt.close(fig)
     ratio_err = max(abs(r[4] - (1 - r[3])) for r in rows
@@ -415,7 +415,7 @@ def lubrication_map(out, cases_rows):
         w.writerow([])
         w.writerow(["cluster13_gamma_dt_over_m", "growth_stable", "growth_explicit"])
         w.writerows([(g, rs, re) for (g, rs), (_, re) in zip(cluster_stable, cluster_explicit)])
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4.3), sharey=True)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 5.0), sharey=True)
     for ax, mode in zip(axs, ("explicit", "stable")):
         sel = [r for r in rows if r[0] == mode]
         draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
@@ -442,10 +442,10 @@ def lubrication_map(out, cases_rows):
         ax.set_ylim(5, 2e5)
         ax.set_xlabel("particle step dt_p [T0]")
     axs[0].set_ylabel("gamma_lub / m_eff at zeta_min [1/T0]")
-    axs[0].legend(fontsize=6, loc="lower left")
+    fig.legend(*axs[0].get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=7)
     fig.suptitle("Squeeze lubrication at gap zeta_min/2: an isolated pair (squares), a sphere "
                  "with its 12 fcc neighbours (magenta)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     fig.savefig(os.path.join(out, "stability_map_lubrication.png"), dpi=130)
     plt.close(fig)
     return dict(boundary=[c * d for d, c in bnd], stable_fail=len(stable_fail),
