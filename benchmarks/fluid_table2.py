@@ -19,6 +19,7 @@ import sys
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, REPO)
 PAPER = {  # Re_lambda, eta, u_rms, G from the paper's table 2
     "Tur1": (9.72, 2.64e-2, 1.2e-2, 0.29), "Tur2": (16.05, 1.83e-2, 5.56e-2, 1.49),
     "Tur3": (16.97, 1.8e-2, 3.88e-2, 1.03), "Tur4": (17.25, 1.79e-2, 2.94e-2, 0.78),
@@ -48,6 +49,20 @@ def run_case(name, grid, until, avg_from, out_root):
     print(f"{name} N={grid}: {time.time() - t0:.0f} s wall", flush=True)
     with open(summary) as fh:
         return json.load(fh)
+
+
+def resummarise(summary, run_dir):
+    """Recompute the window averages and standard errors from the run's stats.h5 with
+    the current coupler.fluid.averaging (runs made by older code stay comparable)."""
+    import h5py
+
+    from coupler.fluid.averaging import window_average
+    with h5py.File(os.path.join(run_dir, "stats.h5"), "r") as f:
+        series = {k: f["series"][k][...] for k in ("t",) + KEYS + ("k_max_eta",)}
+    for k in KEYS + ("k_max_eta",):
+        summary[k], summary[k + "_se"], _ = window_average(
+            series["t"], series[k], summary["t_start"], summary["t_end"])
+    return summary
 
 
 def write_table(rows, path_md, path_csv, note):
@@ -105,7 +120,7 @@ def main():
             if not os.path.exists(path):
                 continue
             with open(path) as fh:
-                rows.append(json.load(fh))
+                rows.append(resummarise(json.load(fh), os.path.dirname(path)))
         else:
             rows.append(run_case(name, grid, a.until, a.average_from, a.out_root))
     note = open(a.note_file).read().strip() if a.note_file else a.note
