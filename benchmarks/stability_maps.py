@@ -49,7 +49,7 @@ import numpy as np
 
 from coupler.cases import load_case
 from coupler.coupling import case_schema  # noqa: F401  (registers [particles], [coupling])
-from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_LIMIT,
+from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_PAIR_LIMIT,
                                         MIN_CONTACT_STEPS, particle_numbers, stability_numbers)
 from coupler.models.paper_cases import FLOCCULATION, TURBULENCE
 from coupler.particles.collisions import collide
@@ -421,8 +421,8 @@ def lubrication_map(out, cases_rows):
         draw_map(ax, [r[1] for r in sel], [r[2] for r in sel], [r[5] for r in sel],
                  f"lubrication {mode}")
         line = np.logspace(-5.5, -0.5, 10)
-        ax.plot(line, EXPLICIT_LUBRICATION_LIMIT / line, "r-", lw=1.5,
-                label="analytic: gamma dt_p/m_eff = 2 (pre-flight limit)")
+        ax.plot(line, EXPLICIT_LUBRICATION_PAIR_LIMIT / line, "r-", lw=1.5,
+                label="analytic: gamma dt_p/m_eff = 2 (isolated pair)")
         ax.plot(line, 1 / line, "--", color="tab:orange", lw=1,
                 label="gamma dt_p/m_eff = 1 (reversal)")
         if mode == "explicit":
@@ -538,7 +538,7 @@ def main():
     print(f"  {'case':6s} {'dt_p':>9s} {'tau_p/dt_p':>11s} {'gamma dt_p/m_eff':>17s} "
           f"{'T_c/dt_p':>9s}  explicit lubrication")
     for c in cases_rows:
-        verdict = "UNSTABLE" if c["gamma_dt_over_m"] > EXPLICIT_LUBRICATION_LIMIT else (
+        verdict = "UNSTABLE" if c["gamma_dt_over_m"] > EXPLICIT_LUBRICATION_PAIR_LIMIT else (
             "reverses g_n" if c["gamma_dt_over_m"] > 1 else "ok")
         print(f"  {c['case']:6s} {c['dt_p']:9.3g} {c['tau_over_dt']:11.3g} "
               f"{c['gamma_dt_over_m']:17.3g} {c['tc_over_dt']:9.3g}  {verdict}")

@@ -9,7 +9,8 @@ Numbers, for a particle step dt_p = dt / n_sub:
                                sets accuracy, not stability; explicit drag needs >= 0.5
 * ``gamma_lub dt_p/m_eff``     squeeze resistance at the roughness, gamma = 6 pi mu R_eff^2 /
                                zeta_min, R_eff = D_p/4, m_eff = m_p/2: explicit lubrication
-                               is unstable above 2 (stable lubrication holds at any value)
+                               is unstable above 2 for a pair and above 0.729 in a compact
+                               floc (stable lubrication holds at any value)
 * ``T_c/dt_p``                 steps per contact (paper: 150); below 10 a collision is not
                                resolved
 * ``D_p/h``                    particle diameter over grid spacing: volume averaging needs >= 1
@@ -20,7 +21,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-EXPLICIT_LUBRICATION_LIMIT = 2.0     # |1 - gamma dt/m| <= 1 (forward Euler on g_n)
+# Forward Euler on the squeeze force: an isolated pair is stable for gamma dt/m_eff <= 2; a
+# sphere with its 12 close-packed neighbours (every bond at the roughness) only for
+# gamma dt/m_eff <= 4/lambda_max of the cluster's bond matrix = 0.7289 (measured and derived
+# in benchmarks/stability_maps.py). Cohesive suspensions form such flocs, so the pre-flight
+# uses the floc limit.
+EXPLICIT_LUBRICATION_PAIR_LIMIT = 2.0
+EXPLICIT_LUBRICATION_LIMIT = 0.7289
 MIN_CONTACT_STEPS = 10.0             # T_c / dt_p below which contacts are unresolved
 MIN_DRAG_STEPS = 2.0                 # tau_p / dt_p below which the drag's time dependence is lost
 EXPLICIT_DRAG_LIMIT = 0.5            # tau_p / dt_p below which forward-Euler drag is unstable
@@ -80,7 +87,8 @@ def stability_numbers(case, dt: float, n_grid: int, re: float, cfl: float | None
     else:
         status, note = "ok", f"lubrication {p['lubrication']}: no limit"
     out.append(Number("gamma_lub dt_p/m_eff", g, f"<= {EXPLICIT_LUBRICATION_LIMIT:g} (explicit)",
-                      status, note))
+                      status, note + (" (a compact floc; an isolated pair holds to 2)"
+                                      if status == "fail" else "")))
     r = t_c / dt_p
     out.append(Number("T_c/dt_p", r, f">= {MIN_CONTACT_STEPS:g}",
                       "ok" if r >= MIN_CONTACT_STEPS else "fail", "steps per contact (paper 150)"))

@@ -141,6 +141,11 @@ class DragParticles:
         ``linear``, refreshed at the middle of every substep (n_sub runs of one step). The
         first run (and the first after a restart or a checkpoint) does LAMMPS' full setup,
         later ones skip it (`pre no`)."""
+        if self.needs_setup:
+            # LAMMPS' setup can reallocate the array of fix external (first run, after a
+            # restart): let a setup of its own settle it, then write the force again
+            self.lmp.command("run 0 post no")
+            self._set_external_fraction(1.0)
         if not linear:
             self._run(n_sub)
             return

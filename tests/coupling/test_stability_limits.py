@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from coupler.coupling.preflight import PreflightError
+from coupler.coupling.preflight import EXPLICIT_LUBRICATION_LIMIT, PreflightError
 from coupler.coupling.run import run_case
 from coupler.particles.collisions import collide
 from coupler.particles.drag_system import DragParticles
@@ -169,9 +169,8 @@ def test_explicit_lubrication_limit_in_a_compact_floc():
 
 
 def test_stable_lubrication_holds_in_a_compact_floc():
-    """The stable scheme at Flo1-5's gamma dt_p/m_eff = 19, and at 1.9 (which the pre-flight
-    accepts for explicit lubrication: its limit is the isolated pair's) where the explicit
-    update blows up in the cluster."""
+    """The stable scheme at Flo1-5's gamma dt_p/m_eff = 19, and at 1.9 (within an isolated
+    pair's explicit limit) where the explicit update blows up in the cluster."""
     assert cluster_growth(19.0, "stable") <= 1.0 + 1e-9
     assert cluster_growth(1.9, "stable") <= 1.0 + 1e-9
     with np.errstate(all="ignore"):
@@ -256,14 +255,17 @@ def test_preflight_refuses_explicit_drag_beyond_dt_p_2_tau_p(tmp_path):
         "flow_dt": 2 * TAU_P / 0.45, "n_sub": 2, "T_c": 40 * TAU_P / 0.45}) is None
 
 
-def test_preflight_refuses_explicit_lubrication_beyond_two(tmp_path):
-    for g, refused in ((2.1, True), (1.9, False)):
+def test_preflight_refuses_explicit_lubrication_beyond_the_floc_limit(tmp_path):
+    """The pre-flight refuses explicit lubrication beyond the compact-floc limit 0.7289
+    (test_explicit_lubrication_cluster_boundary), below the isolated pair's 2."""
+    assert EXPLICIT_LUBRICATION_LIMIT == pytest.approx(fcc_cluster_and_limit()[2], abs=1e-4)
+    for g, refused in ((0.75, True), (0.70, False)):
         dt_p = g / GAMMA_OVER_M
         msg = run_or_refusal(tmp_path, f"lub{g}", {"lubrication": "explicit"},
                              {"flow_dt": 15 * dt_p, "n_sub": 15})
         if refused:
             assert msg is not None
-            assert f"gamma_lub dt_p/m_eff = {g:g} violates <= 2 (explicit)" in msg
+            assert f"gamma_lub dt_p/m_eff = {g:g} violates <= 0.7289 (explicit)" in msg
         else:
             assert msg is None
     # stable lubrication at the same step as Flo1-5 (gamma dt_p/m_eff = 19) is accepted
