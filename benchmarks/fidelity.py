@@ -78,11 +78,22 @@ def write_case(path, data):
 
 
 def spin_up(case, t_spin, path):
+    """Spin the fluid up once per scene (reused when ``path`` already holds t_spin)."""
+    import json
+    meta = path + ".json"
+    if os.path.exists(path) and os.path.exists(meta):
+        with open(meta) as fh:
+            info = json.load(fh)
+        if info["t"] == t_spin and info["grid"] == case["fluid"]["grid"]:
+            print(f"  reusing the spun-up field {path}", flush=True)
+            return info["dt"]
     fluid = TurbulenceSolver.from_case(case, comm=MPI.COMM_WORLD)
     t0 = time.perf_counter()
     while fluid.time < t_spin - 1e-12:
         fluid.step(max_dt=t_spin - fluid.time)
     fluid.save_checkpoint(path)
+    with open(meta, "w") as fh:
+        json.dump({"t": t_spin, "grid": case["fluid"]["grid"], "dt": fluid.dt}, fh)
     print(f"  spun up to t = {fluid.time:g} in {time.perf_counter() - t0:.0f} s "
           f"(last dt = {fluid.dt:.4g})", flush=True)
     return fluid.dt
