@@ -184,14 +184,18 @@ def main():
             print(f"  {name:24s} {cost:8.2f} s/T0 (x{cost / ref_cost:5.2f})  err N_f {e[0]:.3f}  "
                   f"D_f {e[1]:.3f}  n_f,lar {e[2]:.3f}  final N_f {f['N_f'][-1]:.0f}", flush=True)
     os.makedirs(args.out, exist_ok=True)
-    for path in (os.path.join(args.out, "fidelity.csv"),
-                 os.path.join(REPO, "coupler", "scenes", "fidelity_ladder.csv")):
+    ladder_csv = os.path.join(REPO, "coupler", "scenes", "fidelity_ladder.csv")
+    if os.path.exists(ladder_csv):        # keep the measurements of the other scenes
+        with open(ladder_csv, newline="") as fh:
+            rows = [r for r in csv.DictReader(fh) if r["scene"] not in args.scenes] + rows
+    for path in (os.path.join(args.out, "fidelity.csv"), ladder_csv):
         with open(path, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    fig, axes = plt.subplots(1, len(args.scenes), figsize=(6 * len(args.scenes), 4.5), squeeze=False)
-    for ax, scene in zip(axes[0], args.scenes):
+    scenes = sorted({r["scene"] for r in rows})
+    fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes), 4.5), squeeze=False)
+    for ax, scene in zip(axes[0], scenes):
         for r in rows:
             if r["scene"] != scene or r["status"] != "ok":
                 continue
@@ -201,7 +205,7 @@ def main():
                         xytext=(3, 3), textcoords="offset points")
         ax.set_xlabel("cost relative to the most faithful rung")
         ax.set_ylabel("largest relative error (N_f, mean D_f, n_f,lar)")
-        ax.set_title(f"{scene}, t <= {args.duration:g}, N = {args.N}")
+        ax.set_title(f"{scene}: early stage, N = {args.N}")
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "fidelity_pareto.png"), dpi=120)
