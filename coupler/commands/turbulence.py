@@ -215,6 +215,7 @@ def _summarise(stats, case, window, solver, wall, steps) -> dict:
     from coupler.fluid.averaging import window_average
 
     series = stats.read()
+    window = (max(window[0], float(series["t"][0])), window[1])  # run may start later
     out = {"case": case.label(), "grid": solver.n, "Re": solver.re, "D_s": solver.d_s,
            "t_start": window[0], "t_end": window[1], "ranks": solver.comm.size}
     for key in ("eta", "u_rms", "Re_lambda", "G", "epsilon", "k", "power", "k_max_eta",
