@@ -20,6 +20,11 @@ API for a driver (e.g. the coupled run), the same with any number of MPI ranks::
         u = fluid.velocity()       # (3, i1 - i0, N, N) at fluid.time, read-only view
     stats = statistics(fluid)      # k, epsilon, eta, u_rms, Re_lambda, G, ...
     fluid.save_checkpoint("fluid.h5"); fluid.load_checkpoint("fluid.h5")
+    fluid.load_checkpoint("coarse.h5", regrid=True)   # a state of another grid
+
+Every call is collective over the communicator. ``step()`` raises :class:`FluidBlowUp`
+(naming the CFL number) when the state becomes non-finite or explodes. More in
+docs/fluid.md.
 
 ``fluid.step(max_dt=...)`` shortens a step to land on an output time; ``fluid.dt`` and
 ``fluid.cfl`` describe the last step; calling ``velocity()`` before ``step()`` costs no
