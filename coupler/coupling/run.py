@@ -132,9 +132,7 @@ class CoupledRun:
     def _fresh_start(self) -> None:
         from ..particles.placement import place_particles
         self._spin_up()
-        # the fluid step at insertion: probe with a step of a copy-free kind -- the last
-        # spin-up step, or for a fluid at its initial state the step it would take now
-        dt = self.fluid.dt if self.fluid.dt > 0 else self._first_step_estimate()
+        dt = self._insertion_dt()
         t_c = self.c["T_c"] if self.c["T_c"] is not None else 10.0 * dt
         self._preflight(dt, t_c)
         self.state = {"insert_time": self.fluid.time, "T_c": t_c, "t": 0.0,
@@ -148,10 +146,19 @@ class CoupledRun:
         self.particles.create(positions, dt / self.c["n_sub"])
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
 
-    def _first_step_estimate(self) -> float:
-        if isinstance(self.fluid, FrozenFlowSource):
-            return self.fluid.dt_fixed
-        return self.fluid.dt_fixed or self.fluid.dt_max
+    def _insertion_dt(self) -> float:
+        """The fluid step at insertion (T0): the last spin-up step, else the fixed step, else
+        the CFL step of the current field (dt max(|u|+|v|+|w|)/h = cfl, capped at dt_max)."""
+        f = self.fluid
+        if f.dt > 0:
+            return f.dt
+        if isinstance(f, FrozenFlowSource) or f.dt_fixed:
+            return f.dt_fixed
+        from mpi4py import MPI
+        u = f.velocity()
+        speed = self.comm.allreduce(float(np.abs(u).sum(axis=0).max()) if u.size else 0.0,
+                                    op=MPI.MAX)
+        return f.dt_max if speed == 0.0 else min(f.dt_max, f.cfl_target * f.h / speed)
 
     def _resume(self) -> None:
         ckdir = os.path.join(self.out, "checkpoints")
