@@ -37,7 +37,7 @@ from coupler import cases
 from coupler.cli import main as coupler_main
 from coupler.coupling import case_schema  # noqa: F401
 from coupler.coupling.preflight import PreflightError
-from coupler.coupling.run import run_case
+from coupler.coupling.run import cfl_step, run_case
 from coupler.fluid import TurbulenceSolver
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -90,13 +90,14 @@ def spin_up(case, t_spin, path):
     fluid = TurbulenceSolver.from_case(case, comm=MPI.COMM_WORLD)
     t0 = time.perf_counter()
     while fluid.time < t_spin - 1e-12:
-        fluid.step(max_dt=t_spin - fluid.time)
+        fluid.step()
     fluid.save_checkpoint(path)
+    dt = cfl_step(fluid, MPI.COMM_WORLD)       # the step the coupled runs start with
     with open(meta, "w") as fh:
-        json.dump({"t": t_spin, "grid": case["fluid"]["grid"], "dt": fluid.dt}, fh)
+        json.dump({"t": t_spin, "grid": case["fluid"]["grid"], "dt": dt}, fh)
     print(f"  spun up to t = {fluid.time:g} in {time.perf_counter() - t0:.0f} s "
-          f"(last dt = {fluid.dt:.4g})", flush=True)
-    return fluid.dt
+          f"(insertion dt = {dt:.4g})", flush=True)
+    return dt
 
 
 def frames(run_dir):

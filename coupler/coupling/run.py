@@ -48,6 +48,15 @@ class ParticleBlowUp(RuntimeError):
     """Particle velocities or positions became non-finite."""
 
 
+def cfl_step(fluid, comm) -> float:
+    """CFL step (T0) of a turbulence solver's current field: ``cfl h / max(|u|+|v|+|w|)``,
+    capped at its ``dt_max``."""
+    from mpi4py import MPI
+    u = fluid.velocity()
+    speed = comm.allreduce(float(np.abs(u).sum(axis=0).max()) if u.size else 0.0, op=MPI.MAX)
+    return fluid.dt_max if speed == 0.0 else min(fluid.dt_max, fluid.cfl_target * fluid.h / speed)
+
+
 def _fmt_eta(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "?"
@@ -69,6 +78,7 @@ class CoupledRun:
         self.p, self.c = case["particles"], case["coupling"]
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
         self._log_fh = None
+        self._warned_tc = False
 
     # ------------------------------------------------------------------ logging
     def log(self, msg: str, screen: bool = True) -> None:
@@ -112,7 +122,7 @@ class CoupledRun:
         self.log(f"spinning up the fluid to t = {c['spinup']:g}")
         t0 = time.perf_counter()
         while self.fluid.time < c["spinup"] - 1e-12:
-            self.fluid.step(max_dt=c["spinup"] - self.fluid.time)
+            self.fluid.step()        # full CFL steps: the spin-up may end a little late
             if self.fluid.step_count % (10 * c["progress_every"]) == 0:
                 self.log(f"  spin-up t = {self.fluid.time:9.4f}  dt = {self.fluid.dt:.3e}")
         self.timers["fluid"] += time.perf_counter() - t0
@@ -147,18 +157,12 @@ class CoupledRun:
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
 
     def _insertion_dt(self) -> float:
-        """The fluid step at insertion (T0): the last spin-up step, else the fixed step, else
-        the CFL step of the current field (dt max(|u|+|v|+|w|)/h = cfl, capped at dt_max)."""
+        """The fluid step at insertion (T0): the fixed step, or the CFL step the current field
+        will take (not the last step taken, which may have been shortened to land on a time)."""
         f = self.fluid
-        if f.dt > 0:
-            return f.dt
         if isinstance(f, FrozenFlowSource) or f.dt_fixed:
             return f.dt_fixed
-        from mpi4py import MPI
-        u = f.velocity()
-        speed = self.comm.allreduce(float(np.abs(u).sum(axis=0).max()) if u.size else 0.0,
-                                    op=MPI.MAX)
-        return f.dt_max if speed == 0.0 else min(f.dt_max, f.cfl_target * f.h / speed)
+        return cfl_step(f, self.comm)
 
     def _resume(self) -> None:
         ckdir = os.path.join(self.out, "checkpoints")
@@ -273,6 +277,11 @@ class CoupledRun:
                 t0 = t0b
             dt = self.fluid.step(max_dt=duration - st["t"])
             t1 = time.perf_counter()
+            if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
+                self._warned_tc = True
+                self.log(f"WARNING: the adaptive fluid step grew to dt = {dt:.4g}: T_c/dt_p = "
+                         f"{st['T_c'] / (dt / n_sub):.3g} < {preflight.MIN_CONTACT_STEPS:g}, "
+                         f"contacts are under-resolved (set [coupling] T_c or [fluid] dt_max)")
             if not linear:
                 x, d = self._particle_positions(st)
                 sampler = self._sampler()
