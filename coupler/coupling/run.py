@@ -76,7 +76,9 @@ class CoupledRun:
         self.rank = comm.rank
         self.resume, self.quiet = resume, quiet
         self.p, self.c = case["particles"], case["coupling"]
+        # wall time of the particle phase by part; the fluid-only spin-up is kept apart
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
+        self.spinup_s = 0.0
         self._log_fh = None
         self._warned_tc = False
 
@@ -125,7 +127,7 @@ class CoupledRun:
             self.fluid.step()        # full CFL steps: the spin-up may end a little late
             if self.fluid.step_count % (10 * c["progress_every"]) == 0:
                 self.log(f"  spin-up t = {self.fluid.time:9.4f}  dt = {self.fluid.dt:.3e}")
-        self.timers["fluid"] += time.perf_counter() - t0
+        self.spinup_s = time.perf_counter() - t0
 
     def _preflight(self, dt: float, t_c: float) -> None:
         eta = None
@@ -325,7 +327,7 @@ class CoupledRun:
         n_f = self._n_flocs()
         summary = {"t_end": st["t"], "fluid_steps": st["fluid_steps"], "N_f": n_f,
                    "N": self.p["N"], "T_c": st["T_c"], "ranks": comm.size,
-                   "wall_s": time.perf_counter() - wall0,
+                   "wall_s": time.perf_counter() - wall0, "spinup_s": self.spinup_s,
                    "timers_s": {k: comm.allreduce(v) / comm.size for k, v in self.timers.items()},
                    "sampling_rank0": {k: (v if not isinstance(v, dict) else
                                           {" ".join(map(str, kk)): vv for kk, vv in v.items()})
