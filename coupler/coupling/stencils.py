@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..particles.placement import check_diameters
 from .sphere_cell_overlap import cell_fractions
 
 VOLUME, TRILINEAR, NEAREST = "volume", "trilinear", "nearest"
@@ -67,17 +68,6 @@ def choose_methods(diameters: np.ndarray, h: float, method: str = "auto") -> np.
             f"method='trilinear' (interpolation) or 'auto', or a finer grid "
             f"(N >= {int(np.ceil(1.0 / d[bad]))}).")
     return np.full(d.shape, method)
-
-
-def check_diameters(diameters) -> np.ndarray:
-    """Return ``diameters`` as a float array, refusing non-finite or non-positive values."""
-    d = np.atleast_1d(np.asarray(diameters, dtype=float))
-    bad = ~np.isfinite(d) | (d <= 0)
-    if np.any(bad):
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"particle diameters must be positive and finite; "
-                         f"particle {i} has D_p = {d[i]!r}")
-    return d
 
 
 def volume_stencil_widths(xi: np.ndarray, rho: np.ndarray) -> np.ndarray:

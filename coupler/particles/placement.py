@@ -26,15 +26,21 @@ RSA_JAMMING_FRACTION = 0.3841  # equal spheres in 3-D (Torquato et al. 2006)
 H_CO_OVER_DP = 0.05            # cohesion range h_co / D_p (paper, below eq:cohesive force)
 
 
-def _check_diameters(diameters) -> np.ndarray:
+def check_diameters(diameters) -> np.ndarray:
+    """Return ``diameters`` (L0) as a float array, refusing non-finite or non-positive values."""
     d = np.atleast_1d(np.asarray(diameters, dtype=float))
-    if d.ndim != 1 or d.size == 0:
-        raise ValueError("diameters must be a non-empty 1-D array (one per particle)")
     bad = ~np.isfinite(d) | (d <= 0)
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
         raise ValueError(f"particle diameters must be positive and finite; "
                          f"particle {i} has D_p = {d[i]!r}")
+    return d
+
+
+def _check_diameters(diameters) -> np.ndarray:
+    d = check_diameters(diameters)
+    if d.ndim != 1 or d.size == 0:
+        raise ValueError("diameters must be a non-empty 1-D array (one per particle)")
     return d
 
 
