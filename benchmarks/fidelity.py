@@ -35,7 +35,6 @@ from mpi4py import MPI
 
 from coupler import cases
 from coupler.cli import main as coupler_main
-from coupler.coupling import case_schema  # noqa: F401
 from coupler.coupling.preflight import PreflightError
 from coupler.coupling.run import cfl_step, run_case
 from coupler.fluid import TurbulenceSolver

@@ -48,7 +48,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from coupler.cases import load_case
-from coupler.coupling import case_schema  # noqa: F401  (registers [particles], [coupling])
 from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_PAIR_LIMIT,
                                         MIN_CONTACT_STEPS, particle_numbers, stability_numbers)
 from coupler.models.paper_cases import FLOCCULATION, TURBULENCE

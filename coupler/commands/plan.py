@@ -22,7 +22,6 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..cases import CaseError, load_case
-    from ..coupling import case_schema  # noqa: F401
     from ..coupling import planner, preflight
 
     try:

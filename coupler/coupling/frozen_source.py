@@ -9,10 +9,10 @@ time-independent field sampled on the same slab-decomposed grid.
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 
+from ..atomic_files import write_text_atomic
 from .frozen_flows import CellularFlow, TaylorGreen, UniformFlow
 from .sampling import slab_range
 
@@ -63,12 +63,7 @@ class FrozenFlowSource:
 
     def save_checkpoint(self, path: str) -> None:
         if self.comm.rank == 0:
-            tmp = path + ".tmp"
-            with open(tmp, "w") as fh:
-                json.dump({"time": self.time, "step": self.step_count}, fh)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            write_text_atomic(path, json.dumps({"time": self.time, "step": self.step_count}))
         self.comm.Barrier()
 
     def load_checkpoint(self, path: str, regrid: bool = False) -> None:

@@ -38,7 +38,7 @@ import time
 import numpy as np
 
 from .. import cases
-from . import case_schema  # noqa: F401  -- registers [particles] and [coupling]
+from ..atomic_files import write_text_atomic
 from . import preflight
 from .frozen_source import FrozenFlowSource
 from .sampling import SlabSampler
@@ -212,18 +212,11 @@ class CoupledRun:
         self.particles.write_restart(os.path.join(tmp, "lammps.restart"))
         st["dt_p"] = self.particles.dt_p
         if self.rank == 0:
-            with open(os.path.join(tmp, "state.json"), "w") as fh:
-                json.dump(st, fh, indent=1)
-                fh.flush()
-                os.fsync(fh.fileno())
+            write_text_atomic(os.path.join(tmp, "state.json"), json.dumps(st, indent=1))
             final = os.path.join(ckdir, name)
             shutil.rmtree(final, ignore_errors=True)
             os.replace(tmp, final)
-            with open(os.path.join(ckdir, "latest.tmp"), "w") as fh:
-                fh.write(name + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(os.path.join(ckdir, "latest.tmp"), os.path.join(ckdir, "latest"))
+            write_text_atomic(os.path.join(ckdir, "latest"), name + "\n")
             for old in sorted(d for d in os.listdir(ckdir) if d.startswith("ckpt_"))[:-2]:
                 shutil.rmtree(os.path.join(ckdir, old), ignore_errors=True)
         self.comm.Barrier()

@@ -16,11 +16,11 @@ it ends with an error after a bounded number of proposals.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from ..atomic_files import write_text_atomic
 
 RSA_JAMMING_FRACTION = 0.3841  # equal spheres in 3-D (Torquato et al. 2006)
 H_CO_OVER_DP = 0.05            # cohesion range h_co / D_p (paper, below eq:cohesive force)
@@ -197,16 +197,4 @@ def write_lammps_data(path, positions, diameters, density, types=None, box: floa
     lines += ["", "Atoms # sphere", ""]
     lines += [f"{i + 1} {t[i]} {d[i]:.17g} {rho[i]:.17g} {p[i, 0]:.17g} {p[i, 1]:.17g} "
               f"{p[i, 2]:.17g}" for i in range(n)]
-    text = "\n".join(lines) + "\n"
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_data_", dir=directory)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_text_atomic(path, "\n".join(lines) + "\n")

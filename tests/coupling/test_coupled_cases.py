@@ -6,7 +6,6 @@ import os
 import pytest
 
 from coupler.cases import load_case
-from coupler.coupling import case_schema  # noqa: F401  (registers [particles], [coupling])
 from coupler.coupling.preflight import stability_numbers
 from coupler.models.paper_cases import TURBULENCE
 

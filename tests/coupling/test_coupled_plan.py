@@ -5,7 +5,6 @@ import pytest
 
 from coupler.cases import load_case
 from coupler.cli import main
-from coupler.coupling import case_schema  # noqa: F401
 from coupler.coupling import planner
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
