@@ -8,7 +8,6 @@ with 15 substeps each (`coupler run --max-steps`). Prints seconds per fluid step
 (sampling + injection) / fluid (goal at 128^3: <= 0.2). Run serially, one thread.
 """
 import argparse
-import json
 import os
 import tempfile
 

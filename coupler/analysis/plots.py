@@ -52,7 +52,7 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
     for col in ("theta_id", "theta_ad", "theta_br", "theta_id_gro", "theta_id_shr"):
         ax.plot(tr["t_start"], tr[col], label=col.replace("theta_", r"$\theta$ "))
     ax.set(xlabel="t (start of interval)", ylabel="fraction",
-           title=f"transitions over $\\Delta T$")
+           title="transitions over $\\Delta T$")
     ax.legend(fontsize=7)
     if big:                                                        # fig:Re5e3_Ds5e4_theta_big
         ax = axs[0, 1]
