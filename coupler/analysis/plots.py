@@ -31,9 +31,11 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
     fig, ax = plt.subplots(figsize=(5, 3.6))                       # fig:Nf_t
     ax.plot(t, fr["N_f"], "k-")
     if np.isfinite(st["t_eq"]):
-        ax.axvline(st["t_eq"], ls="--", c="gray", label=f"$t_{{eq}}$ = {st['t_eq']:.3g}")
+        # a provisional equilibrium (no plateau yet) is said so in the legend
+        tag = "" if st["reached"] else " (provisional: no plateau yet)"
+        ax.axvline(st["t_eq"], ls="--", c="gray", label=f"$t_{{eq}}$ = {st['t_eq']:.3g}{tag}")
         ax.axhline(st["N_f_eq"], ls=":", c="gray", label=f"$N_{{f,eq}}$ = {st['N_f_eq']:.4g}")
-        ax.legend()
+        ax.legend(fontsize=8)
     ax.set(xlabel="t", ylabel="$N_f$", title="number of flocs")
     paths.append(_save(fig, out_dir, "N_f.png"))
 
