@@ -18,10 +18,11 @@ XDMF sidecar.
 from __future__ import annotations
 
 import os
-import tempfile
 
 import h5py
 import numpy as np
+
+from ..atomic_files import replace_atomically
 
 CHECKPOINT_FORMAT = 1
 
@@ -31,21 +32,11 @@ class CheckpointError(RuntimeError):
 
 
 def _atomic_h5(path: str, fill) -> None:
-    """Write an HDF5 file atomically: fill a temporary file, fsync, rename."""
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=os.path.basename(path) + ".", suffix=".tmp")
-    os.close(fd)
-    try:
+    """Write an HDF5 file atomically: ``fill(h5file)`` a temporary file, fsync, rename."""
+    def write(tmp):
         with h5py.File(tmp, "w") as f:
             fill(f)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    replace_atomically(path, write)
 
 
 def gather_spectral(solver) -> np.ndarray | None:
