@@ -4,9 +4,12 @@ For each grid N (default 64 and 128), serial, in one process:
 * ``step``: best of R timed solver steps (coupler.fluid, pyfftw + numba kernels);
 * ``fft_min``: the transforms a step needs, 9 real-to-complex + 18 complex-to-real
   scalar N^3 transforms (3 stages x [u and omega back, u x omega forth]), each timed as
-  one plain ``pyfftw.builders.rfftn/irfftn`` of the full box with the same threads;
-* ``fft_vector``: the same 27 transforms done by the solver's own plans on its
-  3-component buffers (3 fields of data per call: cold cache at 128^3, as in a step);
+  one plain ``pyfftw.builders.rfftn/irfftn`` of the full box with the same threads,
+  repeated back to back on the same array (warm cache: the issue's FFT-bound minimum);
+* ``fft_cold``: the same, each transform timed right after a solver step (its data no
+  longer in cache, as inside a step);
+* ``fft_pruned``: the 27 transforms as the solver's own unblocked calls do them
+  (``SlabFFT.backward/forward`` on 3-component fields: 2/3-rule pruned 1-D passes);
 * ``numpy``: the same IF-RK3 step written with numpy.fft and numpy ufuncs (the obvious
   implementation), checked to give the same new state to 1e-10;
 and the ratios step/fft_min, numpy/step. Peak memory (max RSS) of a 128^3 run (solver,
@@ -96,14 +99,28 @@ def measure(n, threads, repeats):
     t_r2c = best(r2c, 3 * repeats)
     t_c2r = best(c2r, 3 * repeats)
     fft_min = 9 * t_r2c + 18 * t_c2r
-    # the solver's own 3-component transforms, repeated: data of 3 fields no longer fits
-    # in cache at 128^3, as inside a step
-    t_vb = best(lambda: s.fft.backward(s._u), 2 * repeats)
-    t_vf = best(lambda: s.fft.forward(s._u), 2 * repeats)
-    fft_vec = 6 * t_vb + 3 * t_vf
+    cold_r2c, cold_c2r = [], []
+    for _ in range(repeats):
+        s.step()
+        cold_r2c.append(best(r2c, 1))
+        s.step()
+        cold_c2r.append(best(c2r, 1))
+    fft_cold = 9 * min(cold_r2c) + 18 * min(cold_c2r)
+    # the solver's own unblocked transforms of 3-component fields (the backward input is
+    # refilled, untimed, before each call: the transform overwrites it)
+    tb = []
+    for _ in range(2 * repeats):
+        s._state_inputs()
+        t0 = time.perf_counter()
+        s.fft.backward(s._s, s._u)
+        tb.append(time.perf_counter() - t0)
+    t_vf = best(lambda: s.fft.forward(s._u, s._nl), 2 * repeats)
+    fft_pruned = 6 * min(tb) + 3 * t_vf
+    s.mark_state_changed()
     return dict(grid=n, threads=threads, step_s=t_step, fft_r2c_s=t_r2c, fft_c2r_s=t_c2r,
-                fft_min_s=fft_min, ratio_fft=t_step / fft_min, fft_vector_s=fft_vec,
-                ratio_fft_vector=t_step / fft_vec, numpy_s=t_numpy,
+                fft_min_s=fft_min, ratio_fft=t_step / fft_min, fft_cold_s=fft_cold,
+                ratio_fft_cold=t_step / fft_cold, fft_pruned_s=fft_pruned,
+                ratio_fft_pruned=t_step / fft_pruned, numpy_s=t_numpy,
                 ratio_numpy=t_numpy / t_step, numpy_dev=dev)
 
 
@@ -141,9 +158,10 @@ def main():
             rows.append(r)
             print(f"N={n:4d} threads={th}: step {1e3 * r['step_s']:8.1f} ms | FFT-bound "
                   f"{1e3 * r['fft_min_s']:7.1f} ms (r2c {1e3 * r['fft_r2c_s']:.2f}, c2r "
-                  f"{1e3 * r['fft_c2r_s']:.2f} ms) -> ratio {r['ratio_fft']:.2f} | solver's "
-                  f"vector FFTs {1e3 * r['fft_vector_s']:.1f} ms -> {r['ratio_fft_vector']:.2f}"
-                  f" | numpy "
+                  f"{1e3 * r['fft_c2r_s']:.2f} ms) -> ratio {r['ratio_fft']:.2f} | cold "
+                  f"{1e3 * r['fft_cold_s']:.1f} ms -> {r['ratio_fft_cold']:.2f} | solver's "
+                  f"pruned FFTs {1e3 * r['fft_pruned_s']:.1f} ms -> "
+                  f"{r['ratio_fft_pruned']:.2f} | numpy "
                   f"{1e3 * r['numpy_s']:8.1f} ms -> {r['ratio_numpy']:.1f}x slower "
                   f"(same state to {r['numpy_dev']:.1e})", flush=True)
     import tempfile

@@ -2,8 +2,8 @@
 table tab:single-phase turbulence simulations; SPEC.md section 3).
 
 Sums over Fourier modes use Parseval with the half-space weights of
-:mod:`coupler.fluid.wavenumbers`. Work arrays are borrowed from the solver (its RK
-scratch, free between steps), so sampling allocates no full-size array.
+:mod:`coupler.fluid.wavenumbers`. Work arrays are borrowed from the solver (its
+scratch, free between steps), so sampling statistics allocates no full-size array.
 """
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 from mpi4py import MPI
+
+from . import kernels
 
 STAT_KEYS = ("t", "step", "dt", "cfl", "k", "epsilon", "power", "eta", "u_rms",
              "lambda", "Re_lambda", "G", "k_max_eta", "mean_abs_u", "mean_abs_v",
@@ -35,14 +37,10 @@ def derived(k: float, epsilon: float, re: float) -> dict:
 
 
 def _mode_energy(solver) -> np.ndarray:
-    """|u_hat|^2 per stored mode and component, shape (3, N, nyl, nzh) (float view of
-    solver scratch)."""
-    sq = solver._stage.view(np.float64)
-    np.square(solver.u_hat.view(np.float64), out=sq)
-    sq = sq.reshape(solver.u_hat.shape + (2,))
-    out = solver._acc.view(np.float64)[..., ::2]  # (3, N, nyl, nzh) strided scratch
-    np.add(sq[..., 0], sq[..., 1], out=out)
-    return out
+    """|u_hat|^2 summed over components per stored mode, shape (N, nyl, nzh) (solver
+    scratch ``_e1``)."""
+    kernels.mode_energy(solver.u_hat, solver._e1)
+    return solver._e1
 
 
 def statistics(solver) -> dict:
@@ -52,18 +50,14 @@ def statistics(solver) -> dict:
     the :func:`derived` quantities, k_max eta and <|u|>, <|v|>, <|w|>.
     """
     wn, comm = solver.wn, solver.comm
-    e = _mode_energy(solver)
-    tot = solver._e1
-    np.sum(e, axis=0, out=tot)                                # sum over components
+    tot = _mode_energy(solver)
     k_loc = 0.5 * (2.0 * float(tot.sum()) - float(tot[..., 0].sum()))
     tmp = solver._e2  # RK scratch, free between steps
     np.multiply(tot, wn.k2, out=tmp)
     eps_loc = solver.nu * (2.0 * float(tmp.sum()) - float(tmp[..., 0].sum()))
-    u = solver.velocity()
-    scratch = solver.fft.phys  # free between steps
-    mean_abs_loc = [float(np.abs(u[i], out=scratch[i]).sum()) for i in range(3)]
+    mean_abs_loc = kernels.abs_sums(solver.velocity())
     k, eps = comm.allreduce(k_loc), comm.allreduce(eps_loc)
-    mean_abs = np.array(comm.allreduce(np.array(mean_abs_loc), op=MPI.SUM)) / solver.n ** 3
+    mean_abs = comm.allreduce(mean_abs_loc, op=MPI.SUM) / solver.n ** 3
     out = {"t": solver.time, "step": solver.step_count, "dt": solver.dt,
            "cfl": solver.cfl, "k": k, "epsilon": eps, "power": solver.injected_power()}
     out.update(derived(k, eps, solver.re))
@@ -79,17 +73,21 @@ def spectra(solver) -> dict:
     sum_n E_ii 2 pi = <u_i^2>, sum_n E 2 pi = k (U0^2 L0). Same on every rank.
     """
     wn, n = solver.wn, solver.n
-    e = _mode_energy(solver)
     w = wn.weight
     nbin = n // 2 + 1
-    full = e.shape[1:]
+    full = solver._e1.shape
     shell = np.rint(np.sqrt(wn.k2) / (2 * np.pi)).astype(np.intp)
     nshell = int(np.ceil(np.sqrt(3.0) * (n // 2))) + 1
     res = {}
+    e, tot = solver._e1, solver._e2  # scratch, free between steps
+    tot[...] = 0.0
     for i, (name, ni) in enumerate((("E11", wn.nx), ("E22", wn.ny), ("E33", wn.nz))):
+        np.abs(solver.u_hat[i], out=e)
+        np.square(e, out=e)
+        tot += e
         idx = np.broadcast_to(np.abs(ni), full).ravel()
-        res[name] = np.bincount(idx, weights=(e[i] * w).ravel(), minlength=nbin)[:nbin]
-    res["E"] = 0.5 * np.bincount(shell.ravel(), weights=(e.sum(axis=0) * w).ravel(),
+        res[name] = np.bincount(idx, weights=(e * w).ravel(), minlength=nbin)[:nbin]
+    res["E"] = 0.5 * np.bincount(shell.ravel(), weights=(tot * w).ravel(),
                                  minlength=nshell)[:nshell]
     for key in res:
         res[key] = solver.comm.allreduce(res[key]) / (2 * np.pi)

@@ -153,7 +153,7 @@ def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
     solver.forcing.b[...] = payload["b"]
     solver.forcing.set_rng_state_json(str(payload["rng_state"]))
     solver._f_local = solver.forcing.local_values()
-    solver._u_is_current = False
+    solver.mark_state_changed()
 
 
 class StatsWriter:

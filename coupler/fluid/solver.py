@@ -8,14 +8,16 @@ divergence-free fields and absorbs the pressure and the gradient of |u|^2/2).
   dealiasing (cubic truncation) of the product, exact projection.
 * Time: Heun's third-order Runge-Kutta (c = 0, 1/3, 2/3; b = 1/4, 0, 3/4) with the exact
   integrating factor exp(-nu k^2 t) for the viscous term; all stage exponentials are
-  powers of e = exp(-nu k^2 dt/3), one exp per step. The forcing is held at its value at
-  the start of the step and the OU amplitudes advance once per step.
+  powers of g = exp(-nu k^2 dt/3), one exp per retained mode and step. The forcing is
+  held at its value at the start of the step and the OU amplitudes advance once per step.
 * dt from CFL = dt max(|u|+|v|+|w|) / h <= cfl (paper: 0.5), capped by dt_max.
 
-A step costs 27 scalar 3-D FFTs (3 stages x [3 for u, 3 for omega back, 3 for the
-product forth]); if :meth:`TurbulenceSolver.velocity` was called at the current time
-the first stage reuses that transform. The elementwise work between transforms is done
-by the single-pass kernels of :mod:`coupler.fluid.kernels`.
+A step is 27 dealiasing-pruned scalar 3-D FFTs (3 stages x [3 for u, 3 for omega back,
+3 for the product forth], :mod:`coupler.fluid.fft`) and two fused passes per stage
+(:mod:`coupler.fluid.kernels`): u x omega with the CFL maximum in physical space, and
+projection + Runge-Kutta combination + the next stage's curl in spectral space, which
+writes the next backward inputs directly. The last pass also prepares the new state's
+transforms, so :meth:`TurbulenceSolver.velocity` or the next step starts from them.
 """
 from __future__ import annotations
 
@@ -82,14 +84,19 @@ class TurbulenceSolver:
 
         # state and work arrays, allocated once
         f = self.fft
-        self._nu_k2 = self.nu * self.wn.k2
         self.u_hat = f.empty_spec()
-        self._acc, self._stage, self._rhs = f.empty_spec(), f.empty_spec(), f.empty_spec()
-        self._e1 = np.empty(f.spec_shape[1:], dtype=np.float64)
+        # Runge-Kutta accumulator and the stage inputs of the backward transforms
+        # (velocity, vorticity); zero outside the dealiased set, as the transforms need
+        self._acc, self._s, self._om = (np.zeros_like(f.empty_spec()) for _ in range(3))
+        self._nl = f.empty_spec()     # transformed product u x omega; scratch
+        self._g = np.zeros(f.spec_shape[1:], dtype=np.float64)   # exp(-nu k^2 dt/3)
+        self._e1 = np.empty(f.spec_shape[1:], dtype=np.float64)  # diagnostics scratch
         self._e2 = np.empty(f.spec_shape[1:], dtype=np.float64)  # diagnostics scratch
-        self._u = f.empty_phys()
-        self._w = f.empty_phys()
-        self._u_is_current = False  # does self._u hold u(self.time)?
+        self._u = f.empty_phys()      # u(x) at self.time when _u_is_current
+        self._energy_now = None       # k at self.time if known (from the last step)
+        # which transforms of the current state are held (see mark_state_changed):
+        # u in self._u, its backward inputs in self._s (velocity) and self._om (vorticity)
+        self._u_is_current = self._s_ready = self._om_ready = False
         self.u_hat[...] = 0.0
         if init == "random":
             self._random_initial_field(init_urms)
@@ -113,9 +120,10 @@ class TurbulenceSolver:
         (3, nx_local, N, N), [component, x, y, z]; node (i, j, k) is at (i, j, k) h with
         i global in :attr:`x_slab`. Valid until the next :meth:`step`."""
         if not self._u_is_current:
-            np.copyto(self.fft.spec, self.u_hat)
-            self.fft.backward(self._u)
-            self._u_is_current = True
+            if not self._s_ready:
+                self._state_inputs()
+            self.fft.backward(self._s, self._u)
+            self._s_ready, self._u_is_current = False, True
         view = self._u.view()
         view.flags.writeable = False
         return view
@@ -123,19 +131,27 @@ class TurbulenceSolver:
     def vorticity(self, out: np.ndarray | None = None) -> np.ndarray:
         """Physical-space vorticity omega = curl u at :attr:`time` (1/T0), shape
         (3, nx_local, N, N); written into ``out`` if given."""
-        self._curl_into_spec(self.u_hat)
-        self.fft.backward(self._w)  # RK scratch, free between steps
+        kernels.curl(self.u_hat, *self.wn.k1d, self._nl)
+        w = self.fft.empty_phys()
+        self.fft.backward(self._nl, w)
         if out is None:
-            return self._w.copy()
-        np.copyto(out, self._w)
+            return w
+        np.copyto(out, w)
         return out
 
     def set_velocity(self, u: np.ndarray) -> None:
         """Set the state from a physical-space velocity (3, nx_local, N, N) (U0); it is
         dealiased and projected onto divergence-free fields, the mean is removed."""
-        np.copyto(self.fft.phys, u)  # the plans need aligned arrays
-        self._project(self.fft.forward(self.fft.phys), self.u_hat)
-        self._u_is_current = False
+        aligned = self.fft.empty_phys()  # the plans need aligned arrays
+        np.copyto(aligned, u)
+        self._project(self.fft.forward(aligned, self._nl), self.u_hat)
+        self.mark_state_changed()
+
+    def mark_state_changed(self) -> None:
+        """Declare that :attr:`u_hat` was written from outside the step (checkpoint load,
+        regridding): the cached transforms of the state are dropped."""
+        self._u_is_current = self._s_ready = self._om_ready = False
+        self._energy_now = None
 
     def save_checkpoint(self, path: str) -> None:
         """Write state, time, step, forcing and RNG state to ``path`` atomically
@@ -148,28 +164,41 @@ class TurbulenceSolver:
         fluid_io.load_checkpoint(self, path, regrid)
 
     # -- the right-hand side --------------------------------------------------------
-    def _curl_into_spec(self, uh: np.ndarray) -> None:
-        kernels.curl(uh, *self.wn.k1d, self.fft.spec)
-
     def _project(self, nh: np.ndarray, out: np.ndarray) -> None:
         """out = dealias * (nh - k (k.nh)/k^2) / N^3 (solenoidal, dealiased)."""
         kernels.project(nh, *self.wn.k1d, *self.wn.mask1d, 1.0 / self.n ** 3, out)
 
-    def _nonlinear(self, uh: np.ndarray, out: np.ndarray, u_known: bool = False) -> None:
-        """out = P[u x omega] + F_tur (spectral), from the spectral state ``uh``."""
-        if not u_known:
-            np.copyto(self.fft.spec, uh)
-            self.fft.backward(self._u)
-        self._curl_into_spec(uh)
-        self.fft.backward(self._w)
-        kernels.cross(self._u, self._w, self.fft.phys)
-        self._project(self.fft.forward(self.fft.phys), out)
-        out[(slice(None),) + self.forcing.index] += self._f_local
+    def _product(self, s: np.ndarray, u_known: bool = False) -> float:
+        """From the stage velocity ``s`` (spectral; or self._u if ``u_known``) and its
+        vorticity self._om: the forward transform of u x omega plus N^3 F_tur in self._nl;
+        returns max(|u|+|v|+|w|) (U0) on this rank."""
+        speed = self.fft.product(s, self._om, self._u if u_known else None,
+                                 kernels.cross_max, self._nl)
+        # the force is solenoidal and inside the dealiased band: adding it before the
+        # projection (which divides by N^3) adds exactly F_tur to the right-hand side
+        self._nl[(slice(None),) + self.forcing.index] += self.n ** 3 * self._f_local
+        return speed
 
-    def _max_speed_sum(self) -> float:
-        """max over the box of |u|+|v|+|w| at the current time (U0), all ranks."""
-        from mpi4py import MPI
-        return self.comm.allreduce(float(kernels.max_speed_sum(self._u)), op=MPI.MAX)
+    def _state_inputs(self) -> None:
+        """self._s, self._om = backward-transform inputs of the current state."""
+        kernels.state_and_curl(self.u_hat, *self.wn.k1d, *self.wn.mask1d, self._s,
+                               self._om)
+        self._s_ready = self._om_ready = True
+
+    def _product_of_state(self) -> float:
+        """:meth:`_product` at the current state (stage 1), reusing what is held."""
+        if not (self._om_ready and (self._s_ready or self._u_is_current)):
+            self._state_inputs()
+        speed = self._product(self._s, u_known=self._u_is_current)
+        self._s_ready = self._om_ready = False
+        return speed
+
+    def nonlinear_term(self, out: np.ndarray) -> np.ndarray:
+        """out = P[u x omega] + F_tur of the current state (spectral, U0/T0): the
+        right-hand side of the step without the viscous term. Returns ``out``."""
+        self._product_of_state()
+        self._project(self._nl, out)
+        return out
 
     # -- time stepping --------------------------------------------------------------
     def step(self, max_dt: float | None = None) -> float:
@@ -177,9 +206,14 @@ class TurbulenceSolver:
         ``dt_fixed``), shortened to ``max_dt`` if given (to land on output times).
         Raises :class:`FluidBlowUp` if the new state is non-finite or its energy grew
         faster than the forcing can supply; the state is then left unusable."""
-        uh, acc, stage, k = self.u_hat, self._acc, self._stage, self._rhs
-        self.velocity()
-        speed = self._max_speed_sum()
+        from mpi4py import MPI
+        wn, scale = self.wn, 1.0 / self.n ** 3
+        if self._energy_now is None:
+            self._energy_now = self._energy()
+        rms_before = math.sqrt(2.0 * self._energy_now)
+        force_rms = math.sqrt(self._force_square())
+        # stage 1 at t_n: r1 does not depend on dt, so the CFL maximum comes with it
+        speed = self.comm.allreduce(self._product_of_state(), op=MPI.MAX)
         if not math.isfinite(speed):
             raise FluidBlowUp(f"non-finite velocity at t = {self.time:.6g} "
                               f"(step {self.step_count}); CFL condition violated?")
@@ -191,20 +225,19 @@ class TurbulenceSolver:
         if max_dt is not None:
             dt = min(dt, max_dt)
         self.cfl = dt * speed / self.h
-        rms_before = math.sqrt(2.0 * self._energy())
-        force_rms = math.sqrt(self._force_square())
-
-        e = self._e1
-        kernels.viscous_factor(self._nu_k2, dt / 3.0, e)          # e = exp(-nu k^2 dt/3)
-        # stage 1 at t_n (the physical velocity is already in self._u)
-        self._nonlinear(uh, k, u_known=True)
-        kernels.rk_stage1(uh, k, e, dt, acc, stage)
+        masks = (*wn.k1d, *wn.mask1d, scale)
+        kernels.rk_stage1(self._nl, self.u_hat, *masks, self.nu, dt, self._g, self._acc,
+                          self._s, self._om)
         # stage 2 at t_n + dt/3
-        self._nonlinear(stage, k)
-        kernels.rk_stage2(uh, k, e, dt, stage)
-        # stage 3 at t_n + 2 dt/3
-        self._nonlinear(stage, k)
-        kernels.rk_final(acc, k, e, dt, uh)
+        self._product(self._s)
+        kernels.rk_stage2(self._nl, self.u_hat, *masks, dt, self._g, self._s, self._om)
+        # stage 3 at t_n + 2 dt/3, then the update, which also writes the new state's
+        # transform inputs
+        self._product(self._s)
+        energy = kernels.rk_final(self._nl, self._acc, *masks, dt, self._g, self.u_hat,
+                                  self._s, self._om)
+        self._energy_now = self.comm.allreduce(float(energy))
+        self._s_ready = self._om_ready = True
         self._u_is_current = False
 
         self.forcing.advance(dt)
@@ -219,7 +252,7 @@ class TurbulenceSolver:
         # sqrt(<|u|^2>) can grow at most by dt sqrt(<|F|^2>) per step: the dealiased
         # nonlinear term conserves energy and viscosity dissipates it. 1% slack covers
         # the RK3 time-discretisation error at stable CFL numbers.
-        energy = self._energy()
+        energy = self._energy_now
         rms_after = math.sqrt(energy) if energy >= 0 else float("nan")
         rms_after *= math.sqrt(2.0)
         bound = 1.01 * (rms_before + dt * force_rms) + 1e-300
@@ -262,8 +295,9 @@ class TurbulenceSolver:
         amp = np.where(nmag > 0, nmag * np.exp(-(nmag / 2.0) ** 2), 0.0)
         # E ~ n^4 exp(-2 (n/2)^2) spread over a shell of area ~ n^2: |u_hat| ~ n e^{-.}
         vals = c[:, nx[idx] + m, ny[idx] + m, nz[idx] + m] * amp
-        spec = self.fft.spec
+        spec = self._nl
         spec[...] = 0.0
         spec[(slice(None),) + idx] = vals * self.n ** 3  # _project divides by N^3
         self._project(spec, self.u_hat)
         self.u_hat *= urms / math.sqrt(2.0 * self._energy() / 3.0)
+        self.mark_state_changed()

@@ -185,7 +185,7 @@ def test_rotational_nonlinear_term_equals_projected_convective_form():
     s = solver(n=16, d_s=0.0, init_urms=0.3)
     n, wn, uh = s.n, s.wn, s.u_hat.copy()
     rot = np.empty_like(uh)
-    s._nonlinear(uh, rot)
+    s.nonlinear_term(rot)
     k = (wn.kx, wn.ky, wn.kz)
 
     def phys(a):
