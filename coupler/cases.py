@@ -323,6 +323,12 @@ register_section("run", Section(
                                                 "the end)", low=0.0),
         "threads": Key(int, 1, "-", "FFTW threads per rank (0: cores / ranks); more than 1 "
                                     "only pays on an otherwise idle machine", low=0),
+        "mean_window": Key(float, 0.0, "T0", "also report statistics of the fluctuations "
+                                             "about the point-wise time mean over "
+                                             "consecutive windows of this length from "
+                                             "t_average_start (keys *_fluct of the "
+                                             "summary; 0: off); see docs/table2.md",
+                           low=0.0),
     },
     checks=[_check_window]))
 

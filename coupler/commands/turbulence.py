@@ -37,6 +37,9 @@ def register(sub) -> None:
     p.add_argument("--init-from", dest="init_from", metavar="CHECKPOINT",
                    help="start (when not resuming) from the state, time and forcing of "
                         "another run's checkpoint, of any grid (spectrally regridded)")
+    p.add_argument("--mean-window", type=float, dest="mean_window", metavar="T",
+                   help="override [run] mean_window: also report the statistics of the "
+                        "fluctuations about the time mean over windows of T (T0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -87,6 +90,7 @@ def run(args) -> int:
     import numpy as np
 
     from coupler.fluid.io import StatsWriter
+    from coupler.fluid.window_mean import WindowMean
 
     comm = MPI.COMM_WORLD
     root = comm.rank == 0
@@ -99,7 +103,8 @@ def run(args) -> int:
         case = load_case(args.case, n_ranks=comm.size, require=("fluid", "run"),
                          overrides={"fluid": {"grid": args.grid},
                                     "run": {"t_end": args.until,
-                                            "t_average_start": args.average_from}})
+                                            "t_average_start": args.average_from,
+                                            "mean_window": args.mean_window}})
     except CaseError as exc:
         say(f"error: {exc}", err=True)
         return 2
@@ -125,9 +130,10 @@ def run(args) -> int:
 
     ckpt = os.path.join(out, "checkpoint.h5")
     resume = os.path.exists(ckpt) and not args.fresh
+    extras = {}
     if resume:
         try:
-            solver.load_checkpoint(ckpt)
+            extras = solver.load_checkpoint(ckpt)
         except CheckpointError as exc:
             say(f"error: {exc} (use --fresh to start over)", err=True)
             return 2
@@ -139,9 +145,23 @@ def run(args) -> int:
             say(f"error: --init-from: {exc}", err=True)
             return 2
         say(f"initial state from {args.init_from} at t = {solver.time:.4f}")
+    t_end, t_avg = rc["t_end"], rc["t_average_start"]
+    means = None  # fluctuations about finite-window time means (docs/table2.md)
+    if rc["mean_window"] > 0:
+        means = WindowMean(solver, rc["mean_window"], t_avg)
+        if "window_mean" in extras:
+            try:
+                means.restore(*extras["window_mean"])
+            except ValueError as exc:
+                say(f"error: {ckpt}: {exc} (use --fresh to start over)", err=True)
+                return 2
+        elif resume and solver.time > t_avg:
+            means.t_start = solver.time
+            say(f"warning: {ckpt} holds no time-mean accumulator: mean windows start "
+                f"at t = {solver.time:.4f}", err=True)
+    extra = (lambda: {"window_mean": means.state()}) if means else (lambda: None)
     stats = StatsWriter(os.path.join(out, "stats.h5"), STAT_KEYS, comm,
                         resume_time=solver.time if resume else None)
-    t_end, t_avg = rc["t_end"], rc["t_average_start"]
     progress = _Progress(solver.time, t_end, root and not args.quiet)
     next_ckpt = _next_multiple(solver.time, rc["checkpoint_every"])
     next_snap = _next_multiple(solver.time, rc["snapshot_every"])
@@ -162,7 +182,9 @@ def run(args) -> int:
     try:
         while solver.time < t_end - 1e-12:
             limit = min(t_end, next_ckpt, next_snap) - solver.time
-            solver.step(max_dt=limit)
+            dt = solver.step(max_dt=limit)
+            if means:
+                means.add(solver, dt)
             if solver.step_count % rc["stats_every"] == 0:
                 st = sample()
             if solver.time >= next_snap - 1e-12:
@@ -171,7 +193,7 @@ def run(args) -> int:
                 last_snap = solver.time
                 next_snap = _next_multiple(solver.time, rc["snapshot_every"])
             if solver.time >= next_ckpt - 1e-12:
-                solver.save_checkpoint(ckpt)
+                solver.save_checkpoint(ckpt, extra())
                 next_ckpt = _next_multiple(solver.time, rc["checkpoint_every"])
             progress.update(solver.time, solver.step_count, st)
     except FluidBlowUp as exc:
@@ -184,7 +206,7 @@ def run(args) -> int:
     progress.done()
     if solver.step_count % rc["stats_every"]:
         sample()
-    solver.save_checkpoint(ckpt)
+    solver.save_checkpoint(ckpt, extra())
     if last_snap != solver.time:
         write_snapshot(solver, out, n_snap)
     wall = time.time() - wall0
@@ -194,7 +216,7 @@ def run(args) -> int:
     wslice = np.concatenate(parts, axis=0) if root else None
     if root:
         summary = _summarise(stats, case, (t_avg, solver.time), solver, wall,
-                             solver.step_count - steps0)
+                             solver.step_count - steps0, means)
         _plots(stats, summary, wslice, solver, out, name)
         text = json.dumps(summary, indent=2)
         with open(os.path.join(out, "summary.json"), "w") as fh:
@@ -207,12 +229,19 @@ def run(args) -> int:
               f"u_rms = {summary['u_rms']:.4g} +- {summary['u_rms_se']:.2g}, "
               f"Re_lambda = {summary['Re_lambda']:.4g} +- {summary['Re_lambda_se']:.2g}, "
               f"G = {summary['G']:.4g} +- {summary['G_se']:.2g}  ({out})")
+        if means:
+            print(f"{name}: about the time means of {summary['mean_window_blocks']} "
+                  f"windows of {means.length:g}: u_rms = {summary['u_rms_fluct']:.4g}, "
+                  f"Re_lambda = {summary['Re_lambda_fluct']:.4g}, eta = "
+                  f"{summary['eta_fluct']:.4g} (mean field: "
+                  f"{100 * summary['mean_field_k_fraction']:.1f}% of k)")
     stats.close()
     return 0
 
 
-def _summarise(stats, case, window, solver, wall, steps) -> dict:
+def _summarise(stats, case, window, solver, wall, steps, means=None) -> dict:
     from coupler.fluid.averaging import window_average
+    from coupler.fluid.window_mean import summarise_blocks
 
     series = stats.read()
     window = (max(window[0], float(series["t"][0])), window[1])  # run may start later
@@ -226,6 +255,11 @@ def _summarise(stats, case, window, solver, wall, steps) -> dict:
     out["steps_this_run"] = steps
     out["wall_s_this_run"] = wall
     out["wall_s_per_step"] = wall / steps if steps else float("nan")
+    if means:
+        fl = summarise_blocks(means.blocks, series, solver.re)
+        out["mean_window"] = means.length
+        out["mean_window_blocks"] = fl.pop("blocks")
+        out.update(fl)
     return out
 
 

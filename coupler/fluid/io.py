@@ -17,6 +17,7 @@ XDMF sidecar.
 """
 from __future__ import annotations
 
+import json
 import os
 
 import h5py
@@ -39,9 +40,11 @@ def _atomic_h5(path: str, fill) -> None:
     replace_atomically(path, write)
 
 
-def gather_spectral(solver) -> np.ndarray | None:
-    """The global spectral state (3, N, N, N/2+1) on rank 0 (None elsewhere)."""
-    comm, uh = solver.comm, solver.u_hat
+def gather_spectral(solver, uh: np.ndarray | None = None) -> np.ndarray | None:
+    """A spectral field (default the state ``u_hat``) gathered to (3, N, N, N/2+1) on
+    rank 0 (None elsewhere)."""
+    comm = solver.comm
+    uh = solver.u_hat if uh is None else np.ascontiguousarray(uh)
     if comm.size == 1:
         return uh.copy()
     recv = np.empty((comm.size,) + uh.shape, uh.dtype) if comm.rank == 0 else None
@@ -85,13 +88,20 @@ def regrid_spectral(src: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def save_checkpoint(solver, path: str) -> None:
+def save_checkpoint(solver, path: str, extra: dict | None = None) -> None:
     """Write the fluid state, time, step, forcing amplitudes and RNG state to ``path``
-    atomically (collective: call on every rank)."""
+    atomically (collective: call on every rank). ``extra``: {name: (local spectral
+    array, JSON-able dict)} of other time-integrated state to resume with (group
+    ``extra``; e.g. :class:`coupler.fluid.window_mean.WindowMean`)."""
     uh = gather_spectral(solver)
+    extras = {name: (gather_spectral(solver, arr), attrs)
+              for name, (arr, attrs) in (extra or {}).items()}
     if solver.comm.rank == 0:
         def fill(f):
             f.create_dataset("u_hat", data=uh)
+            for name, (arr, attrs) in extras.items():
+                d = f.create_dataset(f"extra/{name}", data=arr)
+                d.attrs["json"] = json.dumps(attrs)
             f.create_dataset("forcing_b", data=solver.forcing.b)
             f.attrs["format"] = CHECKPOINT_FORMAT
             f.attrs["time"] = solver.time
@@ -105,13 +115,28 @@ def save_checkpoint(solver, path: str) -> None:
     solver.comm.Barrier()
 
 
-def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
+def _scatter_spectral(solver, uh: np.ndarray | None, out: np.ndarray) -> None:
+    """Inverse of :func:`gather_spectral`: rank 0's global ``uh`` into the local ``out``."""
+    comm = solver.comm
+    if comm.size == 1:
+        np.copyto(out, uh)
+        return
+    send = None
+    if comm.rank == 0:
+        send = np.ascontiguousarray(
+            uh.reshape(3, solver.n, comm.size, -1, uh.shape[-1]).transpose(2, 0, 1, 3, 4))
+    comm.Scatter(send, out, root=0)
+
+
+def load_checkpoint(solver, path: str, regrid: bool = False) -> dict:
     """Restore a state written by :func:`save_checkpoint` (any rank count). With
     ``regrid`` a checkpoint of another grid is accepted and mapped with
     :func:`regrid_spectral` (e.g. spin up at 64^3, continue at 128^3). Raises
-    :class:`CheckpointError` naming the problem (missing, truncated, other run)."""
+    :class:`CheckpointError` naming the problem (missing, truncated, other run).
+    Returns the ``extra`` entries as {name: (local array, dict)} (none when regridding:
+    they belong to the run that wrote the checkpoint)."""
     comm = solver.comm
-    err, payload = None, None
+    err, payload, extras = None, None, {}
     if comm.rank == 0:
         try:
             with h5py.File(path, "r") as f:
@@ -130,6 +155,9 @@ def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
                 payload = {key: f.attrs[key] for key in ("time", "step", "dt", "cfl",
                                                          "rng_state")}
                 payload["b"] = f["forcing_b"][...]
+                if not regrid and "extra" in f:
+                    extras = {name: (d[...], json.loads(d.attrs["json"]))
+                              for name, d in f["extra"].items()}
         except CheckpointError as exc:
             err = str(exc)
         except (OSError, KeyError) as exc:
@@ -138,14 +166,13 @@ def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
     if err:
         raise CheckpointError(err)
     payload = comm.bcast(payload, root=0)
-    if comm.size == 1:
-        np.copyto(solver.u_hat, uh)
-    else:
-        send = None
-        if comm.rank == 0:
-            send = np.ascontiguousarray(
-                uh.reshape(3, solver.n, comm.size, -1, uh.shape[-1]).transpose(2, 0, 1, 3, 4))
-        comm.Scatter(send, solver.u_hat, root=0)
+    _scatter_spectral(solver, uh if comm.rank == 0 else None, solver.u_hat)
+    meta = comm.bcast({name: attrs for name, (_, attrs) in extras.items()}, root=0)
+    local = {}
+    for name in sorted(meta):
+        arr = np.empty_like(solver.u_hat)
+        _scatter_spectral(solver, extras[name][0] if comm.rank == 0 else None, arr)
+        local[name] = (arr, meta[name])
     solver.time = float(payload["time"])
     solver.step_count = int(payload["step"])
     solver.dt = float(payload["dt"])
@@ -154,6 +181,7 @@ def load_checkpoint(solver, path: str, regrid: bool = False) -> None:
     solver.forcing.set_rng_state_json(str(payload["rng_state"]))
     solver._f_local = solver.forcing.local_values()
     solver.mark_state_changed()
+    return local
 
 
 class StatsWriter:

@@ -253,3 +253,11 @@ def abs_sums(u):
                     t += abs(u[c, i, j, m])
         out[c] = t
     return out
+
+
+@njit(**_OPTS)
+def axpy(a, x, y):
+    """y += a x (arrays of the same shape)."""
+    xf, yf = x.reshape(-1), y.reshape(-1)
+    for i in range(xf.shape[0]):
+        yf[i] += a * xf[i]

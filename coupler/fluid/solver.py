@@ -153,15 +153,17 @@ class TurbulenceSolver:
         self._u_is_current = self._s_ready = self._om_ready = False
         self._energy_now = None
 
-    def save_checkpoint(self, path: str) -> None:
-        """Write state, time, step, forcing and RNG state to ``path`` atomically
-        (collective; :func:`coupler.fluid.io.save_checkpoint`)."""
-        fluid_io.save_checkpoint(self, path)
+    def save_checkpoint(self, path: str, extra: dict | None = None) -> None:
+        """Write state, time, step, forcing and RNG state (and ``extra`` spectral
+        arrays with attributes) to ``path`` atomically (collective;
+        :func:`coupler.fluid.io.save_checkpoint`)."""
+        fluid_io.save_checkpoint(self, path, extra)
 
-    def load_checkpoint(self, path: str, regrid: bool = False) -> None:
+    def load_checkpoint(self, path: str, regrid: bool = False) -> dict:
         """Restore a checkpoint written by :meth:`save_checkpoint` (any rank count);
-        ``regrid``: accept another grid's checkpoint (spectral truncation/padding)."""
-        fluid_io.load_checkpoint(self, path, regrid)
+        ``regrid``: accept another grid's checkpoint (spectral truncation/padding).
+        Returns its extra entries {name: (local array, dict)}."""
+        return fluid_io.load_checkpoint(self, path, regrid)
 
     # -- the right-hand side --------------------------------------------------------
     def _project(self, nh: np.ndarray, out: np.ndarray) -> None:

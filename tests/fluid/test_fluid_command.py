@@ -95,3 +95,19 @@ def test_bad_case_exits_with_message(tmp_path, capsys):
     p.write_text(CASE.format(extra="").replace("Re = 2000.0", "Re = -1.0"))
     assert run([p, "--out", tmp_path / "x"]) == 2
     assert "[fluid] Re = -1.0: must be > 0" in capsys.readouterr().err
+
+
+def test_window_mean_statistics_survive_a_resume(tmp_path):
+    path = case_file(tmp_path)
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    opts = ["--mean-window", "0.4", "--summary-json"]
+    assert run([path, "--out", ref] + opts + [tmp_path / "ref.json"]) == 0
+    # killed at t = 1.5, inside the second window [1.4, 1.8]; resumed
+    assert run([path, "--out", cut, "--until", "1.5", "--mean-window", "0.4"]) == 0
+    assert run([path, "--out", cut] + opts + [tmp_path / "cut.json"]) == 0
+    a = json.loads((tmp_path / "ref.json").read_text())
+    b = json.loads((tmp_path / "cut.json").read_text())
+    assert a["mean_window_blocks"] == b["mean_window_blocks"] == 2   # [1, 1.4], [1.4, 1.8]
+    for key in ("u_rms_fluct", "Re_lambda_fluct", "eta_fluct", "mean_field_k_fraction"):
+        assert a[key] == b[key]
+    assert 0 < a["mean_field_k_fraction"] < 1 and a["u_rms_fluct"] < a["u_rms"]
