@@ -26,11 +26,11 @@ The strided x pass runs in place (2.4x faster than out of place here); the y pas
 into a block buffer whose kz >= kk part stays zero, so the z pass needs no zero padding.
 
 Contracts: :meth:`SlabFFT.backward` needs its spectral input zero outside the dealiased
-set and overwrites it with its x transform: afterwards the entries with kept (ky, kz) and
-dropped kx are no longer zero, and the writer of the next input clears exactly those
-(:mod:`coupler.fluid.kernels`); :meth:`SlabFFT.forward` returns exact coefficients on the dealiased set and
-leaves other entries unspecified (every consumer applies the 2/3 mask without reading
-them). Transforms are unnormalised (FFTW convention):
+set and overwrites it: the lines with kept (ky, kz) then hold their x transform (no longer
+zero at the dropped kx), and the writer of the next input rewrites exactly those lines
+(:mod:`coupler.fluid.kernels`); the other entries stay zero. :meth:`SlabFFT.forward`
+returns exact coefficients on the dealiased set and leaves other entries unspecified
+(every consumer applies the 2/3 mask without reading them). Transforms are unnormalised (FFTW convention):
 backward(forward(u)) = N^3 u on the dealiased set.
 
 Plans are made once with FFTW_MEASURE; FFTW wisdom is cached on disk
