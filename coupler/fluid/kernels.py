@@ -134,58 +134,12 @@ def state_and_curl(uh, kx, ky, kz, mx, my, mz, s_out, w_out):
 
 
 @njit(**_OPTS)
-def rk_stage1(nl, uh, kx, ky, kz, mx, my, mz, scale, nu, dt, g_out, acc, s_out, w_out):
-    """From the transformed product ``nl`` of stage 1: g_out = exp(-nu k^2 dt/3),
-    acc = g^2 (u + dt/4 r1), s_out/w_out = stage-2 value s2 and its curl."""
-    kk = _kept_kz(mz)
-    for i in range(uh.shape[1]):
-        for j in range(uh.shape[2]):
-            if my[j] == 0.0:
-                continue
-            for m in range(kk):
-                k2 = kx[i] * kx[i] + ky[j] * ky[j] + kz[m] * kz[m]
-                if mx[i] == 0.0 or k2 == 0.0:
-                    _zero(s_out, i, j, m)
-                    _zero(w_out, i, j, m)
-                    continue
-                g = np.exp(-nu * k2 * dt / 3.0)
-                g_out[i, j, m] = g
-                r0, r1, r2 = _project_at(nl, i, j, m, kx[i], ky[j], kz[m], k2, scale)
-                u0, u1, u2 = uh[0, i, j, m], uh[1, i, j, m], uh[2, i, j, m]
-                acc[0, i, j, m] = g * g * (u0 + 0.25 * dt * r0)
-                acc[1, i, j, m] = g * g * (u1 + 0.25 * dt * r1)
-                acc[2, i, j, m] = g * g * (u2 + 0.25 * dt * r2)
-                _put(s_out, w_out, i, j, m, kx[i], ky[j], kz[m],
-                     g * (u0 + dt / 3.0 * r0), g * (u1 + dt / 3.0 * r1),
-                     g * (u2 + dt / 3.0 * r2))
-
-
-@njit(**_OPTS)
-def rk_stage2(nl, uh, kx, ky, kz, mx, my, mz, scale, dt, g, s_out, w_out):
-    """s_out/w_out = stage-3 value s3 = g^2 u + 2 dt/3 g r2 and its curl."""
-    kk = _kept_kz(mz)
-    for i in range(uh.shape[1]):
-        for j in range(uh.shape[2]):
-            if my[j] == 0.0:
-                continue
-            for m in range(kk):
-                k2 = kx[i] * kx[i] + ky[j] * ky[j] + kz[m] * kz[m]
-                if mx[i] == 0.0 or k2 == 0.0:
-                    _zero(s_out, i, j, m)
-                    _zero(w_out, i, j, m)
-                    continue
-                e = g[i, j, m]
-                r0, r1, r2 = _project_at(nl, i, j, m, kx[i], ky[j], kz[m], k2, scale)
-                c = 2.0 * dt / 3.0 * e
-                _put(s_out, w_out, i, j, m, kx[i], ky[j], kz[m],
-                     e * e * uh[0, i, j, m] + c * r0, e * e * uh[1, i, j, m] + c * r1,
-                     e * e * uh[2, i, j, m] + c * r2)
-
-
-@njit(**_OPTS)
-def rk_final(nl, acc, kx, ky, kz, mx, my, mz, scale, dt, g, uh, s_out, w_out):
-    """uh = g (acc + 3 dt/4 r3); s_out/w_out = the new state and its curl (inputs of the
-    next step's transforms). Returns this rank's share of k = <|u|^2>/2 (U0^2)."""
+def rk_stage(stage, nl, uh, acc, g, kx, ky, kz, mx, my, mz, scale, nu, dt, s_out, w_out):
+    """One Heun RK3 stage (module docstring) from the transformed product ``nl`` of that
+    stage, on the dealiased set; writes the next backward inputs ``s_out`` and its curl
+    ``w_out``. stage 1: g = exp(-nu k^2 dt/3) (stored), acc = g^2 (u + dt/4 r1),
+    s_out = s2; stage 2: s_out = s3; stage 3: uh = g (acc + 3 dt/4 r3), s_out = uh.
+    Returns this rank's share of k = <|uh|^2>/2 (U0^2) after stage 3, 0 before."""
     kk = _kept_kz(mz)
     tot = 0.0
     for i in range(uh.shape[1]):
@@ -198,18 +152,33 @@ def rk_final(nl, acc, kx, ky, kz, mx, my, mz, scale, dt, g, uh, s_out, w_out):
                     _zero(s_out, i, j, m)
                     _zero(w_out, i, j, m)
                     continue
+                if stage == 1:
+                    g[i, j, m] = np.exp(-nu * k2 * dt / 3.0)
                 e = g[i, j, m]
                 r0, r1, r2 = _project_at(nl, i, j, m, kx[i], ky[j], kz[m], k2, scale)
-                u0 = e * (acc[0, i, j, m] + 0.75 * dt * r0)
-                u1 = e * (acc[1, i, j, m] + 0.75 * dt * r1)
-                u2 = e * (acc[2, i, j, m] + 0.75 * dt * r2)
-                uh[0, i, j, m] = u0
-                uh[1, i, j, m] = u1
-                uh[2, i, j, m] = u2
-                _put(s_out, w_out, i, j, m, kx[i], ky[j], kz[m], u0, u1, u2)
-                sq = (u0.real * u0.real + u0.imag * u0.imag + u1.real * u1.real
-                      + u1.imag * u1.imag + u2.real * u2.real + u2.imag * u2.imag)
-                tot += sq if m == 0 else 2.0 * sq
+                if stage == 1:
+                    u0, u1, u2 = uh[0, i, j, m], uh[1, i, j, m], uh[2, i, j, m]
+                    acc[0, i, j, m] = e * e * (u0 + 0.25 * dt * r0)
+                    acc[1, i, j, m] = e * e * (u1 + 0.25 * dt * r1)
+                    acc[2, i, j, m] = e * e * (u2 + 0.25 * dt * r2)
+                    v0, v1, v2 = (e * (u0 + dt / 3.0 * r0), e * (u1 + dt / 3.0 * r1),
+                                  e * (u2 + dt / 3.0 * r2))
+                elif stage == 2:
+                    c = 2.0 * dt / 3.0 * e
+                    v0, v1, v2 = (e * e * uh[0, i, j, m] + c * r0,
+                                  e * e * uh[1, i, j, m] + c * r1,
+                                  e * e * uh[2, i, j, m] + c * r2)
+                else:
+                    v0 = e * (acc[0, i, j, m] + 0.75 * dt * r0)
+                    v1 = e * (acc[1, i, j, m] + 0.75 * dt * r1)
+                    v2 = e * (acc[2, i, j, m] + 0.75 * dt * r2)
+                    uh[0, i, j, m] = v0
+                    uh[1, i, j, m] = v1
+                    uh[2, i, j, m] = v2
+                    sq = (v0.real * v0.real + v0.imag * v0.imag + v1.real * v1.real
+                          + v1.imag * v1.imag + v2.real * v2.real + v2.imag * v2.imag)
+                    tot += sq if m == 0 else 2.0 * sq
+                _put(s_out, w_out, i, j, m, kx[i], ky[j], kz[m], v0, v1, v2)
     return 0.5 * tot
 
 

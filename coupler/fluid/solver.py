@@ -227,17 +227,14 @@ class TurbulenceSolver:
         if max_dt is not None:
             dt = min(dt, max_dt)
         self.cfl = dt * speed / self.h
-        masks = (*wn.k1d, *wn.mask1d, scale)
-        kernels.rk_stage1(self._nl, self.u_hat, *masks, self.nu, dt, self._g, self._acc,
-                          self._s, self._om)
-        # stage 2 at t_n + dt/3
-        self._product(self._s)
-        kernels.rk_stage2(self._nl, self.u_hat, *masks, dt, self._g, self._s, self._om)
-        # stage 3 at t_n + 2 dt/3, then the update, which also writes the new state's
-        # transform inputs
-        self._product(self._s)
-        energy = kernels.rk_final(self._nl, self._acc, *masks, dt, self._g, self.u_hat,
-                                  self._s, self._om)
+        args = (self._nl, self.u_hat, self._acc, self._g, *wn.k1d, *wn.mask1d, scale,
+                self.nu, dt, self._s, self._om)
+        # stages at t_n (product above), t_n + dt/3, t_n + 2 dt/3; the last one also
+        # writes the new state and its transform inputs
+        for stage in (1, 2, 3):
+            if stage > 1:
+                self._product(self._s)
+            energy = kernels.rk_stage(stage, *args)
         self._energy_now = self.comm.allreduce(float(energy))
         self._s_ready = self._om_ready = True
         self._u_is_current = False
