@@ -17,6 +17,17 @@ _OPTS = dict(cache=True, nogil=True, fastmath=False, boundscheck=False)
 
 
 @njit(**_OPTS)
+def _plane_base(x, nx, n, g, L):
+    """Address of node (x, 0, 0): slab plane x in [0, nx), else ghost plane p = x + g
+    (x < 0, lower ghosts) or p = x - nx + g (x >= nx, upper ghosts)."""
+    if x < 0:
+        return L + (x + g) * n * n
+    if x >= nx:
+        return L + (x - nx + g) * n * n
+    return x * n * n
+
+
+@njit(**_OPTS)
 def node_addresses(sx, sy, sz, mx, my, mz, n, nx, g, out):
     """Addresses (k, mx*my*mz) of the tensor stencils starting at nodes (sx, sy, sz).
 
@@ -28,13 +39,7 @@ def node_addresses(sx, sy, sz, mx, my, mz, n, nx, g, out):
     for p in range(sx.shape[0]):
         s = 0
         for a in range(mx):
-            x = sx[p] + a
-            if x < 0:
-                base = L + (x + g) * n * n
-            elif x >= nx:
-                base = L + (x - nx + g) * n * n
-            else:
-                base = x * n * n
+            base = _plane_base(sx[p] + a, nx, n, g, L)
             for b in range(my):
                 y = (sy[p] + b) % n
                 for c in range(mz):
@@ -83,13 +88,7 @@ def trilinear_plan(xi, shift, n, nx, g, addr, weights):
         sy, sz = int(fy) % n, int(fz) % n
         s = 0
         for a in range(2):
-            x = sx + a
-            if x < 0:
-                base = L + (x + g) * n * n
-            elif x >= nx:
-                base = L + (x - nx + g) * n * n
-            else:
-                base = x * n * n
+            base = _plane_base(sx + a, nx, n, g, L)
             hx = 1.0 - tx if a == 0 else tx
             for b in range(2):
                 y = (sy + b) % n
