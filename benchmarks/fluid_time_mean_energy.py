@@ -26,6 +26,8 @@ import numpy as np
 from mpi4py import MPI
 
 from coupler.fluid import TurbulenceSolver
+from coupler.fluid.kernels import half_space_energy
+from coupler.fluid.window_mean import WindowMean
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = {"Tur1": (5.0e3, 1.0e4), "Tur2": (2.0e3, 5.5e4), "Tur3": (3.0e3, 5.1e4),
@@ -43,42 +45,34 @@ def table2_u_rms():
     return out
 
 
-def half_space_energy(uh: np.ndarray) -> float:
-    """k = <|u|^2>/2 of spectral coefficients in the solver's r2c layout (U0^2)."""
-    w = np.where(np.arange(uh.shape[-1]) == 0, 1.0, 2.0)
-    return 0.5 * float((np.abs(uh) ** 2 * w).sum())
-
-
 def fractions(re, d_s, grid, skip, total, windows):
-    """{T: (number of windows, mean <k>_T, mean f, mean sqrt(1 - f))} for one case."""
+    """{T: (number of windows, mean <k>_T, mean f, mean sqrt(1 - f))} for one case; the
+    mean fields come from coupler.fluid.window_mean.WindowMean, <k>_T is the dt-weighted
+    mean of k over the same steps."""
     s = TurbulenceSolver(grid, re, d_s, comm=MPI.COMM_SELF)
     while s.time < skip:
         s.step()
-    state = {T: None for T in windows}
-    done = {T: [] for T in windows}
+    means = {T: WindowMean(s, T, s.time) for T in windows}
     t_end = skip + total
+    steps = []  # (t at the end of the step, dt, k)
     while s.time < t_end - 1e-9:
         dt = s.step(max_dt=t_end - s.time)
-        k = half_space_energy(s.u_hat)
-        for T in windows:
-            if state[T] is None:
-                state[T] = [s.time - dt, np.zeros_like(s.u_hat), 0.0, 0.0]
-            acc = state[T]
-            acc[1] += dt * s.u_hat       # time integral of the field (its mean at the end)
-            acc[2] += dt * k
-            acc[3] += dt
-            if s.time - acc[0] >= T - 1e-9:
-                k_mean_field = half_space_energy(acc[1] / acc[3])
-                done[T].append((acc[2] / acc[3], k_mean_field))
-                state[T] = None
+        for wm in means.values():
+            wm.add(s, dt)
+        steps.append((s.time, dt, s.comm.allreduce(float(half_space_energy(s.u_hat)))))
+    t, dt, k = (np.array(c) for c in zip(*steps))
     out = {}
-    for T in windows:
-        if not done[T]:
+    for T, wm in means.items():
+        if not wm.blocks:
             continue
-        a = np.array(done[T])
-        f = a[:, 1] / a[:, 0]
-        out[T] = (len(a), float(a[:, 0].mean()), float(f.mean()),
-                  float(np.sqrt(1.0 - f).mean()))
+        f = []
+        for t0, t1, k_mean_field, _ in wm.blocks:
+            sel = (t > t0 + 1e-12) & (t <= t1 + 1e-12)
+            f.append(k_mean_field / (np.sum(k[sel] * dt[sel]) / np.sum(dt[sel])))
+        f = np.array(f)
+        k_bar = np.mean([np.sum((k * dt)[(t > b[0] + 1e-12) & (t <= b[1] + 1e-12)])
+                         / (b[1] - b[0]) for b in wm.blocks])
+        out[T] = (len(f), float(k_bar), float(f.mean()), float(np.sqrt(1.0 - f).mean()))
     return out
 
 

@@ -36,11 +36,16 @@ def derived(k: float, epsilon: float, re: float) -> dict:
             "G": 1.0 / (re * eta ** 2)}
 
 
-def _mode_energy(solver) -> np.ndarray:
-    """|u_hat|^2 summed over components per stored mode, shape (N, nyl, nzh) (solver
-    scratch ``_e1``)."""
-    kernels.mode_energy(solver.u_hat, solver._e1)
-    return solver._e1
+def energy_and_dissipation(solver, uh: np.ndarray) -> tuple[float, float]:
+    """k = <|u|^2>/2 (U0^2) and epsilon = nu <|grad u|^2> = nu sum k^2 |u_hat|^2
+    (U0^3/L0) of the spectral field ``uh`` in the solver's layout (collective; uses the
+    solver's scratch, free between steps)."""
+    tot, tmp = solver._e1, solver._e2
+    kernels.mode_energy(uh, tot)
+    k_loc = 0.5 * (2.0 * float(tot.sum()) - float(tot[..., 0].sum()))
+    np.multiply(tot, solver.wn.k2, out=tmp)
+    eps_loc = solver.nu * (2.0 * float(tmp.sum()) - float(tmp[..., 0].sum()))
+    return solver.comm.allreduce(k_loc), solver.comm.allreduce(eps_loc)
 
 
 def statistics(solver) -> dict:
@@ -50,13 +55,8 @@ def statistics(solver) -> dict:
     the :func:`derived` quantities, k_max eta and <|u|>, <|v|>, <|w|>.
     """
     wn, comm = solver.wn, solver.comm
-    tot = _mode_energy(solver)
-    k_loc = 0.5 * (2.0 * float(tot.sum()) - float(tot[..., 0].sum()))
-    tmp = solver._e2  # RK scratch, free between steps
-    np.multiply(tot, wn.k2, out=tmp)
-    eps_loc = solver.nu * (2.0 * float(tmp.sum()) - float(tmp[..., 0].sum()))
+    k, eps = energy_and_dissipation(solver, solver.u_hat)
     mean_abs_loc = kernels.abs_sums(solver.velocity())
-    k, eps = comm.allreduce(k_loc), comm.allreduce(eps_loc)
     mean_abs = comm.allreduce(mean_abs_loc, op=MPI.SUM) / solver.n ** 3
     out = {"t": solver.time, "step": solver.step_count, "dt": solver.dt,
            "cfl": solver.cfl, "k": k, "epsilon": eps, "power": solver.injected_power()}

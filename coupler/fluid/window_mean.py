@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
-from .diagnostics import derived
+from .diagnostics import derived, energy_and_dissipation
 
 
 class WindowMean:
@@ -48,13 +48,8 @@ class WindowMean:
         kernels.axpy(dt, solver.u_hat, self.acc)
         self.dur += dt
         if self.dur >= self.length - 1e-9:
-            mean = self.acc / self.dur
-            k_m = solver.comm.allreduce(float(kernels.half_space_energy(mean)))
-            kernels.mode_energy(mean, solver._e1)
-            np.multiply(solver._e1, solver.wn.k2, out=solver._e2)
-            e = solver._e2
-            eps_loc = solver.nu * (2.0 * float(e.sum()) - float(e[..., 0].sum()))
-            self.blocks.append((self.t0, solver.time, k_m, solver.comm.allreduce(eps_loc)))
+            k_m, eps_m = energy_and_dissipation(solver, self.acc / self.dur)
+            self.blocks.append((self.t0, solver.time, k_m, eps_m))
             self.t0 = None
 
     def state(self) -> tuple[np.ndarray, dict]:
