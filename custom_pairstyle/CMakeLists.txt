@@ -26,7 +26,8 @@ endif()
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-add_library(flocplugin MODULE plugin.cpp pair_floc.cpp fix_floc_history.cpp)
+add_library(flocplugin MODULE plugin.cpp pair_floc.cpp fix_floc_history.cpp
+  fix_floc_resistance.cpp)
 target_include_directories(flocplugin PRIVATE "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
 # The wheel uses the default integer sizes (LAMMPS_SMALLBIG: 32-bit tags, 64-bit bigint).
 target_compile_definitions(flocplugin PRIVATE FLOC_LAMMPS_VERSION="${LAMMPS_VERSION_STRING}")

@@ -4,12 +4,17 @@
 #include "error.h"
 #include "memory.h"
 
+#include <algorithm>
 #include <cstring>
 
 using namespace LAMMPS_NS;
 
+// partner slots per atom to start with: the kissing number of equal spheres
+static constexpr int INITIAL_CAPACITY = 12;
+
 FixFlocHistory::FixFlocHistory(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), npartner(nullptr), partner(nullptr), marked(nullptr), values(nullptr)
+    Fix(lmp, narg, arg), nmax_atoms(0), capacity(INITIAL_CAPACITY), npartner(nullptr),
+    partner(nullptr), marked(nullptr), values(nullptr), resist(nullptr)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix floc/history command: it takes no arguments");
   restart_peratom = 1;
@@ -17,7 +22,7 @@ FixFlocHistory::FixFlocHistory(LAMMPS *lmp, int narg, char **arg) :
   FixFlocHistory::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
-  for (int i = 0; i < atom->nlocal; i++) npartner[i] = 0;
+  for (int i = 0; i < atom->nlocal; i++) set_arrays(i);
 }
 
 FixFlocHistory::~FixFlocHistory()
@@ -28,11 +33,12 @@ FixFlocHistory::~FixFlocHistory()
   memory->destroy(partner);
   memory->destroy(marked);
   memory->destroy(values);
+  memory->destroy(resist);
 }
 
 int FixFlocHistory::setmask()
 {
-  return 0;    // no time-integration hooks: the pair style reads and writes the data
+  return 0;    // no time-integration hooks: the pair style and fix floc/resistance use the data
 }
 
 double *FixFlocHistory::find(int i, tagint jtag, bool mark)
@@ -47,10 +53,8 @@ double *FixFlocHistory::find(int i, tagint jtag, bool mark)
 
 double *FixFlocHistory::add(int i, tagint jtag)
 {
-  int k = npartner[i];
-  if (k == MAXPARTNER)
-    error->one(FLERR, "fix floc/history: atom {} has more than {} simultaneous contacts",
-               atom->tag[i], MAXPARTNER);
+  const int k = npartner[i];
+  ensure_capacity(k + 1);
   partner[i][k] = jtag;
   marked[i][k] = 1;
   double *v = &values[i][k * NVALUE];
@@ -59,9 +63,36 @@ double *FixFlocHistory::add(int i, tagint jtag)
   return v;
 }
 
+/* Re-allocate the per-atom partner lists with at least `need` slots (doubling), keeping every
+   atom's contacts. Ranks grow independently; exchange and restart buffers carry the count. */
+void FixFlocHistory::ensure_capacity(int need)
+{
+  if (need <= capacity) return;
+  const int cap = std::max(need, 2 * capacity);
+  tagint **p = nullptr;
+  unsigned char **mk = nullptr;
+  double **val = nullptr;
+  memory->create(p, nmax_atoms, cap, "floc/history:partner");
+  memory->create(mk, nmax_atoms, cap, "floc/history:marked");
+  memory->create(val, nmax_atoms, cap * NVALUE, "floc/history:values");
+  for (int i = 0; i < nmax_atoms; i++) {
+    const int n = npartner[i];
+    memcpy(p[i], partner[i], n * sizeof(tagint));
+    memcpy(mk[i], marked[i], n);
+    memcpy(val[i], values[i], n * NVALUE * sizeof(double));
+  }
+  memory->destroy(partner);
+  memory->destroy(marked);
+  memory->destroy(values);
+  partner = p;
+  marked = mk;
+  values = val;
+  capacity = cap;
+}
+
 void FixFlocHistory::remove_slot(int i, int k)
 {
-  int last = --npartner[i];    // move the last contact into the freed slot
+  const int last = --npartner[i];    // move the last contact into the freed slot
   if (k != last) {
     partner[i][k] = partner[i][last];
     marked[i][k] = marked[i][last];
@@ -81,9 +112,12 @@ void FixFlocHistory::prune_unmarked(int nlocal)
 void FixFlocHistory::grow_arrays(int nmax)
 {
   memory->grow(npartner, nmax, "floc/history:npartner");
-  memory->grow(partner, nmax, MAXPARTNER, "floc/history:partner");
-  memory->grow(marked, nmax, MAXPARTNER, "floc/history:marked");
-  memory->grow(values, nmax, MAXPARTNER * NVALUE, "floc/history:values");
+  memory->grow(partner, nmax, capacity, "floc/history:partner");
+  memory->grow(marked, nmax, capacity, "floc/history:marked");
+  memory->grow(values, nmax, capacity * NVALUE, "floc/history:values");
+  memory->grow(resist, nmax, NRESIST, "floc/history:resist");
+  for (int i = nmax_atoms; i < nmax; i++) npartner[i] = 0;    // rows never used so far
+  nmax_atoms = nmax;
 }
 
 void FixFlocHistory::copy_arrays(int i, int j, int /*delflag*/)
@@ -92,17 +126,21 @@ void FixFlocHistory::copy_arrays(int i, int j, int /*delflag*/)
   memcpy(partner[j], partner[i], npartner[i] * sizeof(tagint));
   memcpy(marked[j], marked[i], npartner[i]);
   memcpy(values[j], values[i], npartner[i] * NVALUE * sizeof(double));
+  memcpy(resist[j], resist[i], NRESIST * sizeof(double));
 }
 
 void FixFlocHistory::set_arrays(int i)
 {
   npartner[i] = 0;
+  for (int m = 0; m < NRESIST; m++) resist[i][m] = 0.0;
 }
 
-// Exchange and restart buffers: npartner, then per partner its tag and NVALUE values.
+// Exchange and restart buffers: the NRESIST resistance values, npartner, then per partner
+// its tag and NVALUE values.
 int FixFlocHistory::pack_exchange(int i, double *buf)
 {
   int m = 0;
+  for (int v = 0; v < NRESIST; v++) buf[m++] = resist[i][v];
   buf[m++] = npartner[i];
   for (int k = 0; k < npartner[i]; k++) {
     buf[m++] = ubuf(partner[i][k]).d;
@@ -114,8 +152,11 @@ int FixFlocHistory::pack_exchange(int i, double *buf)
 int FixFlocHistory::unpack_exchange(int nlocal, double *buf)
 {
   int m = 0;
-  npartner[nlocal] = static_cast<int>(buf[m++]);
-  for (int k = 0; k < npartner[nlocal]; k++) {
+  for (int v = 0; v < NRESIST; v++) resist[nlocal][v] = buf[m++];
+  const int n = static_cast<int>(buf[m++]);
+  ensure_capacity(n);
+  npartner[nlocal] = n;
+  for (int k = 0; k < n; k++) {
     partner[nlocal][k] = (tagint) ubuf(buf[m++]).i;
     marked[nlocal][k] = 0;
     for (int v = 0; v < NVALUE; v++) values[nlocal][k * NVALUE + v] = buf[m++];
@@ -125,7 +166,7 @@ int FixFlocHistory::unpack_exchange(int nlocal, double *buf)
 
 int FixFlocHistory::pack_restart(int i, double *buf)
 {
-  int n = pack_exchange(i, buf + 1);
+  const int n = pack_exchange(i, buf + 1);
   buf[0] = n + 1;    // LAMMPS convention: first value is the count including itself
   return n + 1;
 }
@@ -140,16 +181,22 @@ void FixFlocHistory::unpack_restart(int nlocal, int nth)
 
 int FixFlocHistory::size_restart(int nlocal)
 {
-  return 2 + npartner[nlocal] * (1 + NVALUE);
+  return 2 + NRESIST + npartner[nlocal] * (1 + NVALUE);
 }
 
+// Largest record of any atom on any rank (LAMMPS sizes the restart buffers of every rank
+// from it; called on all ranks by write_restart).
 int FixFlocHistory::maxsize_restart()
 {
-  return 2 + MAXPARTNER * (1 + NVALUE);
+  int most = 0, most_all = 0;
+  for (int i = 0; i < atom->nlocal; i++) most = std::max(most, npartner[i]);
+  MPI_Allreduce(&most, &most_all, 1, MPI_INT, MPI_MAX, world);
+  return 2 + NRESIST + most_all * (1 + NVALUE);
 }
 
 double FixFlocHistory::memory_usage()
 {
-  double n = atom->nmax;
-  return n * (sizeof(int) + MAXPARTNER * (sizeof(tagint) + 1 + NVALUE * sizeof(double)));
+  const double n = nmax_atoms;
+  return n * (sizeof(int) + NRESIST * sizeof(double) +
+              capacity * (sizeof(tagint) + 1 + NVALUE * sizeof(double)));
 }

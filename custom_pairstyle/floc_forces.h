@@ -7,6 +7,7 @@
 #ifndef FLOC_FORCES_H
 #define FLOC_FORCES_H
 
+#include <algorithm>
 #include <cmath>
 
 namespace FlocForces {
@@ -19,8 +20,9 @@ constexpr double PI = 3.14159265358979323846;
 // dashpot, from the explicit fit of Ray, Kempe & Froehlich (2015) (Biegert et al. eqs. 17-20):
 //   eta = ln(e)^2, lambda = [-C eta/2 + sqrt(C^2 eta^2/4 + alpha^2 tau0^2 eta)] / (alpha^2 tau0^2),
 //   t* = sqrt(1 - A lambda - B lambda^2) T_c / tau0.
-// Accurate to <1e-5 in e and T_c for e >= 0.5 (checked against the exact ODE solution in the
-// tests); it degrades for very inelastic contacts (10% in T_c at e = 0.1).
+// Against the exact solution of m x'' = -k x^(3/2) - d x' (an ODE solve): the restitution is
+// within 1.3e-5 for e >= 0.9, 2.6e-4 at e = 0.8, 0.44% at e = 0.6 (0.5973) and 1.2% at e = 0.5;
+// the duration within 2.1e-4 of T_c for 0.5 <= e <= 0.97.
 struct RayFit {
   double lambda;        // dimensionless damping, d_n = 2 lambda m_eff / t*
   double tstar_per_tc;  // t* / T_c
@@ -42,19 +44,44 @@ inline double impact_velocity_floor(double mu, double rho_p, double d_p, double 
   return 9.0 * st_crit * mu / (rho_p * d_p);
 }
 
-// Per-collision normal coefficients (Biegert et al. eqs. 17-18), so that a collision with
-// impact velocity u_in lasts T_c and rebounds with restitution e_dry:
-//   k_n = m_eff / sqrt(u_in t*^5)  (force = k_n overlap^(3/2)),  d_n = 2 lambda m_eff / t*.
-inline void hertz_coefficients(const RayFit &fit, double m_eff, double u_in, double t_c,
-                               double &k_n, double &d_n)
+// Hertz stiffness (force = k_n overlap^(3/2)) for which a collision at impact speed u lasts
+// t_c with the fit's damping (Biegert et al. eq. 17): k_n = m_eff / sqrt(u t*^5).
+inline double hertz_stiffness_for_duration(const RayFit &fit, double m_eff, double u, double t_c)
 {
   const double tstar = fit.tstar_per_tc * t_c;
-  k_n = m_eff / std::sqrt(u_in * std::pow(tstar, 5));
-  d_n = 2.0 * fit.lambda * m_eff / tstar;
+  return m_eff / std::sqrt(u * std::pow(tstar, 5));
 }
 
-// Tangential spring and dashpot (Biegert et al. eqs. 24-26): k_t = kappa m_eff pi^2 / T_c^2,
-// kappa = 2(1-nu)/(2-nu) with Poisson ratio nu = 0.22, and
+// The inverse: duration of a collision at impact speed u with stiffness k_n,
+// t* = (m_eff^2 / (k_n^2 u))^(1/5), T = t* / (t*/T_c).
+inline double hertz_duration(const RayFit &fit, double m_eff, double u, double k_n)
+{
+  return std::pow(m_eff * m_eff / (k_n * k_n * u), 0.2) / fit.tstar_per_tc;
+}
+
+// Dashpot giving restitution e_dry to a collision of duration t_c (Biegert et al. eq. 18):
+// d_n = 2 lambda m_eff / t*.
+inline double hertz_damping(const RayFit &fit, double m_eff, double t_c)
+{
+  return 2.0 * fit.lambda * m_eff / (fit.tstar_per_tc * t_c);
+}
+
+// Stiffness floors of rigid contacts. Static: a sustained load F compresses a Hertz contact by
+// (F/k_n)^(2/3), so k_n >= F / delta^(3/2) keeps it below delta. Dynamic: the undamped Hertz
+// collision at impact speed u reaches the overlap (5 m_eff u^2 / (4 k_n))^(2/5) (Johnson 1985,
+// ch. 11), so k_n >= 5 m_eff u^2 / (4 delta^(5/2)) keeps its peak below delta.
+inline double stiffness_for_static_overlap(double force, double delta)
+{
+  return force / (delta * std::sqrt(delta));
+}
+
+inline double stiffness_for_peak_overlap(double m_eff, double u, double delta)
+{
+  return 1.25 * m_eff * u * u / (delta * delta * std::sqrt(delta));
+}
+
+// Tangential spring and dashpot (Biegert et al. eqs. 24-26) for a contact of duration t_c:
+// k_t = kappa m_eff pi^2 / t_c^2, kappa = 2(1-nu)/(2-nu) with Poisson ratio nu = 0.22, and
 // d_t = 2 sqrt(m_eff k_t) (-ln e) / sqrt(pi^2 + ln^2 e).
 inline void tangential_coefficients(double m_eff, double t_c, double e_dry, double &k_t,
                                     double &d_t)
@@ -63,6 +90,55 @@ inline void tangential_coefficients(double m_eff, double t_c, double e_dry, doub
   const double le = std::log(e_dry);
   k_t = kappa * m_eff * PI * PI / (t_c * t_c);
   d_t = 2.0 * std::sqrt(m_eff * k_t) * (-le) / std::sqrt(PI * PI + le * le);
+}
+
+// Per-collision coefficients of a contact, set at its first overlap.
+struct ContactCoefficients {
+  double k_n, d_n;     // normal Hertz stiffness and dashpot
+  double k_t, d_t;     // tangential spring and dashpot
+  double duration;     // duration of a collision at the calibration speed with k_n
+  bool capped;         // k_n was lowered to keep the collision resolved (overlap bound missed)
+};
+
+// The calibration rule of pair floc (docs/pair_floc.md, "Contact stiffness"):
+//  1. Biegert et al.: k_n makes a collision at u_cal = max(u_in, floor) last t_c.
+//  2. Rigid contacts (delta_ref > 0): k_n is raised to the static floor k_static (a reference
+//     load compresses the contact by at most delta_ref) and to the dynamic floor (the impact
+//     at u_in overlaps by at most delta_ref).
+//  3. Resolution: k_n is lowered, if needed, so that a collision at u_res lasts >= t_min.
+//  4. The dashpot gives restitution e_dry at u_cal with this k_n (Ray et al.'s fit); the
+//     tangential spring has the period of that collision, kept within [t_min, t_c].
+// With delta_ref = 0 and t_c >= t_min this is exactly Biegert et al.'s adaptive model.
+inline ContactCoefficients calibrate_contact(const RayFit &fit, double e_dry, double m_eff,
+                                             double u_in, double u_cal, double t_c,
+                                             double k_static, double delta_ref, double u_res,
+                                             double t_min)
+{
+  ContactCoefficients c;
+  c.k_n = hertz_stiffness_for_duration(fit, m_eff, u_cal, t_c);
+  if (delta_ref > 0.0)
+    c.k_n = std::max(c.k_n, std::max(k_static, stiffness_for_peak_overlap(m_eff, u_in, delta_ref)));
+  c.capped = false;
+  if (u_res > 0.0) {
+    const double k_res = hertz_stiffness_for_duration(fit, m_eff, u_res, t_min);
+    if (c.k_n > k_res) {
+      c.k_n = k_res;
+      c.capped = true;
+    }
+  }
+  c.duration = hertz_duration(fit, m_eff, u_cal, c.k_n);
+  c.d_n = hertz_damping(fit, m_eff, c.duration);
+  const double t_tan = std::min(t_c, std::max(t_min, c.duration));
+  tangential_coefficients(m_eff, t_tan, e_dry, c.k_t, c.d_t);
+  return c;
+}
+
+/* ---- Stokes drag (the paper's eq. particle motion) ---- */
+
+// Resistance 3 pi mu D of a sphere of diameter D: force -3 pi mu D (u_p - u_f).
+inline double stokes_resistance(double mu, double diameter)
+{
+  return 3.0 * PI * mu * diameter;
 }
 
 /* ---- cohesion: Vowinckel et al. (2019), the paper's F_coh ---- */
@@ -103,13 +179,6 @@ inline double shear_resistance(double mu, double a1, double a2, double gap)
   const double g2 = 4.0 * beta * (2.0 + beta + 2.0 * beta * beta) /
       (15.0 * (1.0 + beta) * (1.0 + beta) * (1.0 + beta));
   return 6.0 * PI * mu * a1 * g2 * std::log((a1 + a2) / (2.0 * gap));
-}
-
-// Fraction of a relative velocity removed over one step dt by a linear resistance gamma acting
-// on a reduced mass m: the exact solution g(t+dt) = g(t) exp(-gamma dt/m) removes 1 - exp(-x).
-inline double exact_decay_fraction(double gamma, double dt, double m)
-{
-  return -std::expm1(-gamma * dt / m);
 }
 
 }    // namespace FlocForces

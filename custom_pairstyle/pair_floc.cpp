@@ -4,6 +4,7 @@
 #include "comm.h"
 #include "error.h"
 #include "fix_floc_history.h"
+#include "fix_floc_resistance.h"
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
@@ -32,18 +33,19 @@ static inline void cross3(const double *a, const double *b, double *c)
 }
 
 static const char *HISTORY_ID = "FLOC_HISTORY";
+static const char *RESISTANCE_ID = "FLOC_RESISTANCE";
+static constexpr int RESTART_FORMAT = 2;    // layout of the settings and per-atom history
 
 PairFloc::PairFloc(LAMMPS *lmp) :
     Pair(lmp), mu(-1.0), t_c(-1.0), e_dry(0.97), friction(0.15), zmin_frac(0.0015),
-    hco_frac(0.05), hlub_frac(0.1), lub_mode(LUB_STABLE), lub_tangential(1), rayfit{0.0, 0.0},
-    kt_per_mass(0.0), dt_per_mass(0.0),
-    co(nullptr), maxrad(nullptr), history(nullptr), nmax_comm(0), atom_load(nullptr),
-    atom_bound(nullptr), comm_array(nullptr)
+    hco_frac(0.05), hlub_frac(0.1), overlap_frac(0.01), fref(-1.0), tolerance(1e-3),
+    lub_mode(LUB_STABLE), lub_tangential(1), drag(0), rayfit{0.0, 0.0}, co(nullptr),
+    maxrad(nullptr), history(nullptr), resistance(nullptr), stats{0.0, 0.0, 0.0, 0.0, 0.0}
 {
   single_enable = 1;
   restartinfo = 1;
-  comm_forward = 1;
   no_virial_fdotr_compute = 1;    // forces go to owned atoms only: tally the virial per pair
+  stats.shortest_steps = INFINITY;
 }
 
 PairFloc::~PairFloc()
@@ -55,8 +57,7 @@ PairFloc::~PairFloc()
     memory->destroy(co);
     memory->destroy(maxrad);
   }
-  memory->destroy(atom_load);
-  memory->destroy(atom_bound);
+  if (modify->get_fix_by_id(RESISTANCE_ID)) modify->delete_fix(RESISTANCE_ID);
   if (modify->get_fix_by_id(HISTORY_ID)) modify->delete_fix(HISTORY_ID);
 }
 
@@ -73,7 +74,8 @@ void PairFloc::allocate()
 }
 
 /* pair_style floc mu <mu> tc <T_c> [edry e] [friction mu_c] [zmin f] [hco f] [hlub f]
-                    [lubrication stable|explicit|off] [lubtangential yes|no] */
+                    [lubrication stable|explicit|off] [lubtangential yes|no]
+                    [overlap f|off] [fref F] [drag yes|no] [tolerance t] */
 void PairFloc::settings(int narg, char **arg)
 {
   mu = t_c = -1.0;
@@ -97,9 +99,22 @@ void PairFloc::settings(int narg, char **arg)
       else error->all(FLERR, "Pair style floc: lubrication must be stable, explicit or off, not '{}'", m);
     } else if (key == "lubtangential") {
       lub_tangential = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "overlap") {
+      overlap_frac = (std::string(val) == "off") ? 0.0 : number();
+      if (overlap_frac < 0.0 || overlap_frac >= 0.5)
+        error->all(FLERR, "Pair style floc: overlap must be off or in (0, 0.5), got {}", val);
+    } else if (key == "fref") {
+      fref = number();
+      if (fref < 0.0) error->all(FLERR, "Pair style floc: fref (reference load) must be >= 0, got {}", fref);
+    } else if (key == "drag") {
+      drag = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "tolerance") {
+      tolerance = number();
+      if (tolerance <= 0.0 || tolerance >= 1.0)
+        error->all(FLERR, "Pair style floc: tolerance must be in (0, 1), got {}", tolerance);
     } else
       error->all(FLERR, "Pair style floc: unknown keyword '{}' (known: mu tc edry friction zmin "
-                 "hco hlub lubrication lubtangential)", key);
+                 "hco hlub lubrication lubtangential overlap fref drag tolerance)", key);
   }
   if (mu < 0.0) error->all(FLERR, "Pair style floc: keyword 'mu' (fluid viscosity, >= 0) is required");
   if (t_c <= 0.0) error->all(FLERR, "Pair style floc: keyword 'tc' (contact duration, > 0) is required");
@@ -112,7 +127,6 @@ void PairFloc::settings(int narg, char **arg)
   if (hlub_frac <= zmin_frac || hlub_frac >= 0.5)
     error->all(FLERR, "Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
   rayfit = ray_fit(e_dry);
-  tangential_coefficients(1.0, t_c, e_dry, kt_per_mass, dt_per_mass);
 }
 
 // pair_coeff I J Co
@@ -142,6 +156,8 @@ void PairFloc::init_style()
   if (comm->ghost_velocity == 0)
     error->all(FLERR, "Pair style floc requires ghost atoms to store velocities: use 'comm_modify vel yes'");
   if (mu < 0.0) error->all(FLERR, "Pair style floc: pair_style settings are missing");
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Pair style floc does not support run_style respa");
 
   // half list with newton off: pairs across ranks are evaluated on both (see pair_floc.h)
   neighbor->add_request(this, NeighConst::REQ_NEWTON_OFF);
@@ -150,6 +166,7 @@ void PairFloc::init_style()
   if (!history)
     history = dynamic_cast<FixFlocHistory *>(modify->add_fix(std::string(HISTORY_ID) + " all floc/history"));
   if (!history) error->all(FLERR, "Pair style floc: could not create its fix floc/history");
+  place_resistance_fix();
 
   // largest radius per type: the interaction range beyond contact is a fraction of the mean
   // diameter, so the type cutoff is (Rmax_i + Rmax_j)(1 + max(hco, hlub))
@@ -159,9 +176,35 @@ void PairFloc::init_style()
     local[atom->type[i]] = std::max(local[atom->type[i]], atom->radius[i]);
   MPI_Allreduce(local.data(), maxrad, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
 
-  if (update->dt > 0.0 && t_c < 10.0 * update->dt && comm->me == 0)
+  if (update->dt > 0.0 && t_c < MIN_CONTACT_STEPS * update->dt && comm->me == 0)
     error->warning(FLERR, "Pair style floc: contact duration tc = {} is resolved by only {:.1f} "
-                   "time steps (fewer than 10): collisions will be inaccurate", t_c, t_c / update->dt);
+                   "time steps (fewer than {}): collisions will be inaccurate", t_c,
+                   t_c / update->dt, MIN_CONTACT_STEPS);
+  if (overlap_frac > 0.0 && fref < 0.0 && comm->me == 0)
+    for (int i = 1; i <= ntypes; i++)
+      for (int j = i; j <= ntypes; j++)
+        if (setflag[i][j] && co[i][j] == 0.0)
+          error->warning(FLERR, "Pair style floc: no reference load for types {} {} (Co = 0, "
+                         "no fref): their static overlap is not bounded", i, j);
+}
+
+/* fix floc/resistance applies the implicit lubrication and drag from the total force of the
+   step, so it must be the last fix acting in post_force: created here, and moved to the end
+   (deleted and created again; it keeps no state of its own) whenever a user fix with
+   post_force was defined after it. */
+void PairFloc::place_resistance_fix()
+{
+  int mine = modify->find_fix(RESISTANCE_ID);
+  int last = -1;
+  for (int i = 0; i < modify->nfix; i++)
+    if (modify->fmask[i] & FixConst::POST_FORCE) last = i;
+  if (mine >= 0 && mine != last) {
+    modify->delete_fix(RESISTANCE_ID);
+    mine = -1;
+  }
+  if (mine < 0) modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
+  resistance = dynamic_cast<FixFlocResistance *>(modify->get_fix_by_id(RESISTANCE_ID));
+  if (!resistance) error->all(FLERR, "Pair style floc: could not create its fix floc/resistance");
 }
 
 double PairFloc::init_one(int i, int j)
@@ -170,21 +213,6 @@ double PairFloc::init_one(int i, int j)
     error->all(FLERR, "Pair style floc: pair_coeff {} {} (cohesive number Co) is not set", i, j);
   co[j][i] = co[i][j];
   return (maxrad[i] + maxrad[j]) * (1.0 + std::max(hco_frac, hlub_frac));
-}
-
-double PairFloc::inertia(int i) const
-{
-  return 0.4 * atom->rmass[i] * atom->radius[i] * atom->radius[i];    // solid sphere, as fix nve/sphere
-}
-
-void PairFloc::grow_atom_arrays()
-{
-  if (atom->nmax <= nmax_comm) return;
-  nmax_comm = atom->nmax;
-  memory->destroy(atom_load);
-  memory->destroy(atom_bound);
-  memory->create(atom_load, nmax_comm, "pair:atom_load");
-  memory->create(atom_bound, nmax_comm, "pair:atom_bound");
 }
 
 /* Relative velocity of the surfaces of a and b at the contact (or gap) point, whose lever
@@ -228,10 +256,11 @@ void PairFloc::apply_pair_force(int a, int b, int nlocal, const double *fa, cons
   }
 }
 
-/* Contact (zeta < 0), Biegert et al. (2017): normal Hertz spring + dashpot with k_n, d_n set at
-   the first overlap from the impact velocity; tangential linear spring-dashpot on the
-   accumulated tangential displacement, capped by Coulomb friction. Returns the normal force fn
-   on a along n (> 0 repulsive) and the tangential force ft on a. */
+/* Contact (zeta < 0), Biegert et al. (2017): normal Hertz spring + dashpot and tangential
+   spring + dashpot, all set at the first overlap (calibrate_contact in floc_forces.h); the
+   tangential spring acts on the accumulated tangential displacement, capped by Coulomb
+   friction. Returns the normal force fn on a along n (> 0 repulsive) and the tangential force
+   ft on a. */
 void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, double zeta,
                        double &fn, double *ft, double &energy)
 {
@@ -241,6 +270,7 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
   const double meff = rmass[a] * rmass[b] / (rmass[a] + rmass[b]);
   const double delta = -zeta;
+  stats.largest_overlap = std::max(stats.largest_overlap, delta / radsum);
 
   double gt[3];
   const double vn = surface_velocity(a, b, n, la, lb, gt);
@@ -248,25 +278,44 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   double *ha = (a < nlocal) ? history->find(a, tag[b]) : nullptr;
   double *hb = (b < nlocal) ? history->find(b, tag[a]) : nullptr;
   if (!ha && !hb) {
-    // first overlap: calibrate with the impact velocity, floored for slow contacts
-    // (Biegert eq. 23) and, as a safeguard for pairs created overlapping at rest, at the
-    // speed pi delta / T_c that resolves the present overlap within one contact time
+    // first overlap. Calibration speed of Biegert et al.: the impact speed, floored for slow
+    // contacts (their eq. 23) and, for pairs created overlapping at rest, at pi delta / T_c
+    // (which resolves the present overlap within one contact time)
     const double rho = (rmass[a] + rmass[b]) /
         (4.0 / 3.0 * PI * (std::pow(radius[a], 3) + std::pow(radius[b], 3)));
-    const double u_floor = std::max(impact_velocity_floor(mu, rho, radsum), PI * delta / t_c);
-    const double u_in = std::max(-vn, u_floor);
-    double kn, dn;
-    hertz_coefficients(rayfit, meff, u_in, t_c, kn, dn);
+    const double u_in = std::max(-vn, 0.0);
+    const double u_overlap = PI * delta / t_c;
+    const double u_cal = std::max(std::max(u_in, impact_velocity_floor(mu, rho, radsum)),
+                                  std::max(u_overlap, 1e-6 * radsum / t_c));
+    const double t_min = MIN_CONTACT_STEPS * update->dt;
+    const double delta_ref = overlap_frac * radsum;
+    const double load = (fref >= 0.0) ? fref : co[atom->type[a]][atom->type[b]];
+    const double k_static = delta_ref > 0.0 ? stiffness_for_static_overlap(load, delta_ref) : 0.0;
+    // resolution: the impact, or the release of an overlap present at creation within t_min
+    const double u_res = std::max(u_in, PI * delta / t_min);
+    const ContactCoefficients cc = calibrate_contact(rayfit, e_dry, meff, u_in, u_cal, t_c,
+                                                     k_static, delta_ref, u_res, t_min);
+    if (a < nlocal) {
+      stats.collisions += 1.0;
+      if (cc.capped) stats.capped += 1.0;
+      stats.fastest_impact = std::max(stats.fastest_impact, u_in);
+      if (u_res > 0.0)
+        stats.shortest_steps = std::min(stats.shortest_steps,
+                                        hertz_duration(rayfit, meff, u_res, cc.k_n) / update->dt);
+    }
     if (a < nlocal) ha = history->add(a, tag[b]);
     if (b < nlocal) hb = history->add(b, tag[a]);
     for (double *h : {ha, hb})
       if (h) {
-        h[FixFlocHistory::KN] = kn;
-        h[FixFlocHistory::DN] = dn;
+        h[FixFlocHistory::KN] = cc.k_n;
+        h[FixFlocHistory::DN] = cc.d_n;
+        h[FixFlocHistory::KT] = cc.k_t;
+        h[FixFlocHistory::DT] = cc.d_t;
       }
   }
   const double *h = ha ? ha : hb;
   const double kn = h[FixFlocHistory::KN], dn = h[FixFlocHistory::DN];
+  const double kt = h[FixFlocHistory::KT], dt_damp = h[FixFlocHistory::DT];
   double zt[3];
   for (int d = 0; d < 3; d++) zt[d] = ha ? ha[FixFlocHistory::ZT + d] : -hb[FixFlocHistory::ZT + d];
 
@@ -284,7 +333,6 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double dt = update->setupflag ? 0.0 : update->dt;
   for (int d = 0; d < 3; d++) zt[d] += gt[d] * dt;
 
-  const double kt = kt_per_mass * meff, dt_damp = dt_per_mass * meff;
   for (int d = 0; d < 3; d++) ft[d] = -kt * zt[d] - dt_damp * gt[d];
   const double ftmag = std::sqrt(dot3(ft, ft));
   const double cap = friction * std::fabs(fn);
@@ -308,13 +356,14 @@ void PairFloc::compute(int eflag, int vflag)
   ev_init(eflag, vflag);
 
   double **x = atom->x;
-  double *radius = atom->radius, *rmass = atom->rmass;
-  tagint *tag = atom->tag;
+  double *radius = atom->radius;
   int *type = atom->type;
+  tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
-  const double dt = update->dt;
   const double range_frac = std::max(hco_frac, hlub_frac);
-  lubpairs.clear();
+  const bool implicit = implicit_lubrication();
+  lubbonds.clear();
+  stats.largest_overlap = 0.0;
 
   const int inum = list->inum;
   int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
@@ -337,6 +386,7 @@ void PairFloc::compute(int eflag, int vflag)
       const double r = std::sqrt(rsq);
       const double zeta = r - radsum;
       const double n[3] = {del[0] / r, del[1] / r, del[2] / r};
+      const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
 
       double fn = 0.0, ft[3] = {0.0, 0.0, 0.0}, energy = 0.0;
       if (zeta < 0.0) contact(a, b, nlocal, n, r, zeta, fn, ft, energy);
@@ -352,47 +402,21 @@ void PairFloc::compute(int eflag, int vflag)
       // held at zmin below the roughness, switched off in contact
       if (lub_mode != LUB_OFF && mu > 0.0 && zeta > 0.0 && zeta <= hlub_frac * radsum) {
         const double gap = std::max(zeta, zmin_frac * radsum);
-        const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
-        double gt[3];
-        const double vn = surface_velocity(a, b, n, la, lb, gt);
-        const double reff = radius[a] * radius[b] / radsum;
-        const double gamma_n = squeeze_resistance(mu, reff, gap);
+        const double gamma_n = squeeze_resistance(mu, radius[a] * radius[b] / radsum, gap);
         const double gamma_t = lub_tangential ? shear_resistance(mu, radius[a], radius[b], gap) : 0.0;
-        if (lub_mode == LUB_EXPLICIT) {
+        if (implicit) {
+          lubbonds.push_back({a, b, {n[0], n[1], n[2]}, r, la, lb, gamma_n, gamma_t});
+        } else {
+          double gt[3];
+          const double vn = surface_velocity(a, b, n, la, lb, gt);
           fn -= gamma_n * vn;
           for (int d = 0; d < 3; d++) ft[d] -= gamma_t * gt[d];
-        } else {
-          LubPair p;
-          p.a = a;
-          p.b = b;
-          for (int d = 0; d < 3; d++) {
-            p.n[d] = n[d];
-            p.gt[d] = gt[d];
-          }
-          p.la = la;
-          p.lb = lb;
-          p.vn = vn;
-          const double ia = 1.0 / rmass[a], ib = 1.0 / rmass[b];
-          const double ta = ia + la * la / inertia(a), tb = ib + lb * lb / inertia(b);
-          p.mn = 1.0 / (ia + ib);
-          p.mt = 1.0 / (ta + tb);
-          p.cn = exact_decay_fraction(gamma_n, dt, p.mn);
-          p.ct = exact_decay_fraction(gamma_t, dt, p.mt);
-          // constraint shares: normal (1/m_a)/(1/m_a + 1/m_b), tangential with rotation
-          p.qa_n = std::sqrt(p.cn * ia * p.mn);
-          p.qb_n = std::sqrt(p.cn * ib * p.mn);
-          p.qa_t = std::sqrt(p.ct * ta * p.mt);
-          p.qb_t = std::sqrt(p.ct * tb * p.mt);
-          p.own_a = p.qa_n + 2.0 * p.qa_t;    // one normal and two tangential constraints
-          p.own_b = p.qb_n + 2.0 * p.qb_t;
-          lubpairs.push_back(p);
         }
       }
 
       if (fn == 0.0 && ft[0] == 0.0 && ft[1] == 0.0 && ft[2] == 0.0 && energy == 0.0) continue;
       double fa[3];
       for (int d = 0; d < 3; d++) fa[d] = fn * n[d] + ft[d];
-      const double la = radius[a] * r / radsum, lb = radius[b] * r / radsum;
       apply_pair_force(a, b, nlocal, fa, n, la, lb, ft);
       if (evflag) ev_tally_xyz(a, b, nlocal, 0, energy, 0.0, fa[0], fa[1], fa[2], del[0], del[1], del[2]);
     }
@@ -400,73 +424,6 @@ void PairFloc::compute(int eflag, int vflag)
 
   // contacts of owned atoms that were not visited in contact this time have ended
   history->prune_unmarked(nlocal);
-  if (lub_mode == LUB_STABLE && mu > 0.0) add_lubrication_stable(nlocal);
-}
-
-/* Stable lubrication. Each pair p removes, in one step dt, the fraction c_p = 1 - exp(-gamma dt/m)
-   of its normal and tangential relative surface velocity: the exact decay for an isolated pair,
-   stable for any gamma dt/m. A particle with several close neighbours would receive several
-   such corrections at once; in the linearised velocity update v <- (I - sum_p c_p P_p) v (P_p the
-   mass-weighted projections on the pair's constraints) the largest eigenvalue can then exceed 2
-   (unstable) or 1 (velocity reversal). The Gershgorin bound of the constraint Gram matrix,
-   B_p = c_p + sum over constraints q sharing an atom with p of sqrt(c_p c_q s_p s_q) (s the
-   atom's share of the constraint's inverse mass), is evaluated from per-atom sums; scaling
-   every pair by 1 / max(1, largest B around its two atoms) bounds the eigenvalues by 1, so the
-   lubrication can only remove kinetic energy and never reverses a relative velocity, while
-   isolated pairs keep the exact exponential decay. Two forward communications give ghost
-   atoms the owners' sums, so both ranks holding a pair apply the same scaling. */
-void PairFloc::add_lubrication_stable(int nlocal)
-{
-  const int nall = nlocal + atom->nghost;
-  grow_atom_arrays();
-  for (int i = 0; i < nall; i++) atom_load[i] = atom_bound[i] = 0.0;
-
-  for (const LubPair &p : lubpairs) {
-    atom_load[p.a] += p.own_a;
-    atom_load[p.b] += p.own_b;
-  }
-  comm_array = atom_load;
-  comm->forward_comm(this);
-
-  for (const LubPair &p : lubpairs) {
-    const double other_a = std::max(0.0, atom_load[p.a] - p.own_a);
-    const double other_b = std::max(0.0, atom_load[p.b] - p.own_b);
-    const double bn = p.cn + p.qa_n * other_a + p.qb_n * other_b;
-    const double bt = p.ct + p.qa_t * other_a + p.qb_t * other_b;
-    const double bound = std::max(bn, bt);
-    atom_bound[p.a] = std::max(atom_bound[p.a], bound);
-    atom_bound[p.b] = std::max(atom_bound[p.b], bound);
-  }
-  comm_array = atom_bound;
-  comm->forward_comm(this);
-
-  double **x = atom->x;
-  const double dt = update->dt;
-  for (const LubPair &p : lubpairs) {
-    const double s = 1.0 / std::max(1.0, std::max(atom_bound[p.a], atom_bound[p.b]));
-    const double fn = -s * p.cn * p.mn * p.vn / dt;
-    double ft[3], fa[3];
-    for (int d = 0; d < 3; d++) {
-      ft[d] = -s * p.ct * p.mt * p.gt[d] / dt;
-      fa[d] = fn * p.n[d] + ft[d];
-    }
-    apply_pair_force(p.a, p.b, nlocal, fa, p.n, p.la, p.lb, ft);
-    if (evflag) {
-      const double del[3] = {x[p.a][0] - x[p.b][0], x[p.a][1] - x[p.b][1], x[p.a][2] - x[p.b][2]};
-      ev_tally_xyz(p.a, p.b, nlocal, 0, 0.0, 0.0, fa[0], fa[1], fa[2], del[0], del[1], del[2]);
-    }
-  }
-}
-
-int PairFloc::pack_forward_comm(int n, int *list_, double *buf, int /*pbc_flag*/, int * /*pbc*/)
-{
-  for (int i = 0; i < n; i++) buf[i] = comm_array[list_[i]];
-  return n;
-}
-
-void PairFloc::unpack_forward_comm(int n, int first, double *buf)
-{
-  for (int i = 0; i < n; i++) comm_array[first + i] = buf[i];
 }
 
 /* Normal interaction of one pair for compute pair/local: fforce such that the force on i is
@@ -508,22 +465,32 @@ double PairFloc::single(int i, int j, int itype, int jtype, double rsq, double /
 
 void PairFloc::write_restart_settings(FILE *fp)
 {
-  const double d[7] = {mu, t_c, e_dry, friction, zmin_frac, hco_frac, hlub_frac};
-  const int k[2] = {lub_mode, lub_tangential};
-  fwrite(d, sizeof(double), 7, fp);
-  fwrite(k, sizeof(int), 2, fp);
+  const int k[4] = {RESTART_FORMAT, lub_mode, lub_tangential, drag};
+  const double d[10] = {mu, t_c, e_dry, friction, zmin_frac, hco_frac, hlub_frac, overlap_frac,
+                        fref, tolerance};
+  fwrite(k, sizeof(int), 4, fp);
+  fwrite(d, sizeof(double), 10, fp);
 }
 
 void PairFloc::read_restart_settings(FILE *fp)
 {
-  double d[7];
-  int k[2];
+  int k[4];
+  double d[10];
+  if (comm->me == 0) utils::sfread(FLERR, k, sizeof(int), 1, fp, nullptr, error);
+  MPI_Bcast(k, 1, MPI_INT, 0, world);
+  if (k[0] != RESTART_FORMAT)
+    error->all(FLERR, "Pair style floc: the restart file was written by another version of "
+               "the plugin (settings format {}, this one reads {}); rerun from a data file", k[0],
+               RESTART_FORMAT);
   if (comm->me == 0) {
-    utils::sfread(FLERR, d, sizeof(double), 7, fp, nullptr, error);
-    utils::sfread(FLERR, k, sizeof(int), 2, fp, nullptr, error);
+    utils::sfread(FLERR, k + 1, sizeof(int), 3, fp, nullptr, error);
+    utils::sfread(FLERR, d, sizeof(double), 10, fp, nullptr, error);
   }
-  MPI_Bcast(d, 7, MPI_DOUBLE, 0, world);
-  MPI_Bcast(k, 2, MPI_INT, 0, world);
+  MPI_Bcast(k, 4, MPI_INT, 0, world);
+  MPI_Bcast(d, 10, MPI_DOUBLE, 0, world);
+  lub_mode = k[1];
+  lub_tangential = k[2];
+  drag = k[3];
   mu = d[0];
   t_c = d[1];
   e_dry = d[2];
@@ -531,10 +498,10 @@ void PairFloc::read_restart_settings(FILE *fp)
   zmin_frac = d[4];
   hco_frac = d[5];
   hlub_frac = d[6];
-  lub_mode = k[0];
-  lub_tangential = k[1];
+  overlap_frac = d[7];
+  fref = d[8];
+  tolerance = d[9];
   rayfit = ray_fit(e_dry);
-  tangential_coefficients(1.0, t_c, e_dry, kt_per_mass, dt_per_mass);
 }
 
 void PairFloc::write_restart(FILE *fp)
@@ -565,6 +532,5 @@ void PairFloc::read_restart(FILE *fp)
 
 double PairFloc::memory_usage()
 {
-  return Pair::memory_usage() + 2.0 * nmax_comm * sizeof(double) +
-      lubpairs.capacity() * sizeof(LubPair);
+  return Pair::memory_usage() + lubbonds.capacity() * sizeof(LubBond);
 }

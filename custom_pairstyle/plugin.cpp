@@ -1,9 +1,12 @@
 /* Registers the styles of flocplugin.so with LAMMPS:
  *   pair_style floc     -- contact, lubrication and cohesion of wet cohesive spheres
- *   fix floc/history    -- per-atom contact history of pair floc (created by the pair) */
+ *   fix floc/history    -- per-atom state of pair floc: contact history, last resistance
+ *   fix floc/resistance -- implicit lubrication and drag of pair floc
+ * (both fixes are created by the pair style itself) */
 #include "lammpsplugin_api.h"
 
 #include "fix_floc_history.h"
+#include "fix_floc_resistance.h"
 #include "pair_floc.h"
 
 using namespace LAMMPS_NS;
@@ -20,6 +23,11 @@ static Pair *pair_floc_creator(LAMMPS *lmp)
 static Fix *fix_floc_history_creator(LAMMPS *lmp, int narg, char **arg)
 {
   return new FixFlocHistory(lmp, narg, arg);
+}
+
+static Fix *fix_floc_resistance_creator(LAMMPS *lmp, int narg, char **arg)
+{
+  return new FixFlocResistance(lmp, narg, arg);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -39,7 +47,12 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 
   plugin.style = "fix";
   plugin.name = "floc/history";
-  plugin.info = "fix floc/history: per-atom contact history of pair style floc";
+  plugin.info = "fix floc/history: per-atom state (contacts, resistance) of pair style floc";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_floc_history_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.name = "floc/resistance";
+  plugin.info = "fix floc/resistance: implicit lubrication and Stokes drag of pair style floc";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_floc_resistance_creator;
   (*register_plugin)(&plugin, lmp);
 }

@@ -34,7 +34,11 @@ def run(args) -> int:
     print(f"case {case.label()}: fluid estimate from {est['source']}")
     if est["eta"] is not None:
         print(f"  u_rms = {est['u_rms']:.4g}, eta = {est['eta']:.4g}, epsilon = {est['epsilon']:.4g}")
-    print(f"  fluid step dt = {est['dt']:.4g}, particle step dt_p = {est['dt'] / c['n_sub']:.4g}")
+    plan_c = preflight.plan_contacts(case, est["dt"], est["re"],
+                                     preflight.shear_rate(est["re"], est["eta"]), est["eta"])
+    print(f"  fluid step dt = {est['dt']:.4g}, n_sub = {plan_c.n_sub}"
+          f"{'' if c['n_sub'] else ' (automatic)'}, particle step dt_p = "
+          f"{est['dt'] / plan_c.n_sub:.4g}")
     nums = planner.stability(case, est)
     print(preflight.report(nums))
     refused = [n for n in nums if n.status == "fail"]
@@ -50,7 +54,7 @@ def run(args) -> int:
         costs = planner.calibrate_costs(case, grids)
         method = c["sampling"] if c["sampling"] != "auto" else (
             "volume" if p["D_p"] * grid >= 1 else "trilinear")
-        cpt = planner.cost_per_time(costs, grid, method, c["n_sub"], est["dt"],
+        cpt = planner.cost_per_time(costs, grid, method, plan_c.n_sub, est["dt"],
                                     linear=c["time_interpolation"] == "linear")
         print(f"  fluid step {costs['fluid'][grid] * 1e3:.1f} ms, LAMMPS step "
               f"{costs['lammps_step'] * 1e3:.2f} ms, sampling "

@@ -52,6 +52,20 @@ register_section("particles", Section(
         "lubrication": Key(str, "stable", "-", "lubrication integration (docs/pair_floc.md)",
                            choices=("stable", "explicit", "off")),
         "lubtangential": Key(bool, True, "-", "tangential (logarithmic) lubrication"),
+        "contact": Key(str, "rigid", "-", "contact calibration: rigid (Biegert et al.'s "
+                                           "adaptive model with a stiffness floor that bounds "
+                                           "the overlap) or paper (the adaptive model alone; "
+                                           "overlaps of tens of % of D_p under sustained "
+                                           "loads), docs/pair_floc.md",
+                       choices=("rigid", "paper")),
+        "overlap": Key(float, 0.01, "D_p", "largest overlap of rigid contacts under the "
+                                           "reference load and at the impact speed",
+                       low=0.0, high=0.5, low_inclusive=False, high_inclusive=False),
+        "contact_load": Key(float, None, "rho_f U0^2 L0^2", "reference load of rigid "
+                                                             "contacts (default: Co + the "
+                                                             "strain-rate drag on a doublet, "
+                                                             "3 pi mu D_p G D_p / 2)",
+                            low=0.0),
     },
     checks=[_check_gaps]))
 
@@ -78,9 +92,11 @@ register_section("coupling", Section(
                                                 "another grid's is regridded spectrally)"),
         "duration": Key(float, REQUIRED, "T0", "particle-phase duration (time after "
                                                 "insertion)", low=0.0, low_inclusive=False),
-        "n_sub": Key(int, 15, "-", "particle substeps per fluid step (paper: 15)", low=1),
-        "T_c": Key(float, None, "T0", "contact duration (default: 10 x the fluid step at "
-                                      "insertion, as in the paper)", low=0.0,
+        "n_sub": Key(int, None, "-", "particle substeps per fluid step (default: the "
+                                     "smallest >= 15, the paper's, that resolves the "
+                                     "shortest expected collision by 10 steps)", low=1),
+        "T_c": Key(float, None, "T0", "longest contact duration (default: 10 x the fluid "
+                                      "step at insertion, as in the paper)", low=0.0,
                    low_inclusive=False),
         "sampling": Key(str, "auto", "-", "fluid velocity at a particle: volume average "
                                            "(needs D_p >= h), trilinear, nearest; auto = "
@@ -91,8 +107,9 @@ register_section("coupling", Section(
                                                     "between the start and end values",
                                   choices=("held", "linear")),
         "drag": Key(str, "exact", "-", "drag integration: exact exponential relaxation per "
-                                       "substep, or explicit (forward Euler, unstable for "
-                                       "dt_p > 2 tau_p)", choices=("exact", "explicit")),
+                                       "substep with every other force (pair floc's "
+                                       "implicit step), or explicit (forward Euler, unstable "
+                                       "for dt_p > 2 tau_p)", choices=("exact", "explicit")),
         "dump_every": Key(float, 1.0, "T0", "particle dump interval (0: none)", low=0.0),
         "stats_every": Key(int, 10, "fluid steps", "fluid statistics interval", low=1),
         "snapshot_every": Key(float, 0.0, "T0", "fluid velocity snapshot (HDF5 + XDMF) "

@@ -40,6 +40,8 @@ class FrozenFlowSource:
         self.x_slab = (start, start + nx)
         self._u = flow.on_grid(self.n, start, nx)
         self._u.setflags(write=False)
+        # largest velocity gradient A k of the sinusoidal flows (1/T0; 0 for a uniform flow)
+        self.shear_rate = float(getattr(flow, "A", 0.0) * getattr(flow, "k", 0.0))
         speed = np.abs(self._u).sum(axis=0).max() if self._u.size else 0.0
         self._cfl_per_dt = comm.allreduce(float(speed), op=_max_op()) * self.n
 

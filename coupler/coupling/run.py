@@ -100,15 +100,17 @@ class CoupledRun:
             return TurbulenceSolver.from_case(self.case, comm=self.comm, threads=self.c["threads"])
         return FrozenFlowSource.from_case(self.case, self.comm)
 
-    def _make_particles(self, t_c: float):
+    def _make_particles(self, t_c: float, f_ref: float):
         from ..particles.drag_system import DragParticles
         from ..particles.floc_system import FlocPairStyle
         from ..particles.lammps_instance import new_lammps
         p = self.p
+        rigid = p["contact"] == "rigid"
         pair = FlocPairStyle(mu=self.fluid.nu, tc=t_c, edry=p["edry"], friction=p["friction"],
                              zmin=p["zmin"], hco=p["hco"], hlub=p["hlub"],
                              lubrication=p["lubrication"], lubtangential=p["lubtangential"],
-                             co=p["Co"])
+                             overlap=p["overlap"] if rigid else 0.0,
+                             fref=f_ref if rigid else None, co=p["Co"])
         lmp = new_lammps(["-log", os.path.join(self.out, "log.lammps")], comm=self.comm)
         return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
                              drag=self.c["drag"])
@@ -129,33 +131,46 @@ class CoupledRun:
                 self.log(f"  spin-up t = {self.fluid.time:9.4f}  dt = {self.fluid.dt:.3e}")
         self.spinup_s = time.perf_counter() - t0
 
-    def _preflight(self, dt: float, t_c: float) -> None:
+    def _preflight(self, dt: float, t_c: float) -> preflight.ContactPlan:
         eta = None
         if self.c["flow"] == "turbulence":
             from ..fluid import statistics
             eta = statistics(self.fluid).get("eta")
+        g = preflight.shear_rate(self.fluid.re, eta, getattr(self.fluid, "shear_rate", None))
+        plan = preflight.plan_contacts(self.case, dt, self.fluid.re, g, eta, t_c)
         nums = preflight.stability_numbers(self.case, dt, self.fluid.n, self.fluid.re,
-                                           cfl=self.fluid.cfl or None, eta=eta, t_c=t_c)
-        self.log("stability numbers at insertion (fluid dt = %.4g, dt_p = %.4g, T_c = %.4g):"
-                 % (dt, dt / self.c["n_sub"], t_c))
+                                           cfl=self.fluid.cfl or None, eta=eta, plan=plan)
+        self.log("stability numbers at insertion (fluid dt = %.4g, n_sub = %d%s, dt_p = %.4g, "
+                 "T_c = %.4g):" % (dt, plan.n_sub, "" if self.c["n_sub"] else " (automatic)",
+                                   dt / plan.n_sub, t_c))
         self.log(preflight.report(nums))
+        if plan.model == "rigid":
+            self.log(f"rigid contacts: overlap <= {self.p['overlap']:g} D_p under the reference "
+                     f"load {plan.f_ref:.4g} (G = {g:.4g}) and at impact; design impact speed "
+                     f"{plan.u_design:.3g} lasts {plan.shortest / (dt / plan.n_sub):.1f} particle "
+                     f"steps; static overlap at F = Co: {plan.overlap_at_co:.2%} of D_p")
+        else:
+            self.log(f"contacts: the paper's calibration (T_c = {t_c:.4g}, Biegert's velocity "
+                     f"floor): static overlap at F = Co: {plan.overlap_at_co:.2%} of D_p")
         preflight.check(nums)
+        return plan
 
     def _fresh_start(self) -> None:
         from ..particles.placement import place_particles
         self._spin_up()
         dt = self._insertion_dt()
         t_c = self.c["T_c"] if self.c["T_c"] is not None else 10.0 * dt
-        self._preflight(dt, t_c)
-        self.state = {"insert_time": self.fluid.time, "T_c": t_c, "t": 0.0,
+        plan = self._preflight(dt, t_c)
+        self.state = {"insert_time": self.fluid.time, "T_c": t_c, "n_sub": plan.n_sub,
+                      "f_ref": plan.f_ref, "t": 0.0,
                       "fluid_steps": 0, "next_dump": 0.0, "dump_index": 0,
                       "next_snapshot": self.c["snapshot_every"] or math.inf, "snapshot_index": 0,
                       "next_checkpoint": self.c["checkpoint_every"] or math.inf}
         d = np.full(self.p["N"], self.p["D_p"])
         gap = (self.p["min_gap"] if self.p["min_gap"] is not None else self.p["hco"]) * self.p["D_p"]
         positions = place_particles(d, min_gap=gap, seed=self.p["seed"])
-        self.particles = self._make_particles(t_c)
-        self.particles.create(positions, dt / self.c["n_sub"])
+        self.particles = self._make_particles(t_c, plan.f_ref)
+        self.particles.create(positions, dt / plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
 
     def _insertion_dt(self) -> float:
@@ -177,7 +192,7 @@ class CoupledRun:
         with open(os.path.join(path, "state.json")) as fh:
             self.state = json.load(fh)
         self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
-        self.particles = self._make_particles(self.state["T_c"])
+        self.particles = self._make_particles(self.state["T_c"], self.state["f_ref"])
         self.particles.from_restart(os.path.join(path, "lammps.restart"), self.state["dt_p"])
         self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
 
@@ -221,13 +236,17 @@ class CoupledRun:
                 shutil.rmtree(os.path.join(ckdir, old), ignore_errors=True)
         self.comm.Barrier()
 
-    def _n_flocs(self) -> int:
+    def _frame_numbers(self) -> dict:
+        """Floc count N_f and the contact overlaps of the current particles (every rank)."""
         from ..analysis.flocs import find_flocs
+        from ..analysis.overlaps import contact_overlaps, overlap_summary
         x = self.particles.gather("x")
         r = self.particles.gather("radius")
         if not np.all(np.isfinite(x)):
             raise ParticleBlowUp("non-finite particle positions")
-        return find_flocs(x, r, np.ones(3), hco=self.p["hco"]).n_flocs
+        out = {"N_f": find_flocs(x, r, np.ones(3), hco=self.p["hco"]).n_flocs}
+        out.update(overlap_summary(contact_overlaps(x, r, np.ones(3))))
+        return out
 
     # ------------------------------------------------------------------ main loop
     def run(self, max_steps: int | None = None) -> dict:
@@ -251,7 +270,8 @@ class CoupledRun:
             from ..fluid.io import StatsWriter
             stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS, comm,
                                 resume_time=self.fluid.time if self.resume else None)
-        st, n_sub = self.state, c["n_sub"]
+        st = self.state
+        n_sub = st["n_sub"]
         duration = c["duration"]
         wall0 = time.perf_counter()
         t_start = st["t"]
@@ -303,13 +323,15 @@ class CoupledRun:
                 st["next_checkpoint"] += c["checkpoint_every"]     # saved with the state
                 self._checkpoint()
             if st["fluid_steps"] % c["progress_every"] == 0:
-                n_f = self._n_flocs()
+                fr = self._frame_numbers()
+                self._overlap_history(fr)
                 wall = time.perf_counter() - wall0
                 rate = (st["t"] - t_start) / wall if wall > 0 else 0.0
                 eta = (duration - st["t"]) / rate if rate > 0 else math.inf
                 self.log(f"t = {st['t']:9.3f} / {duration:g}  step {st['fluid_steps']:7d}  "
-                         f"dt = {dt:.3e}  N_f = {n_f:6d}  wall {_fmt_eta(wall)}  "
-                         f"ETA {_fmt_eta(eta)}")
+                         f"dt = {dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
+                         f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}  "
+                         f"wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
             self.timers["output"] += time.perf_counter() - t4
         if stats is not None:
             if self.rank == 0:
@@ -317,9 +339,15 @@ class CoupledRun:
             stats.close()
             self._snapshot()
         self._checkpoint()
-        n_f = self._n_flocs()
+        fr = self._frame_numbers()
+        self._overlap_history(fr)
+        n_f = fr["N_f"]
         summary = {"t_end": st["t"], "fluid_steps": st["fluid_steps"], "N_f": n_f,
-                   "N": self.p["N"], "T_c": st["T_c"], "ranks": comm.size,
+                   "N": self.p["N"], "T_c": st["T_c"], "n_sub": n_sub, "ranks": comm.size,
+                   "overlap_final": {k: fr[k] for k in fr if k != "N_f"},
+                   "overlap_p99_largest": st["overlap_p99_largest"],
+                   "overlap_max_largest": st["overlap_max_largest"],
+                   "contacts": self.particles.contact_diagnostics(),
                    "wall_s": time.perf_counter() - wall0, "spinup_s": self.spinup_s,
                    "timers_s": {k: comm.allreduce(v) / comm.size for k, v in self.timers.items()},
                    "sampling_rank0": {k: (v if not isinstance(v, dict) else
@@ -334,6 +362,13 @@ class CoupledRun:
                  f"{summary['timers_s']['injection']:.1f}, LAMMPS {summary['timers_s']['lammps']:.1f}, "
                  f"output {summary['timers_s']['output']:.1f})")
         return summary
+
+    def _overlap_history(self, fr: dict) -> None:
+        """Keep the largest overlap percentiles seen at progress lines (in the state, so that
+        they survive a resume)."""
+        st = self.state
+        st["overlap_p99_largest"] = max(st.get("overlap_p99_largest", 0.0), fr["overlap_p99"])
+        st["overlap_max_largest"] = max(st.get("overlap_max_largest", 0.0), fr["overlap_max"])
 
     def _write_stats_csv(self, series: dict) -> None:
         """fluid_stats.csv: the fluid statistics as a table (read by `coupler analyse`

@@ -1,19 +1,19 @@
 """The LAMMPS side of a coupled run: particles with pair_style floc, Stokes drag from a
 sampled fluid velocity, dumps and restarts.
 
-Drag (paper eq. particle motion): F_d = -3 pi D_p mu (u_p - u_f) = -(m/tau_p)(u_p - u_f).
-It is applied with two stock fixes whose sum is linear in the current particle velocity,
-evaluated at every substep:
+Drag (paper eq. particle motion): F_d = -3 pi D_p mu (u_p - u_f) = -(m/tau_p)(u_p - u_f),
+evaluated at every substep with the current particle velocity. Its fluid side
+``+3 pi D_p mu u_f`` is carried by ``fix fluid all external pf/array 1`` (refreshed every fluid
+step); its particle side ``-3 pi D_p mu u_p`` by
 
-* ``fix drag all viscous gamma`` gives ``-gamma u_p``;
-* ``fix fluid all external pf/array 1`` carries ``+gamma u_f`` (refreshed every fluid step).
-
-With ``gamma = m (1 - exp(-dt_p/tau_p)) / dt_p`` instead of ``m/tau_p`` the velocity-Verlet
-kick reproduces the exact exponential relaxation ``u_f + (u - u_f) exp(-dt_p/tau_p)`` of the
-half-step velocities over every substep (the same device as the stable lubrication of
-pair floc), so the drag is exact for frozen u_f and stable for any tau_p/dt_p. The plain
-``gamma = m/tau_p`` (``drag = "explicit"``) is forward Euler on the half-step velocities:
-unstable for dt_p/tau_p > 2 (kept to show that boundary).
+* ``drag = "exact"`` (default): ``pair_style floc ... drag yes``: the pair's implicit step
+  (fix floc/resistance) integrates the drag exactly over every substep together with every
+  other force, ``u <- e^(-h) u + (1 - e^(-h)) (u_f + F tau_p/m)``, h = dt_p/tau_p, and solves
+  it jointly with the lubrication: the right exponential relaxation and the right terminal
+  slip ``F tau_p/m`` under a sustained force F (cohesion, contacts, lubrication), stable for
+  any tau_p/dt_p;
+* ``drag = "explicit"``: ``fix drag all viscous 3 pi D_p mu``, forward Euler on the half-step
+  velocities (unstable for dt_p/tau_p > 2; kept to show that boundary).
 
 Over a fluid step the fluid velocity is either held at the sampled u_f (``held``) or varied
 linearly from u_f - du to u_f (``linear``, u_f(t) and u_f(t+dt) at the particle positions at
@@ -22,6 +22,7 @@ t), refreshed at every substep; the values travel with the atoms as per-atom pro
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -33,17 +34,13 @@ DRAG_FIX = "drag"
 DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz"   # u_f at the step's end
 
 
-def exact_drag_coefficient(mass: float, tau_p: float, dt_p: float) -> float:
-    """gamma (force per velocity) giving exact exponential drag relaxation over dt_p."""
-    return mass * -math.expm1(-dt_p / tau_p) / dt_p
-
-
 class DragParticles:
     """Monodisperse cohesive particles in LAMMPS driven by a sampled fluid velocity.
 
-    Parameters: ``lmp`` a fresh LAMMPS instance; ``pair`` the pair style; ``d_p``,
-    ``rho_s`` diameter and density ratio; ``mu`` fluid viscosity (drag); ``n_ranks`` the
-    MPI rank count (LAMMPS uses ``processors P 1 1``, aligned with the fluid's x slabs).
+    Parameters: ``lmp`` a fresh LAMMPS instance; ``pair`` the pair style (its ``drag``
+    keyword is set from ``drag``); ``d_p``, ``rho_s`` diameter and density ratio; ``mu``
+    fluid viscosity (drag); ``n_ranks`` the MPI rank count (LAMMPS uses ``processors P 1 1``,
+    aligned with the fluid's x slabs); ``drag`` "exact" or "explicit" (module docstring).
     Create the atoms with :meth:`create` (fresh start) or :meth:`from_restart`.
     """
 
@@ -51,12 +48,13 @@ class DragParticles:
                  n_ranks: int, drag: str = "exact"):
         if drag not in ("exact", "explicit"):
             raise ValueError(f"drag integration {drag!r}: must be 'exact' or 'explicit'")
-        self.lmp, self.pair, self.drag = lmp, pair, drag
+        self.lmp, self.drag = lmp, drag
+        self.pair = dataclasses.replace(pair, drag=(drag == "exact"))
         self.d_p, self.rho_s, self.mu, self.n_ranks = d_p, rho_s, mu, n_ranks
         self.mass = float(sphere_mass(d_p, rho_s))
-        self.tau_p = self.mass / (3.0 * math.pi * d_p * mu)
+        self.gamma = 3.0 * math.pi * d_p * mu          # Stokes resistance 3 pi D mu
+        self.tau_p = self.mass / self.gamma
         self.dt_p = None
-        self._gamma = None
         self.needs_setup = True
 
     # ---- creation ------------------------------------------------------------------
@@ -80,10 +78,11 @@ class DragParticles:
         self.dt_p = dt_p
 
     def _add_fixes(self) -> None:
-        self.lmp.commands_list([
-            f"fix {FLUID_FIX} all external pf/array 1",
-            "fix ufluid all property/atom d_ufx d_ufy d_ufz d_dux d_duy d_duz",
-        ])
+        cmds = [f"fix {FLUID_FIX} all external pf/array 1",
+                "fix ufluid all property/atom d_ufx d_ufy d_ufz d_dux d_duy d_duz"]
+        if self.drag == "explicit":
+            cmds.append(f"fix {DRAG_FIX} all viscous {self.gamma:.17g}")
+        self.lmp.commands_list(cmds)
 
     # ---- per fluid step ------------------------------------------------------------
     def local_state(self):
@@ -95,20 +94,14 @@ class DragParticles:
 
     def set_fluid_velocity(self, u_f: np.ndarray, dt_p: float, du: np.ndarray | None = None) -> None:
         """Inject the fluid velocity sampled at the owned atoms (local order) and set the
-        particle step dt_p: updates the drag coefficient, the per-atom u_f (dumped as
-        d_ufx d_ufy d_ufz) and, for linear time interpolation, the change du over the fluid
-        step, and the external force gamma u_f."""
+        particle step dt_p: updates the per-atom u_f (dumped as d_ufx d_ufy d_ufz) and, for
+        linear time interpolation, the change du over the fluid step, and the external force
+        3 pi D mu u_f."""
         lmp = self.lmp
         if dt_p != self.dt_p:
             lmp.command(f"timestep {dt_p:.17g}")
             self.dt_p = dt_p
-        if self.drag == "exact":
-            gamma = exact_drag_coefficient(self.mass, self.tau_p, dt_p)
-        else:
-            gamma = self.mass / self.tau_p          # 3 pi D mu
-        if gamma != self._gamma:
-            lmp.command(f"fix {DRAG_FIX} all viscous {gamma:.17g}")
-            self._gamma = gamma
+        gamma = self.gamma
         nlocal = lmp.extract_global("nlocal")
         if nlocal:
             for k in range(3):
@@ -118,7 +111,7 @@ class DragParticles:
             lmp.numpy.fix_external_get_force(FLUID_FIX)[:nlocal] = gamma * u_f
 
     def _set_external_fraction(self, s: float) -> None:
-        """External force gamma (u_f - (1 - s) du) from the per-atom properties."""
+        """External force 3 pi D mu (u_f - (1 - s) du) from the per-atom properties."""
         lmp = self.lmp
         nlocal = lmp.extract_global("nlocal")
         if not nlocal:
@@ -127,7 +120,7 @@ class DragParticles:
         for k in range(3):
             uf = lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[k])[:nlocal]
             du = lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[k])[:nlocal]
-            fext[:nlocal, k] = self._gamma * (uf - (1.0 - s) * du)
+            fext[:nlocal, k] = self.gamma * (uf - (1.0 - s) * du)
 
     def _run(self, n: int) -> None:
         if self.needs_setup:
@@ -162,6 +155,15 @@ class DragParticles:
     def write_restart(self, path: str) -> None:
         self.lmp.command(f"write_restart {path}")
         self.needs_setup = True      # resumed runs start with a setup: do the same here
+
+    def contact_diagnostics(self) -> dict:
+        """Diagnostics of pair floc's contacts and implicit resistance solve (the global vector
+        of fix FLOC_RESISTANCE, docs/pair_floc.md), over all ranks."""
+        names = ("cg_iterations", "cg_iterations_max", "lubricated_pairs", "cg_residual",
+                 "cg_unconverged", "collisions", "collisions_capped", "shortest_collision_steps",
+                 "largest_overlap", "fastest_impact")
+        return {k: float(self.lmp.extract_fix("FLOC_RESISTANCE", 0, 1, i))
+                for i, k in enumerate(names)}
 
     def gather(self, name: str) -> np.ndarray:
         """Per-atom array of all atoms ordered by ID (on every rank)."""

@@ -23,6 +23,11 @@ class FlocPairStyle:
     zmin, hco, hlub : roughness, cohesion range and lubrication range as fractions of the
         pair's mean diameter
     lubrication : "stable", "explicit" or "off"; lubtangential : tangential lubrication on/off
+    overlap : bound of rigid contacts, a fraction of the mean diameter (0: the paper's
+        calibration alone, ``overlap off``)
+    fref : reference load of the static stiffness floor (force units; None: Co)
+    drag : Stokes drag of every sphere integrated with the lubrication (``drag yes``)
+    tolerance : relative residual of the implicit lubrication solve
     co : cohesive number Co (force units) for type pair 1 1
     """
 
@@ -35,17 +40,23 @@ class FlocPairStyle:
     hlub: float = 0.1
     lubrication: str = "stable"
     lubtangential: bool = True
+    overlap: float = 0.01
+    fref: float | None = None
+    drag: bool = False
+    tolerance: float = 1e-3
     co: float = 0.0
 
     def commands(self) -> list[str]:
         """The ``pair_style`` and ``pair_coeff`` commands."""
-        return [
-            f"pair_style floc mu {self.mu:.17g} tc {self.tc:.17g} edry {self.edry:.17g} "
-            f"friction {self.friction:.17g} zmin {self.zmin:.17g} hco {self.hco:.17g} "
-            f"hlub {self.hlub:.17g} lubrication {self.lubrication} "
-            f"lubtangential {'yes' if self.lubtangential else 'no'}",
-            f"pair_coeff * * {self.co:.17g}",
-        ]
+        words = [f"pair_style floc mu {self.mu:.17g} tc {self.tc:.17g} edry {self.edry:.17g}",
+                 f"friction {self.friction:.17g} zmin {self.zmin:.17g} hco {self.hco:.17g}",
+                 f"hlub {self.hlub:.17g} lubrication {self.lubrication}",
+                 f"lubtangential {'yes' if self.lubtangential else 'no'}",
+                 f"overlap {self.overlap:.17g}" if self.overlap > 0 else "overlap off"]
+        if self.fref is not None:
+            words.append(f"fref {self.fref:.17g}")
+        words.append(f"drag {'yes' if self.drag else 'no'} tolerance {self.tolerance:.17g}")
+        return [" ".join(words), f"pair_coeff * * {self.co:.17g}"]
 
     def cutoff(self, d_max: float) -> float:
         """Largest centre distance at which two spheres of diameter ``d_max`` interact."""

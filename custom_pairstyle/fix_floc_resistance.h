@@ -1,0 +1,94 @@
+/* fix floc/resistance: the resistance forces of pair style floc -- lubrication between close
+ * spheres and, with `pair_style floc ... drag yes`, the Stokes drag of every sphere --
+ * integrated implicitly, after every other force of the step is known.
+ *
+ * The velocities seen in post_force are the half-step velocities v of velocity Verlet, and the
+ * next half-step velocity is v' = v + dt M^-1 (F + f_R), F every other force on the atom
+ * (pair forces, fix external, fix addforce, ...), f_R the resistance. Lubrication is linear in
+ * the relative surface velocities, f_lub = -Gamma v' (Gamma = sum over lubricated pairs of
+ * B_p^T diag(gamma_n, gamma_t, gamma_t) B_p, B_p the pair's relative surface velocity), taken at
+ * the end of the step (backward Euler); the drag -gamma_d (v - u_f) of an atom is integrated
+ * exactly over the step. Together, per step:
+ *
+ *     (D + Gamma) v' = D' v + F,     D = gamma_d / (1 - e^-h),  D' = gamma_d / (e^h - 1),
+ *
+ * h = gamma_d dt / m (D = D' = m/dt without drag; rotation has no drag). An isolated atom gets
+ * the exact exponential relaxation towards F/gamma_d; the lubricated relative motion drifts at
+ * exactly F/gamma under a sustained force F (where a per-pair exponential decay drifts too fast
+ * by x / (1 - e^-x), x = gamma dt / m_eff); the scheme is unconditionally stable, never reverses
+ * a relative velocity and only removes kinetic energy, in any cluster.
+ *
+ * The system is symmetric positive definite and sparse: it is solved by conjugate gradients
+ * with a Jacobi preconditioner over the atoms that have lubricated pairs, started from the last
+ * step's lubrication force (kept per atom in fix floc/history, so that it migrates and
+ * restarts with the atoms), until the preconditioned residual is below `tolerance` times that
+ * of the right-hand side. The fluid velocity of the drag enters through F, as the force
+ * gamma_d u_f of fix external or fix addforce.
+ *
+ * Created by pair floc (ID FLOC_RESISTANCE) as the last fix with post_force; users never
+ * write it. Global vector (f_FLOC_RESISTANCE[i], for thermo output), over all ranks:
+ *   1 CG iterations of the last solve         2 largest number of iterations so far
+ *   3 lubricated pairs of the last step       4 relative residual of the last solve
+ *   5 solves that stopped at the iteration limit
+ *   6 collisions calibrated so far            7 of which had their stiffness lowered to stay
+ *                                               resolved (overlap bound not reached)
+ *   8 shortest calibrated collision, in time steps
+ *   9 largest overlap of the last step, as a fraction of the pair's mean diameter
+ *  10 fastest impact (normal relative speed at first overlap) so far */
+#ifndef LMP_FIX_FLOC_RESISTANCE_H
+#define LMP_FIX_FLOC_RESISTANCE_H
+
+#include "fix.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+struct DragFactors {
+  double diag, keep, phi, loss;    // D, D', phi, (m/dt)(1 - e^-h): see drag_factors()
+};
+
+class FixFlocResistance : public Fix {
+ public:
+  FixFlocResistance(class LAMMPS *, int, char **);
+  ~FixFlocResistance() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
+  double compute_vector(int) override;
+  double memory_usage() override;
+
+  static constexpr int MAX_ITERATIONS = 500;
+
+ private:
+  class PairFloc *pair;
+  class FixFlocHistory *history;
+
+  // owned atoms of the lubrication network and per-atom compact index (-1: not in it)
+  std::vector<int> net, cidx;
+  // per network atom, 6 components (v, omega): the diagonal D, the preconditioner
+  // D + diag(Gamma), the no-lubrication update v*, the solution delta = v' - v*, the
+  // residual, preconditioned residual, search direction, Gamma p, and Gamma (v* + delta)
+  std::vector<double> dmass, precond, vstar, x, r, z, p, gp, y;
+  double **full;      // per atom (owned + ghost), the vector the matvec reads (6 wide)
+  int nmax_full, comm_width;
+  enum CommMode { COMM_START, COMM_DIRECTION, COMM_FINAL };
+  int comm_mode;    // what the forward communication carries (see pack_forward_comm)
+
+  double last_iterations, most_iterations, last_pairs, last_residual, unconverged;
+  double collisions, capped, shortest_steps, fastest_impact, largest_overlap;
+  int warned;
+
+  DragFactors drag_factors(int i) const;
+  void gamma_times(std::vector<double> &out);
+  void exchange(int width);
+  double dot(const std::vector<double> &u, const std::vector<double> &v) const;
+  void tally_virial(int vflag);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
