@@ -22,8 +22,9 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
     speed u_t in their centre-of-mass frame, starting at surface gap ``gap0`` (default: 3.5
     steps of travel). Steps until they separate beyond ``until_gap`` and returns a dict:
     ``v``, ``omega``, ``x`` (after, by atom ID), ``v0`` (before), ``duration`` (contact time,
-    None if they never touched), per contact step ``forces`` on sphere 1 and ``normals``
-    (unit vector from 2 to 1), ``dt``, ``m``, ``d``. ``pair_kw`` go to FlocPairStyle
+    None if they never touched), ``overlap_max`` (largest overlap, L0), ``capped`` (1 if the
+    pair style softened the contact to keep it resolved), per contact step
+    ``forces`` on sphere 1 and ``normals`` (unit vector from 2 to 1), ``dt``, ``m``, ``d``. ``pair_kw`` go to FlocPairStyle
     (``mu`` defaults to 0, a dry collision)."""
     pair_kw.setdefault("mu", 0.0)
     pair = FlocPairStyle(tc=tc, **pair_kw)
@@ -58,6 +59,8 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
             break
     out = dict(v=gather_by_id(lmp, "v"), omega=gather_by_id(lmp, "omega"), x=gather_by_id(lmp, "x"),
                duration=None if ended is None else ended - started, dt=dt, m=m, d=np.array(d),
+               overlap_max=max(0.0, -min(gaps)) if gaps else 0.0,
+               capped=lmp.extract_fix("FLOC_RESISTANCE", 0, 1, 6),
                forces=np.array(forces), normals=np.array(normals), u_n=u_n, u_t=u_t, v0=np.array(v))
     lmp.close()
     return out

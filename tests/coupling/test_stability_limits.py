@@ -5,9 +5,9 @@ docs/stability_maps.md.
 
 Velocity Verlet applies a velocity-linear force F = -gamma x (x a slip or a relative
 velocity) on the half-step velocities, so x_{k+1/2} = r x_{k-1/2} with r = 1 - gamma dt/m
-for the explicit force (forward Euler: unstable for gamma dt/m > 2) and r = exp(-gamma dt/m)
-for the exact-exponential forms of drag and lubrication. The full-step velocities LAMMPS
-reports follow the same ratio after the first step.
+for the explicit force (forward Euler: unstable for gamma dt/m > 2), r = exp(-gamma dt/m)
+for the exact drag and r = 1/(1 + gamma dt/m) for the implicit (backward Euler) lubrication.
+The full-step velocities LAMMPS reports follow the same ratio after the first step.
 """
 import math
 import os
@@ -110,12 +110,12 @@ def test_explicit_lubrication_limit_is_two(G):
 
 
 def test_stable_lubrication_holds_far_beyond_the_explicit_limit():
-    """gamma dt_p/m_eff = 20 (the paper's Flo1-5 have 19): the exact decay exp(-20) per
-    step, never a reversal of the relative velocity."""
-    g = pair_relative_velocity(20.0, "stable", steps=4)
+    """gamma dt_p/m_eff = 20 (the paper's Flo1-5 have 19): the implicit squeeze force keeps
+    1/(1 + 20) of the relative velocity per step, never a reversal."""
+    g = pair_relative_velocity(20.0, "stable", steps=6)
     assert np.all(np.isfinite(g))
-    assert g[2] / g[1] == pytest.approx(math.exp(-20.0), rel=1e-6)
-    assert np.all(np.abs(g[2:]) <= 1e-8 * abs(g[1]))
+    np.testing.assert_allclose(ratios(g)[:3], 1.0 / 21.0, rtol=1e-3)
+    assert np.all(g[1:] * g[0] > 0)
 
 
 def fcc_cluster_and_limit():
@@ -206,12 +206,14 @@ def test_resolved_contacts_keep_restitution(steps):
     np.testing.assert_allclose(t, 1.0, atol=0.02)
 
 
-def test_unresolved_contacts_gain_energy():
-    """T_c/dt_p = 2, the analytic limit omega_max dt_p = 2 of the Hertz oscillator: the
-    restitution is off by more than half and some collisions create energy (e > 1)."""
-    e, _ = restitution_over_phases(2)
-    assert np.abs(e / 0.97 - 1).max() > 0.5
-    assert e.max() > 1.0
+def test_unresolved_contacts_are_lengthened_to_ten_steps():
+    """T_c/dt_p = 2 is the analytic limit omega_max dt_p = 2 of the Hertz oscillator, where
+    velocity Verlet creates energy (e > 1; benchmarks/stability_maps.py charted it before the
+    guard). Pair floc softens every contact whose collision would take fewer than 10 steps,
+    so the requested T_c of 2 steps becomes 10 and the restitution stays within 1%."""
+    e, t = restitution_over_phases(2)
+    np.testing.assert_allclose(e, 0.97, rtol=0.01)
+    np.testing.assert_allclose(t, 5.0, rtol=0.02)          # 10 steps of T_c/2
 
 
 # --------------------------------------------------------------------------- pre-flight

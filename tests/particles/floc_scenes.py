@@ -21,3 +21,18 @@ def random_cluster(n, d=D_P, phi=0.3, centre=(0.5, 0.5, 0.5), seed=1, speed=0.05
     v = speed * (inward + 0.5 * rng.standard_normal((n, 3)))
     omega = 0.1 * speed / d * rng.standard_normal((n, 3))
     return x, v, omega
+
+
+def fcc_cluster(gap_frac, d=D_P, centre=(0.5, 0.5, 0.5)):
+    """A centre sphere and its 12 face-centred-cubic neighbours at surface gap gap_frac d
+    (negative: overlapping)."""
+    s = d * (1 + gap_frac) / np.sqrt(2)
+    shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]
+    shell += [(a, 0, b) for a in (-s, s) for b in (-s, s)]
+    shell += [(0, a, b) for a in (-s, s) for b in (-s, s)]
+    return np.array([(0.0, 0.0, 0.0)] + shell) + np.asarray(centre)
+
+
+def chain(n, gap_frac, d=D_P, start=(0.3, 0.5, 0.5)):
+    """n spheres in a straight line along x at surface gap gap_frac d."""
+    return np.array([[start[0] + i * d * (1 + gap_frac), start[1], start[2]] for i in range(n)])

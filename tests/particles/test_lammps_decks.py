@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LMP = os.path.join(os.path.dirname(sys.executable), "lmp")
@@ -32,11 +33,21 @@ def table(stdout, ncol):
 
 
 def test_binary_collision_deck(tmp_path):
+    """e = edry; durations tc but for u_n = 0.1, stiffened to the Hertz impact with a 1%
+    peak overlap, 0.01 D / (1.0934 u t*/T_c) = 0.157 tc (test_pair_floc_contact.py);
+    `-var overlap off`: every collision lasts tc."""
     rows = table(run_deck("in.binary_collision", tmp_path), 6)
     head_on = rows[rows[:, 1] == 0.0]
     assert len(head_on) == 3
-    np.testing.assert_allclose(head_on[:, 2], 0.97, rtol=5e-3)
-    np.testing.assert_allclose(head_on[:, 3], 1.0, rtol=0.03)
+    np.testing.assert_allclose(head_on[:2, 2], 0.97, rtol=5e-4)    # read after a fixed time
+    assert head_on[2, 2] == pytest.approx(0.97, rel=2e-3)       # 24 steps per contact
+    # the deck counts contact steps: durations are quantised to 1 step (1/150 of tc)
+    np.testing.assert_allclose(head_on[:2, 3], 1.0, atol=1.01 / 150)
+    assert head_on[2, 3] == pytest.approx(0.157, abs=1.01 / 150)
+    paper = table(run_deck("in.binary_collision", tmp_path, ("overlap", "off")), 6)
+    paper_head_on = paper[paper[:, 1] == 0.0]
+    np.testing.assert_allclose(paper_head_on[:, 2], 0.97, rtol=5e-4)
+    np.testing.assert_allclose(paper_head_on[:, 3], 1.0, atol=1.01 / 150)
 
 
 def test_cohesive_pair_deck(tmp_path):

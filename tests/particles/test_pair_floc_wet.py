@@ -4,7 +4,7 @@ import pytest
 
 from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
 from coupler.particles.lammps_instance import new_lammps
-from floc_scenes import D_P, RHO_S, collide
+from floc_scenes import D_P, RHO_S, collide, fcc_cluster
 
 MU = 1 / 5000          # Flo9: Re = 5000
 DT_P = 0.003           # Flo9 particle time step (SPEC.md stability table)
@@ -77,17 +77,19 @@ def test_lubrication_range_and_contact_switch():
     assert f1 == pytest.approx(f2, rel=1e-12)
 
 
-def test_stable_lubrication_is_exact_decay_for_an_isolated_pair():
-    """Stable mode applies F = -m (1 - exp(-gamma dt/m)) g / dt: equal to the explicit force
-    when gamma dt/m << 1, and capped at removing g in one step when it is large."""
+def test_stable_lubrication_is_backward_euler_for_an_isolated_pair():
+    """Stable mode takes the squeeze force at the end of the step, (m/dt + gamma) g' = m g/dt:
+    F = -gamma g / (1 + gamma dt/m), equal to the explicit force when gamma dt/m << 1 and
+    bounded by removing g in one step when it is large (Flo9's dt_p: gamma dt/m = 5.9)."""
     v = (0.01, 0.0, 0.0)
+    m_eff = sphere_mass(D_P, RHO_S) / 2
     for dt in (1e-6, DT_P):
         f_exp = pair_force(0.002 * D_P, rel_v=v, mu=MU, dt=dt, lubrication="explicit")[0][0, 0]
         f_stb = pair_force(0.002 * D_P, rel_v=v, mu=MU, dt=dt, lubrication="stable")[0][0, 0]
-        m_eff = sphere_mass(D_P, RHO_S) / 2
         gamma = -f_exp / 0.01
-        assert f_stb == pytest.approx(-m_eff * 0.01 * -np.expm1(-gamma * dt / m_eff) / dt, rel=1e-10)
-    assert gamma * DT_P / m_eff > 5                 # the paper's regime: explicit is unstable
+        x = gamma * dt / m_eff
+        assert f_stb == pytest.approx(f_exp / (1 + x), rel=1e-3)     # the solver's tolerance
+    assert x > 5                 # the paper's regime: explicit is unstable
 
 
 def pull_off(force_over_co, steps=6000):
@@ -146,15 +148,6 @@ def test_stable_lubrication_with_cohesion_never_gains_energy():
     e = two_particle_energy_history("stable", co=1.2e-7, u=0.01, gap=0.04, steps=2000)
     assert np.all(np.isfinite(e))
     assert np.all(np.diff(e) <= 1e-9 * abs(e[0]))
-
-
-def fcc_cluster(gap_frac):
-    """A centre sphere and its 12 face-centred-cubic neighbours at surface gap gap_frac D_p."""
-    s = D_P * (1 + gap_frac) / np.sqrt(2)
-    shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]
-    shell += [(a, 0, b) for a in (-s, s) for b in (-s, s)]
-    shell += [(0, a, b) for a in (-s, s) for b in (-s, s)]
-    return np.array([(0.0, 0.0, 0.0)] + shell) + 0.5
 
 
 def run_cluster(lubrication, steps, seed=0):

@@ -1,0 +1,216 @@
+"""Rigid wet spheres under sustained forces (docs/pair_floc.md): lubrication and drag that
+drift at the right rate, and contacts that stay small under load.
+
+References are independent of the implicit scheme: the same scenes integrated with the
+explicit squeeze force at a resolved step (dt = 2e-5, where gamma dt/m_eff = 0.07 at the
+roughness gap, i.e. stable and accurate), Stokes' terminal velocity, and Hertz's static
+overlap. The particle step of the implicit runs is the paper's Flo9 one, dt_p = 0.003, where
+gamma dt/m_eff reaches 10-19 and the explicit force is unstable.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.lammps_instance import new_lammps
+from floc_scenes import D_P, RHO_S, chain, fcc_cluster
+
+MU = 2e-4                   # Flo9: Re = 5000
+DT_P = 0.003                # Flo9 particle step
+DT_RESOLVED = 2e-5
+CO = 1.2e-7                 # Flo9 cohesive number
+M_P = float(sphere_mass(D_P, RHO_S))
+
+
+def open_chain(n, lubrication, dt, force=1e-7, gap0=0.002, target=0.05, t_max=2.0,
+               late_pull=False, start=(0.3, 0.5, 0.5)):
+    """Time for a straight chain of n Flo9 spheres (no cohesion), gaps gap0 D_p, pulled at its
+    ends by -force / +force, to open to a mean gap of ``target`` D_p (interpolated between
+    steps). ``late_pull``: the pulling fixes are defined after a first run (they then come
+    after pair floc's own fix in LAMMPS' list)."""
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, lubrication=lubrication)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, chain(n, gap0, start=start), D_P, RHO_S, pair, dt, skin=0.5 * D_P)
+    pull = ["group first id 1", f"group last id {n}", f"fix pull1 first addforce {-force:.17g} 0 0",
+            f"fix pull2 last addforce {force:.17g} 0 0"]
+    if late_pull:
+        lmp.command("run 0")
+    lmp.commands_list(pull + ["run 0"])
+    t, prev = 0.0, gap0
+    while t < t_max:
+        lmp.command("run 1 pre no post no")
+        t += dt
+        xs = gather_by_id(lmp, "x")[:, 0]
+        span = (xs[-1] - xs[0]) % 1.0
+        gap = (span - (n - 1) * D_P) / (n - 1) / D_P
+        if gap >= target:
+            lmp.close()
+            return t - dt * (gap - target) / (gap - prev)
+        prev = gap
+    lmp.close()
+    raise AssertionError(f"chain of {n} did not open within t = {t_max}")
+
+
+@pytest.fixture(scope="module")
+def resolved_opening():
+    return {n: open_chain(n, "explicit", DT_RESOLVED) for n in (2, 3, 5)}
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_pulled_chains_open_at_the_resolved_rate(n, resolved_opening):
+    """A pair and straight chains of 3 and 5 spheres at gap 0.002 D_p, pulled apart by 1e-7:
+    the implicit lubrication at dt_p = 0.003 opens them to 0.05 D_p within 5% of the resolved
+    time (measured: +1.1 to +1.3%; the per-pair exponential scheme it replaced was 2.0x, 2.4x
+    and 3.3x too fast). The Cox estimate of the pair, int gamma dzeta / F with a separation
+    rate F/gamma_n: 6 pi mu R_eff^2 ln(0.05/0.002) / F = 0.485."""
+    t = open_chain(n, "stable", DT_P)
+    assert t == pytest.approx(resolved_opening[n], rel=0.05)
+
+
+def test_cox_estimate_of_the_pair_opening(resolved_opening):
+    """The resolved reference itself: two spheres pulled apart by +-F (relative force F on
+    the reduced mass m/2) separate at d zeta/dt = F / gamma_n(zeta), gamma_n = 6 pi mu
+    R_eff^2 / zeta (Cox 1967), so the gap goes from z0 to z1 in 6 pi mu R_eff^2 ln(z1/z0) / F
+    = 0.485; inertia (the start from rest, m_eff/gamma ~ 0.002-0.05) adds 2%."""
+    r_eff = D_P / 4
+    t_cox = 6 * math.pi * MU * r_eff**2 * math.log(0.05 / 0.002) / 1e-7
+    assert resolved_opening[2] == pytest.approx(t_cox, rel=0.03)
+
+
+def test_pull_defined_after_the_first_run_is_still_seen(resolved_opening):
+    """A fix added after pair floc created its resistance fix is moved behind by the next
+    run's init: the lubrication still sees the pulling force."""
+    t = open_chain(3, "stable", DT_P, late_pull=True)
+    assert t == pytest.approx(resolved_opening[3], rel=0.05)
+
+
+def test_chain_across_the_periodic_boundary(resolved_opening):
+    """The same 3-chain straddling x = 0 = 1: its lubricated pairs join an atom and a ghost
+    image, so the solve goes through the forward communication; same result."""
+    t = open_chain(3, "stable", DT_P, start=(1.0 - 1.5 * D_P, 0.5, 0.5))
+    assert t == pytest.approx(resolved_opening[3], rel=0.05)
+
+
+def approach_under_cohesion(lubrication, dt, gap0=0.02, target=0.003, t_max=3.0):
+    """Two Flo9 spheres at rest at gap gap0 D_p (inside h_co = 0.05 D_p), attracted by
+    cohesion alone through the lubrication: time to reach a gap of ``target`` D_p."""
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, co=CO, lubrication=lubrication)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, chain(2, gap0), D_P, RHO_S, pair, dt, skin=0.5 * D_P)
+    lmp.command("run 0")
+    t, prev = 0.0, gap0
+    while t < t_max:
+        lmp.command("run 1 pre no post no")
+        t += dt
+        xs = gather_by_id(lmp, "x")[:, 0]
+        gap = (xs[1] - xs[0] - D_P) / D_P
+        if gap <= target:
+            lmp.close()
+            return t - dt * (target - gap) / (prev - gap)
+        prev = gap
+    lmp.close()
+    raise AssertionError("the pair did not close")
+
+
+def test_cohesive_approach_at_the_resolved_rate():
+    """The cohesive force pulls the pair in from 0.02 to 0.003 D_p against the squeeze flow:
+    the implicit step at dt_p = 0.003 takes the resolved time within 5% (the per-pair
+    exponential scheme closed the gap too fast, by up to gamma dt/m_eff / (1 - e^-x))."""
+    resolved = approach_under_cohesion("explicit", DT_RESOLVED)
+    assert approach_under_cohesion("stable", DT_P) == pytest.approx(resolved, rel=0.05)
+
+
+def pressed_overlaps(x, force=CO, steps=3000, dt=DT_P):
+    """Spheres at ``x`` (Flo9, Co = 1.2e-7, lubrication and drag on) pressed towards the first
+    one, which is held in place, by ``force`` each; returns the largest overlap (fraction of
+    D_p) over the last third of the run and the final kinetic energy."""
+    pair = FlocPairStyle(mu=MU, tc=150 * dt, co=CO, drag=True)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, x, D_P, RHO_S, pair, dt, skin=0.5 * D_P)
+    c = x[0]
+    lmp.commands_list([
+        f"variable rx atom x-{c[0]:.17g}", f"variable ry atom y-{c[1]:.17g}",
+        f"variable rz atom z-{c[2]:.17g}",
+        "variable r atom sqrt(v_rx^2+v_ry^2+v_rz^2)+1e-300",
+        f"variable fx atom -{force:.17g}*v_rx/v_r", f"variable fy atom -{force:.17g}*v_ry/v_r",
+        f"variable fz atom -{force:.17g}*v_rz/v_r",
+        "group shell id > 1", "unfix integrate", "fix integrate shell nve/sphere",
+        "fix press shell addforce v_fx v_fy v_fz",
+        "run 0"])
+    worst = 0.0
+    for k in range(30):
+        lmp.command(f"run {steps // 30} pre no post no")
+        if k >= 20:
+            xs = gather_by_id(lmp, "x")
+            d = np.linalg.norm(xs[:, None, :] - xs[None, :, :], axis=2)
+            np.fill_diagonal(d, np.inf)
+            worst = max(worst, (D_P - d.min()) / D_P)
+    ke = 0.5 * M_P * (gather_by_id(lmp, "v") ** 2).sum()
+    lmp.close()
+    return worst, ke
+
+
+def test_pressed_doublet_stays_rigid():
+    """A sphere pressed onto a fixed one by F = Co: Hertz's static overlap (F/k_n)^(2/3) with
+    the stiffness floor k_n >= F_ref / (0.01 D_p)^1.5 (F_ref = Co) is 1% of D_p: below 2%.
+    With the paper's calibration alone (k_n ~ 1e-4) the same load sinks it by ~0.7 D_p."""
+    worst, _ = pressed_overlaps(chain(2, 0.0005))
+    assert 0.0 < worst <= 0.02
+    assert worst == pytest.approx(0.01, rel=0.1)
+
+
+def test_pressed_fcc_cluster_stays_rigid():
+    """The 12 neighbours of a fixed sphere pressed onto it by F = Co each (their mutual
+    contacts close as the shell shrinks): every overlap stays below 2% of D_p, and the
+    cluster comes to rest (no energy source in the stiff contacts, the implicit resistance or
+    the drag)."""
+    worst, ke = pressed_overlaps(fcc_cluster(0.0005))
+    assert worst <= 0.02
+    assert ke < 1e-14                         # rest: speeds below ~1e-4 (G D_p ~ 5e-3)
+
+
+def test_stokes_drag_terminal_velocity_under_a_sustained_force():
+    """`drag yes` integrates m dv/dt = -3 pi mu D v + F exactly: terminal velocity
+    F / (3 pi mu D) to round-off at dt_p/tau_p = 1/16 (Flo9); the free relaxation factor per
+    step is exp(-dt_p/tau_p). The exponential coefficient m (1 - e^-h)/dt applied alone
+    drifts too fast by h / (1 - e^-h) = 3% here."""
+    force = 1e-8
+    gamma = 3 * math.pi * MU * D_P
+    tau = M_P / gamma
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, drag=True)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, [[0.3, 0.5, 0.5], [0.7, 0.5, 0.5]], D_P, RHO_S, pair, DT_P,
+                  v=[[0.0, 0.0, 0.0], [1e-3, 0.0, 0.0]], skin=0.5 * D_P)
+    lmp.commands_list(["group one id 1", f"fix push one addforce {force:.17g} 0 0", "run 0"])
+    v_free = []
+    for _ in range(3):
+        lmp.command("run 1 pre no post no")
+        v_free.append(gather_by_id(lmp, "v")[1, 0])
+    lmp.command(f"run {int(40 * tau / DT_P)} pre no post no")
+    v = gather_by_id(lmp, "v")
+    lmp.close()
+    assert v[0, 0] == pytest.approx(force / gamma, rel=1e-10)
+    assert v_free[2] / v_free[1] == pytest.approx(math.exp(-DT_P / tau), rel=1e-12)
+
+
+def test_contact_storage_grows_past_any_fixed_limit():
+    """A sphere of diameter 5 D_p touched by 40 spheres of D_p (more than any fixed table of
+    partners): every contact is calibrated and pushes its small sphere radially out."""
+    big, small = 5 * D_P, D_P
+    k = np.arange(40) + 0.5
+    polar, azim = np.arccos(1 - 2 * k / 40), np.pi * (1 + 5**0.5) * k
+    dirs = np.stack([np.sin(polar) * np.cos(azim), np.sin(polar) * np.sin(azim), np.cos(polar)], 1)
+    centre = np.array([0.5, 0.5, 0.5])
+    x = np.vstack([centre, centre + (0.5 * (big + small) - 1e-3 * small) * dirs])
+    d = np.array([big] + [small] * 40)
+    pair = FlocPairStyle(mu=0.0, tc=0.015)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, x, d, RHO_S, pair, 1e-4, skin=0.5 * small)
+    lmp.command("run 1")
+    f = gather_by_id(lmp, "f")
+    collisions = lmp.extract_fix("FLOC_RESISTANCE", 0, 1, 5)
+    lmp.close()
+    radial = np.einsum("ij,ij->i", f[1:], dirs)
+    assert np.all(radial > 0.9 * np.linalg.norm(f[1:], axis=1))
+    assert collisions == 40
