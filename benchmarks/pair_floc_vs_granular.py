@@ -1,5 +1,5 @@
 """Time per step of pair_style floc against LAMMPS' own pair_style granular on the same
-configuration, in the same process (issue 2 / issue 3 benchmark).
+configuration, in the same process.
 
     python benchmarks/pair_floc_vs_granular.py [--steps 2000]
 
@@ -11,7 +11,8 @@ on the frozen initial configuration, the fair per-pair cost; 'dynamic' integrate
 random speeds 0.05, where the different contact laws give different trajectories (numbers
 of contacts), so its ratio mixes cost per pair with dynamics.
 Variants: floc contact-only (mu 0, Co 0), floc with all forces (Flo9: mu 2e-4, Co 1.2e-7,
-stable lubrication), granular hertz + damping coeff_restitution + tangential
+rigid contacts, implicit lubrication; the last column is its mean number of conjugate-
+gradient iterations per step), granular hertz + damping coeff_restitution + tangential
 linear_history (the contact-only peer), and granular dmt (a cohesive normal model, the
 closest stock peer of floc with all forces). Prints ms/step and the ratios.
 """
@@ -20,7 +21,7 @@ import time
 
 import numpy as np
 
-from coupler.particles.floc_system import FlocPairStyle, build_spheres
+from coupler.particles.floc_system import FlocPairStyle, build_spheres, resistance_diagnostics
 from coupler.particles.lammps_instance import new_lammps
 
 D, RHO, DT = 0.008, 2.65, 0.003
@@ -77,11 +78,18 @@ def time_run(x, side, variant, steps, static=False):
             "tangential linear_history 1e-5 1.0 0.15",
         ])
     lmp.command("run 100")
+    before = resistance_diagnostics(lmp) if variant.startswith("floc") else None
     t0 = time.perf_counter()
     lmp.command(f"run {steps}")
     ms = (time.perf_counter() - t0) / steps * 1e3
+    iterations = 0.0
+    if before is not None:
+        after = resistance_diagnostics(lmp)
+        solves = after["cg_solves"] - before["cg_solves"]
+        if solves:
+            iterations = (after["cg_iterations_total"] - before["cg_iterations_total"]) / solves
     lmp.close()
-    return ms
+    return ms, iterations
 
 
 def main():
@@ -91,15 +99,17 @@ def main():
     scenes = {"dilute (N=10000, phi=0.268%)": positions(10_000, 0.00268),
               "dense floc (N=4000, phi=0.30)": positions(4_000, 0.30, box=1.0)}
     print(f"{'scene':30s} {'mode':8s} {'granular':>9s} {'gran-dmt':>9s} {'floc-contact':>13s} "
-          f"{'floc-all':>9s} {'contact/gran':>13s} {'all/gran':>9s} {'all/dmt':>8s}   [ms/step, 1 rank]")
+          f"{'floc-all':>9s} {'contact/gran':>13s} {'all/gran':>9s} {'all/dmt':>8s} "
+          f"{'CG it.':>7s}   [ms/step, 1 rank]")
     for name, (x, side) in scenes.items():
         for static in (True, False):
-            t = {var: time_run(x, side, var, args.steps, static)
-                 for var in ("granular", "granular-dmt", "floc-contact", "floc-all")}
+            runs = {var: time_run(x, side, var, args.steps, static)
+                    for var in ("granular", "granular-dmt", "floc-contact", "floc-all")}
+            t = {var: r[0] for var, r in runs.items()}
             print(f"{name:30s} {'static' if static else 'dynamic':8s} {t['granular']:9.3f} "
                   f"{t['granular-dmt']:9.3f} {t['floc-contact']:13.3f} {t['floc-all']:9.3f} "
                   f"{t['floc-contact'] / t['granular']:13.2f} {t['floc-all'] / t['granular']:9.2f} "
-                  f"{t['floc-all'] / t['granular-dmt']:8.2f}")
+                  f"{t['floc-all'] / t['granular-dmt']:8.2f} {runs['floc-all'][1]:7.1f}")
 
 
 if __name__ == "__main__":

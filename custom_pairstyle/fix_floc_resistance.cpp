@@ -60,14 +60,15 @@ inline void bond_resistance(const PairFloc::LubBond &bd, const double *qa, const
 
 FixFlocResistance::FixFlocResistance(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), pair(nullptr), history(nullptr), full(nullptr), nmax_full(0),
-    comm_width(0), comm_mode(COMM_START), last_iterations(0.0), most_iterations(0.0), last_pairs(0.0),
-    last_residual(0.0), unconverged(0.0), collisions(0.0), capped(0.0), shortest_steps(0.0),
-    fastest_impact(0.0), largest_overlap(0.0), warned(0)
+    comm_width(0), comm_mode(COMM_START), last_iterations(0.0), last_pairs(0.0),
+    last_residual(0.0), collisions(0.0), capped(0.0), shortest_steps(0.0),
+    fastest_impact(0.0), largest_overlap(0.0), warned(0), cached{0.0, 0.0, 0.0, 0.0},
+    cached_mass(-1.0), cached_radius(-1.0), cached_dt(-1.0), cached_mu(-1.0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix floc/resistance command: it takes no arguments");
   comm_forward = W;
   vector_flag = 1;
-  size_vector = 10;
+  size_vector = 12;
   global_freq = 1;
   extvector = 0;
   virial_global_flag = virial_peratom_flag = 1;
@@ -106,12 +107,19 @@ void FixFlocResistance::setup(int vflag)
    loss = 0. */
 DragFactors FixFlocResistance::drag_factors(int i) const
 {
-  const double m = atom->rmass[i], dt = update->dt;
+  const double m = atom->rmass[i], rad = atom->radius[i], dt = update->dt, mu = pair->viscosity();
   if (!pair->stokes_drag()) return {m / dt, m / dt, 1.0, 0.0};
-  const double gamma = FlocForces::stokes_resistance(pair->viscosity(), 2.0 * atom->radius[i]);
+  // equal spheres share their factors: keep the last atom's
+  if (m == cached_mass && rad == cached_radius && dt == cached_dt && mu == cached_mu) return cached;
+  const double gamma = FlocForces::stokes_resistance(mu, 2.0 * rad);
   const double h = gamma * dt / m;
   const double lost = -std::expm1(-h);    // 1 - e^-h
-  return {gamma / lost, gamma / std::expm1(h), lost / h, m * lost / dt};
+  cached = {gamma / lost, gamma / std::expm1(h), lost / h, m * lost / dt};
+  cached_mass = m;
+  cached_radius = rad;
+  cached_dt = dt;
+  cached_mu = mu;
+  return cached;
 }
 
 void FixFlocResistance::post_force(int vflag)
@@ -202,76 +210,81 @@ void FixFlocResistance::post_force(int vflag)
   }
 
   // first pass: y = Gamma (v* + delta_0) and the Jacobi preconditioner D + diag(Gamma)
-  gamma_times(y);
-  for (const auto &bd : bonds) {
-    for (int side = 0; side < 2; side++) {
-      const int e = side ? bd.b : bd.a;
-      if (e >= nlocal) continue;
-      const double l = side ? bd.lb : bd.la;
-      double *pc = &precond[W * cidx[e]];
-      for (int c = 0; c < 3; c++) {
-        const double nn2 = bd.n[c] * bd.n[c];
-        pc[c] += bd.gamma_n * nn2 + bd.gamma_t * (1.0 - nn2);
-        pc[3 + c] += l * l * bd.gamma_t * (1.0 - nn2);
-      }
-    }
-  }
+  gamma_times(y, &precond);
   // residual of the warm start r0 = b - (D + Gamma) delta_0 = -Gamma (v* + delta_0) - D delta_0;
   // stop when |r|_P < tol (|F|_P + |f_lub|_P), the P^-1-weighted norms of the residual, the
   // other forces and the lubrication forces (preconditioner P = D + diag(Gamma))
-  double sums[3] = {0.0, 0.0, 0.0}, gsums[3];    // r.z, F.F/P, y.y/P
-  for (int m = 0; m < W * nn; m++) {
-    precond[m] = 1.0 / (precond[m] + dmass[m]);     // stored as its inverse
-    r[m] = -y[m] - dmass[m] * x[m];
-    p[m] = r[m] * precond[m];
-    sums[0] += r[m] * p[m];
-    sums[1] += z[m] * z[m] * precond[m];
-    sums[2] += y[m] * y[m] * precond[m];
+  const int len = W * nn;
+  double *__restrict X = x.data(), *__restrict R = r.data(), *__restrict Z = z.data();
+  double *__restrict P = p.data(), *__restrict GP = gp.data(), *__restrict Y = y.data();
+  double *__restrict PINV = precond.data();
+  const double *__restrict DM = dmass.data();
+  double rz = 0.0, force_scale = 0.0, lub_scale = 0.0;
+  for (int m = 0; m < len; m++) {
+    PINV[m] = 1.0 / (PINV[m] + DM[m]);     // the preconditioner, stored as its inverse
+    R[m] = -Y[m] - DM[m] * X[m];
+    P[m] = R[m] * PINV[m];
+    rz += R[m] * P[m];
+    force_scale += Z[m] * Z[m] * PINV[m];
+    lub_scale += Y[m] * Y[m] * PINV[m];
   }
+  double sums[3] = {rz, force_scale, lub_scale}, gsums[3];
   MPI_Allreduce(sums, gsums, 3, MPI_DOUBLE, MPI_SUM, world);
-  double rz = gsums[0];
-  const double force_scale = gsums[1];
+  rz = gsums[0];
+  force_scale = gsums[1];
   double scale2 = force_scale + gsums[2];
 
   // ---- preconditioned conjugate gradients on (D + Gamma) delta = -Gamma v*
   const double tol2 = pair->solver_tolerance() * pair->solver_tolerance();
   int it = 0;
+  for (int k = 0; k < nn; k++) memcpy(full[net[k]], P + W * k, W * sizeof(double));
   while (rz > tol2 * scale2 && it < MAX_ITERATIONS) {
-    for (int k = 0; k < nn; k++) memcpy(full[net[k]], &p[W * k], W * sizeof(double));
     if (communicate) {
       comm_mode = COMM_DIRECTION;
       exchange(W);
     }
     gamma_times(gp);
-    double pq = 0.0, gpq;
-    for (int m = 0; m < W * nn; m++) {
-      z[m] = dmass[m] * p[m] + gp[m];             // q = (D + Gamma) p, held in z
-      pq += p[m] * z[m];
+    double pq = 0.0;
+    for (int m = 0; m < len; m++) {
+      Z[m] = DM[m] * P[m] + GP[m];             // q = (D + Gamma) p, held in z
+      pq += P[m] * Z[m];
     }
+    double gpq;
     MPI_Allreduce(&pq, &gpq, 1, MPI_DOUBLE, MPI_SUM, world);
     if (!(gpq > 0.0)) break;    // p = 0 to round-off: nothing left to solve
     const double alpha = rz / gpq;
-    double it_sums[2] = {0.0, 0.0}, git_sums[2];
-    for (int m = 0; m < W * nn; m++) {
-      x[m] += alpha * p[m];
-      r[m] -= alpha * z[m];
-      y[m] += alpha * gp[m];
-      z[m] = r[m] * precond[m];
-      it_sums[0] += r[m] * z[m];
-      it_sums[1] += y[m] * y[m] * precond[m];
+    double rz_new = 0.0, yy = 0.0;
+    for (int m = 0; m < len; m++) {
+      X[m] += alpha * P[m];
+      R[m] -= alpha * Z[m];
+      Y[m] += alpha * GP[m];
+      Z[m] = R[m] * PINV[m];
+      rz_new += R[m] * Z[m];
+      yy += Y[m] * Y[m] * PINV[m];
     }
+    double it_sums[2] = {rz_new, yy}, git_sums[2];
     MPI_Allreduce(it_sums, git_sums, 2, MPI_DOUBLE, MPI_SUM, world);
     const double beta = git_sums[0] / rz;
-    for (int m = 0; m < W * nn; m++) p[m] = z[m] + beta * p[m];
+    for (int k = 0; k < nn; k++) {
+      double *row = full[net[k]];
+      for (int c = 0; c < W; c++) {
+        const int m = W * k + c;
+        P[m] = Z[m] + beta * P[m];
+        row[c] = P[m];
+      }
+    }
     rz = git_sums[0];
     scale2 = force_scale + git_sums[1];
     it++;
   }
   last_iterations = it;
-  most_iterations = std::max(most_iterations, last_iterations);
+  PairFloc::SolverStats &totals = pair->solver_stats();
+  totals.most_iterations = std::max(totals.most_iterations, last_iterations);
+  totals.total_iterations += it;
+  totals.solves += 1.0;
   last_residual = (scale2 > 0.0) ? std::sqrt(rz / scale2) : 0.0;
   if (rz > tol2 * scale2) {
-    unconverged += 1.0;
+    totals.unconverged += 1.0;
     if (!warned && comm->me == 0)
       error->warning(FLERR, "fix floc/resistance: the implicit lubrication solve stopped after "
                      "{} iterations at relative residual {:.3g} (tolerance {:.3g}) at step {}",
@@ -297,26 +310,33 @@ void FixFlocResistance::post_force(int vflag)
   for (int i : net) cidx[i] = -1;
 }
 
-// out = Gamma * (the vector in full) for the owned atoms of the network.
-void FixFlocResistance::gamma_times(std::vector<double> &out)
+// out = Gamma * (the vector in full) for the owned atoms of the network; with diag, also
+// accumulate the diagonal of Gamma into it.
+void FixFlocResistance::gamma_times(std::vector<double> &out, std::vector<double> *diag)
 {
   const int nlocal = atom->nlocal;
   std::fill(out.begin(), out.end(), 0.0);
+  double *__restrict o = out.data();
+  double *__restrict dg = diag ? diag->data() : nullptr;
+  const int *__restrict ci = cidx.data();
   double F[3], nxF[3];
   for (const auto &bd : pair->lub_bonds()) {
     bond_resistance(bd, full[bd.a], full[bd.b], F, nxF);
-    if (bd.a < nlocal) {
-      double *oa = &out[W * cidx[bd.a]];
+    for (int side = 0; side < 2; side++) {
+      const int e = side ? bd.b : bd.a;
+      if (e >= nlocal) continue;
+      const double l = side ? bd.lb : bd.la, sign = side ? -1.0 : 1.0;
+      double *oe = o + W * ci[e];
       for (int d = 0; d < 3; d++) {
-        oa[d] += F[d];
-        oa[3 + d] -= bd.la * nxF[d];
+        oe[d] += sign * F[d];
+        oe[3 + d] -= l * nxF[d];
       }
-    }
-    if (bd.b < nlocal) {
-      double *ob = &out[W * cidx[bd.b]];
+      if (!dg) continue;
+      double *de = dg + W * ci[e];
       for (int d = 0; d < 3; d++) {
-        ob[d] -= F[d];
-        ob[3 + d] -= bd.lb * nxF[d];
+        const double nn2 = bd.n[d] * bd.n[d];
+        de[d] += bd.gamma_n * nn2 + bd.gamma_t * (1.0 - nn2);
+        de[3 + d] += l * l * bd.gamma_t * (1.0 - nn2);
       }
     }
   }
@@ -401,15 +421,17 @@ double FixFlocResistance::compute_vector(int n)
 {
   switch (n) {
     case 0: return last_iterations;
-    case 1: return most_iterations;
+    case 1: return pair ? pair->solver_stats().most_iterations : 0.0;
     case 2: return last_pairs;
     case 3: return last_residual;
-    case 4: return unconverged;
+    case 4: return pair ? pair->solver_stats().unconverged : 0.0;
     case 5: return collisions;
     case 6: return capped;
     case 7: return shortest_steps;
     case 8: return largest_overlap;
     case 9: return fastest_impact;
+    case 10: return pair ? pair->solver_stats().total_iterations : 0.0;
+    case 11: return pair ? pair->solver_stats().solves : 0.0;
     default: return 0.0;
   }
 }

@@ -34,7 +34,8 @@
  *                                               resolved (overlap bound not reached)
  *   8 shortest calibrated collision, in time steps
  *   9 largest overlap of the last step, as a fraction of the pair's mean diameter
- *  10 fastest impact (normal relative speed at first overlap) so far */
+ *  10 fastest impact (normal relative speed at first overlap) so far
+ *  11 CG iterations so far                  12 solves so far (11/12: mean iterations) */
 #ifndef LMP_FIX_FLOC_RESISTANCE_H
 #define LMP_FIX_FLOC_RESISTANCE_H
 
@@ -78,12 +79,14 @@ class FixFlocResistance : public Fix {
   enum CommMode { COMM_START, COMM_DIRECTION, COMM_FINAL };
   int comm_mode;    // what the forward communication carries (see pack_forward_comm)
 
-  double last_iterations, most_iterations, last_pairs, last_residual, unconverged;
+  double last_iterations, last_pairs, last_residual;
   double collisions, capped, shortest_steps, fastest_impact, largest_overlap;
   int warned;
+  mutable DragFactors cached;    // drag_factors() of the last atom asked for
+  mutable double cached_mass, cached_radius, cached_dt, cached_mu;
 
   DragFactors drag_factors(int i) const;
-  void gamma_times(std::vector<double> &out);
+  void gamma_times(std::vector<double> &out, std::vector<double> *diag = nullptr);
   void exchange(int width);
   double dot(const std::vector<double> &u, const std::vector<double> &v) const;
   void tally_virial(int vflag);

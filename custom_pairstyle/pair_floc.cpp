@@ -40,7 +40,8 @@ PairFloc::PairFloc(LAMMPS *lmp) :
     Pair(lmp), mu(-1.0), t_c(-1.0), e_dry(0.97), friction(0.15), zmin_frac(0.0015),
     hco_frac(0.05), hlub_frac(0.1), overlap_frac(0.01), fref(-1.0), tolerance(1e-3),
     lub_mode(LUB_STABLE), lub_tangential(1), drag(0), rayfit{0.0, 0.0}, co(nullptr),
-    maxrad(nullptr), history(nullptr), resistance(nullptr), stats{0.0, 0.0, 0.0, 0.0, 0.0}
+    maxrad(nullptr), history(nullptr), resistance(nullptr), stats{0.0, 0.0, 0.0, 0.0, 0.0},
+    solver{0.0, 0.0, 0.0, 0.0}
 {
   single_enable = 1;
   restartinfo = 1;
@@ -127,6 +128,10 @@ void PairFloc::settings(int narg, char **arg)
   if (hlub_frac <= zmin_frac || hlub_frac >= 0.5)
     error->all(FLERR, "Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
   rayfit = ray_fit(e_dry);
+  // created now so that thermo_style and variables can name it before the first run; init
+  // moves it behind any fix defined later (place_resistance_fix)
+  if (!modify->get_fix_by_id(RESISTANCE_ID))
+    modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
 }
 
 // pair_coeff I J Co

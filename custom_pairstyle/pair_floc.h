@@ -71,6 +71,12 @@ class PairFloc : public Pair {
     double collisions, capped, shortest_steps, fastest_impact, largest_overlap;
   };
   const ContactStats &contact_stats() const { return stats; }
+  // totals of the implicit solves of fix floc/resistance (kept here, so that they survive
+  // the fix being moved behind a user's fix)
+  struct SolverStats {
+    double most_iterations, total_iterations, solves, unconverged;
+  };
+  SolverStats &solver_stats() { return solver; }
 
   static constexpr double MIN_CONTACT_STEPS = 10.0;    // time steps per resolved collision
 
@@ -89,6 +95,7 @@ class PairFloc : public Pair {
   class FixFlocResistance *resistance;
   std::vector<LubBond> lubbonds;
   ContactStats stats;
+  SolverStats solver;
 
   void allocate();
   void contact(int a, int b, int nlocal, const double *n, double r, double zeta, double &fn,

@@ -15,12 +15,28 @@ from scipy.spatial import cKDTree
 SUMMARY_KEYS = ("contacts", "overlap_median", "overlap_p99", "overlap_max")
 
 
+def pair_overlaps(positions: np.ndarray, radii: np.ndarray, pairs: np.ndarray,
+                  box: np.ndarray | None) -> np.ndarray:
+    """Overlaps ``(R_i + R_j - r_ij) / (R_i + R_j)`` of those ``pairs`` ((n, 2) indices) that
+    are in contact (> 0); ``r_ij`` by the minimum image when ``box`` (edge lengths of a fully
+    periodic orthogonal box) is given. Positions and radii in simulation units."""
+    x = np.asarray(positions, dtype=np.float64)
+    r = np.asarray(radii, dtype=np.float64)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = x[j] - x[i]
+    if box is not None:
+        box = np.asarray(box, dtype=np.float64)
+        d -= box * np.round(d / box)
+    rsum = r[i] + r[j]
+    overlap = (rsum - np.sqrt(np.einsum("ij,ij->i", d, d))) / rsum
+    return overlap[overlap > 0.0]
+
+
 def contact_overlaps(positions: np.ndarray, radii: np.ndarray,
                      box: np.ndarray | None) -> np.ndarray:
-    """Overlaps ``(R_i + R_j - r_ij) / (R_i + R_j)`` of every pair in contact (> 0).
-
-    ``positions`` (N, 3) in simulation units, ``radii`` (N,), ``box`` the edge lengths of a
-    fully periodic orthogonal box or None (open boundaries)."""
+    """Overlaps of every pair in contact, found with SciPy's (periodic) KD-tree; arguments as
+    :func:`pair_overlaps` (``box`` None: open boundaries)."""
     x = np.array(positions, dtype=np.float64)
     r = np.asarray(radii, dtype=np.float64)
     if x.shape[0] < 2:
@@ -32,14 +48,7 @@ def contact_overlaps(positions: np.ndarray, radii: np.ndarray,
         tree = cKDTree(x, boxsize=box)
     else:
         tree = cKDTree(x)
-    pairs = tree.query_pairs(2.0 * r.max(), output_type="ndarray")
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = x[j] - x[i]
-    if box is not None:
-        d -= box * np.round(d / box)
-    rsum = r[i] + r[j]
-    overlap = (rsum - np.sqrt(np.einsum("ij,ij->i", d, d))) / rsum
-    return overlap[overlap > 0.0]
+    return pair_overlaps(x, r, tree.query_pairs(2.0 * r.max(), output_type="ndarray"), box)
 
 
 def overlap_summary(overlaps: np.ndarray) -> dict:

@@ -13,11 +13,13 @@ from MDAnalysis.analysis.base import AnalysisBase
 
 from .dump import require_columns
 from .flocs import HCO_DEFAULT, Flocs, find_flocs
+from .overlaps import SUMMARY_KEYS as OVERLAP_COLUMNS
+from .overlaps import overlap_summary, pair_overlaps
 
 #: Columns of ``results.frames`` (and frames.csv), in order.
 FRAME_COLUMNS = ("time", "N", "N_f", "N_f_1", "N_f_2", "N_f_3", "N_f_gt3", "N_p_mean",
                  "D_f_mean", "D_g_mean", "n_f_mean", "n_f_lar_mean", "D_f_max", "N_f_big",
-                 "theta_big", "N_f_percolating")
+                 "theta_big", "N_f_percolating") + OVERLAP_COLUMNS
 
 #: Columns of ``results.flocs`` (and flocs.csv), in order.
 FLOC_COLUMNS = ("frame", "time", "floc", "N_p", "D_f", "D_g", "n_f", "x_c", "y_c", "z_c")
@@ -96,7 +98,9 @@ class FlocStatistics(AnalysisBase):
 
     Results
     -------
-    ``results.frames``: dict of arrays, keys :data:`FRAME_COLUMNS`;
+    ``results.frames``: dict of arrays, keys :data:`FRAME_COLUMNS` (the overlap columns:
+    number of touching pairs, median, 99th percentile and maximum overlap as fractions of the
+    pair's mean diameter, :mod:`coupler.analysis.overlaps`);
     ``results.flocs``: dict of arrays, keys :data:`FLOC_COLUMNS` (one entry per floc per
     frame; ``frame`` is the index into the analysed frames);
     ``results.labels``: (n_frames, N) int32 floc label of each particle (atoms by id).
@@ -119,6 +123,10 @@ class FlocStatistics(AnalysisBase):
         flocs = self.finder(self._ts)
         row = frame_summary(flocs, self.eta)
         row["time"] = self._ts.time
+        # touching pairs are bonded pairs (gap < h_co/2): their overlaps from the same bonds
+        box = self._ts.dimensions[:3] if self._ts.data.get("periodic", True) else None
+        row.update(overlap_summary(pair_overlaps(flocs.unwrapped, self._ts.data["radius"],
+                                                 flocs.pairs, box)))
         self._rows.append(row)
         self._labels[self._frame_index] = flocs.labels
         self._floc_parts.append((self._frame_index, self._ts.time, flocs.n_p, flocs.d_f,
@@ -128,7 +136,7 @@ class FlocStatistics(AnalysisBase):
         self.results.frames = {c: np.array([r[c] for r in self._rows], dtype=float)
                                for c in FRAME_COLUMNS}
         for c in FRAME_COLUMNS:
-            if c.startswith("N") and c not in ("N_p_mean", "N_f_big"):
+            if (c.startswith("N") and c not in ("N_p_mean", "N_f_big")) or c == "contacts":
                 self.results.frames[c] = self.results.frames[c].astype(np.int64)
         parts = self._floc_parts or [(0, np.nan, np.empty(0, np.int64), np.empty(0),
                                       np.empty(0), np.empty(0), np.empty((0, 3)))]

@@ -239,13 +239,14 @@ class CoupledRun:
     def _frame_numbers(self) -> dict:
         """Floc count N_f and the contact overlaps of the current particles (every rank)."""
         from ..analysis.flocs import find_flocs
-        from ..analysis.overlaps import contact_overlaps, overlap_summary
+        from ..analysis.overlaps import overlap_summary, pair_overlaps
         x = self.particles.gather("x")
         r = self.particles.gather("radius")
         if not np.all(np.isfinite(x)):
             raise ParticleBlowUp("non-finite particle positions")
-        out = {"N_f": find_flocs(x, r, np.ones(3), hco=self.p["hco"]).n_flocs}
-        out.update(overlap_summary(contact_overlaps(x, r, np.ones(3))))
+        flocs = find_flocs(x, r, np.ones(3), hco=self.p["hco"])
+        out = {"N_f": flocs.n_flocs}
+        out.update(overlap_summary(pair_overlaps(x, r, flocs.pairs, np.ones(3))))
         return out
 
     # ------------------------------------------------------------------ main loop

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from .floc_system import (FlocPairStyle, build_spheres, gather_by_id, resistance_diagnostics,
+                          sphere_mass)
 from .lammps_instance import new_lammps
 
 D_P = 0.008      # the paper's particle diameter
@@ -60,7 +61,7 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
     out = dict(v=gather_by_id(lmp, "v"), omega=gather_by_id(lmp, "omega"), x=gather_by_id(lmp, "x"),
                duration=None if ended is None else ended - started, dt=dt, m=m, d=np.array(d),
                overlap_max=max(0.0, -min(gaps)) if gaps else 0.0,
-               capped=lmp.extract_fix("FLOC_RESISTANCE", 0, 1, 6),
+               capped=resistance_diagnostics(lmp)["collisions_capped"],
                forces=np.array(forces), normals=np.array(normals), u_n=u_n, u_t=u_t, v0=np.array(v))
     lmp.close()
     return out

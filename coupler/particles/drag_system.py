@@ -159,11 +159,8 @@ class DragParticles:
     def contact_diagnostics(self) -> dict:
         """Diagnostics of pair floc's contacts and implicit resistance solve (the global vector
         of fix FLOC_RESISTANCE, docs/pair_floc.md), over all ranks."""
-        names = ("cg_iterations", "cg_iterations_max", "lubricated_pairs", "cg_residual",
-                 "cg_unconverged", "collisions", "collisions_capped", "shortest_collision_steps",
-                 "largest_overlap", "fastest_impact")
-        return {k: float(self.lmp.extract_fix("FLOC_RESISTANCE", 0, 1, i))
-                for i, k in enumerate(names)}
+        from .floc_system import resistance_diagnostics
+        return resistance_diagnostics(self.lmp)
 
     def gather(self, name: str) -> np.ndarray:
         """Per-atom array of all atoms ordered by ID (on every rank)."""

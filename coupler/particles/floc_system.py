@@ -121,6 +121,24 @@ def build_spheres(lmp, x, d, rho, pair: FlocPairStyle, dt: float, v=None, omega=
         lmp.command("fix integrate all nve/sphere")
 
 
+#: the global vector of fix FLOC_RESISTANCE (created by pair floc), in order
+RESISTANCE_DIAGNOSTICS = ("cg_iterations", "cg_iterations_max", "lubricated_pairs",
+                          "cg_residual", "cg_unconverged", "collisions", "collisions_capped",
+                          "shortest_collision_steps", "largest_overlap", "fastest_impact",
+                          "cg_iterations_total", "cg_solves")
+
+
+def resistance_diagnostics(lmp) -> dict:
+    """Contact and implicit-solve diagnostics of pair floc, over all ranks, by the names of
+    :data:`RESISTANCE_DIAGNOSTICS` (docs/pair_floc.md, "Diagnostics"); ``cg_iterations_mean``
+    is added. Valid after a run."""
+    out = {k: float(lmp.extract_fix("FLOC_RESISTANCE", 0, 1, i))
+           for i, k in enumerate(RESISTANCE_DIAGNOSTICS)}
+    out["cg_iterations_mean"] = (out["cg_iterations_total"] / out["cg_solves"]
+                                 if out["cg_solves"] else 0.0)
+    return out
+
+
 def gather_by_id(lmp, name: str) -> np.ndarray:
     """Per-atom array ``name`` ("x", "v", "omega", ...) of all atoms, ordered by atom ID.
 

@@ -24,6 +24,7 @@ from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_b
 from coupler.particles.lammps_instance import new_lammps
 
 D_P, RHO_S, ZMIN, RE = 0.008, 2.65, 0.0015, 5000.0     # the paper's Flo9 particles
+CO_FLO9 = 1.2e-7
 M_P = math.pi * RHO_S * D_P**3 / 6.0
 TAU_P = RHO_S * D_P**2 * RE / 18.0                       # Stokes response time
 # squeeze resistance at the roughness over the reduced mass of equal spheres (Cox 1967):
@@ -284,3 +285,53 @@ def test_preflight_refuses_fewer_than_ten_steps_per_contact(tmp_path):
             assert msg is not None and f"T_c/dt_p = {steps:g} violates >= 10" in msg
         else:
             assert msg is None
+
+
+def test_preflight_plans_substeps_for_the_shortest_collision(tmp_path):
+    """Rigid contacts are stiffer than Biegert et al.'s: the pre-flight sizes them for the
+    design impact speed (here the frozen Taylor-Green flow's G D_p = A k D_p) and picks the
+    smallest n_sub >= 15 whose step resolves that collision by 10 steps; an explicit n_sub
+    below it is refused with the number it needs."""
+    from coupler import cases
+    from coupler.coupling import preflight
+    from coupler.particles import contact_model
+
+    amplitude, dt = 1.0, 0.05
+    path = frozen_case(tmp_path / "tg.toml", {"Co": CO_FLO9},
+                       {"flow": "taylor_green", "flow_amplitude": amplitude, "flow_dt": dt})
+    case = cases.load_case(path, require=("particles", "coupling"))
+    g = amplitude * 2 * math.pi
+    plan = preflight.plan_contacts(case, dt, RE, g, None)
+    u = g * D_P
+    assert plan.u_design == pytest.approx(u, rel=1e-12)
+    # Hertz impact with a 1% peak overlap: duration 0.01 D / (1.0934 u t*/T_c)
+    tstar_per_tc = contact_model.ray_fit(0.97)[1]
+    assert plan.shortest == pytest.approx(0.01 * D_P / (1.25 ** 0.4 * u) / tstar_per_tc, rel=1e-9)
+    assert plan.n_sub_needed == math.ceil(10 * dt / plan.shortest)
+    assert plan.n_sub == max(15, plan.n_sub_needed) > 15
+    msg = run_or_refusal(tmp_path, "tg_nsub", {"Co": CO_FLO9},
+                         {"flow": "taylor_green", "flow_amplitude": amplitude, "flow_dt": dt,
+                          "n_sub": 15})
+    assert msg is not None and "collision steps" in msg
+    assert f"n_sub >= {plan.n_sub_needed} resolves it" in msg
+    assert run_or_refusal(tmp_path, "tg_auto", {"Co": CO_FLO9},
+                          {"flow": "taylor_green", "flow_amplitude": amplitude,
+                           "flow_dt": dt}) is None
+
+
+def test_preflight_static_overlap_at_co(tmp_path):
+    """The pre-flight's overlap under F = Co: Hertz's (Co/k_n)^(2/3) with the slow-contact
+    stiffness -- 1.6 D_p with the paper's calibration (k_n = 8e-5 from u_crit = 0.42 and
+    T_c = 10 dt = 0.44: the Hertz law far outside its range; the loads of a flocculating run
+    sink such contacts by 0.4-0.9 D_p), below the 1% bound with rigid contacts (k_n >=
+    F_ref / (0.01 D_p)^1.5, F_ref >= Co)."""
+    from coupler import cases
+    from coupler.coupling import preflight
+
+    dt = 0.044                                 # Flo9's fluid step at 128^3
+    for contact, low, high in (("paper", 1.5, 1.8), ("rigid", 0.005, 0.01)):
+        path = frozen_case(tmp_path / f"{contact}.toml", {"Co": CO_FLO9, "contact": contact},
+                           {"flow_dt": dt})
+        case = cases.load_case(path, require=("particles", "coupling"))
+        plan = preflight.plan_contacts(case, dt, RE, 0.62, 0.018)
+        assert low <= plan.overlap_at_co <= high

@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
+from coupler.particles.floc_system import (FlocPairStyle, build_spheres, gather_by_id,
+                                          resistance_diagnostics, sphere_mass)
 from coupler.particles.lammps_instance import new_lammps
 from floc_scenes import D_P, RHO_S, chain, fcc_cluster
 
@@ -209,7 +210,7 @@ def test_contact_storage_grows_past_any_fixed_limit():
     build_spheres(lmp, x, d, RHO_S, pair, 1e-4, skin=0.5 * small)
     lmp.command("run 1")
     f = gather_by_id(lmp, "f")
-    collisions = lmp.extract_fix("FLOC_RESISTANCE", 0, 1, 5)
+    collisions = resistance_diagnostics(lmp)["collisions"]
     lmp.close()
     radial = np.einsum("ij,ij->i", f[1:], dirs)
     assert np.all(radial > 0.9 * np.linalg.norm(f[1:], axis=1))
