@@ -1,34 +1,35 @@
 """Measured stability maps of the three stiff particle-side terms, against their analytic
-limits, with the paper's cases Flo1-Flo15 marked (issue 8; SPEC.md section 4 "Stability
-facts").
+limits, with the paper's cases Flo1-Flo15 marked (docs/stability_maps.md).
 
     nice -n 10 python benchmarks/stability_maps.py [--out docs]
 
 (a) Drag, (dt_p, tau_p) plane: the slip w of one of the paper's particles relaxing towards
     the fluid velocity (a fluid at rest, Galilean-equivalent to a particle released in a
     uniform flow; DragParticles, the coupled run's LAMMPS side), ``drag = "explicit"``
-    (forward Euler, gamma = m/tau_p) and ``"exact"`` (exponential). The slip w = v - U obeys
-    w_{k+1} = r w_k; the measured r is compared with 1 - dt_p/tau_p (explicit) and
-    exp(-dt_p/tau_p) (exact). Analytic limit of explicit drag: |1 - dt_p/tau_p| <= 1, i.e.
+    (forward Euler, gamma = m/tau_p) and ``"exact"`` (pair floc's exact exponential update).
+    The slip w = v - U obeys w_{k+1} = r w_k; the measured r is compared with 1 - dt_p/tau_p
+    (explicit) and exp(-dt_p/tau_p) (exact). Analytic limit of explicit drag: |1 - dt_p/tau_p| <= 1, i.e.
     dt_p/tau_p <= 2 (overshoot, r < 0, already beyond dt_p/tau_p = 1).
 (b) Lubrication, (dt_p, gamma_lub/m_eff) plane: two of the paper's spheres at surface gap
     zeta_min/2, where the squeeze resistance gamma_lub = 6 pi mu R_eff^2 / zeta_min is held
     constant (docs/pair_floc.md), approaching slowly; gamma_lub/m_eff is set through mu. The
     relative normal velocity obeys g_{k+1} = r g_k: r = 1 - gamma dt_p/m_eff (explicit),
-    exp(-gamma dt_p/m_eff) (stable). Analytic limit of the explicit update:
+    1/(1 + gamma dt_p/m_eff) (stable: backward Euler). Analytic limit of the explicit update:
     gamma dt_p/m_eff <= 2. The same in a compact floc (a sphere with its 12 fcc neighbours,
     every bond at gap zeta_min/2): 4/lambda_max of the bond Laplacian (0.729), measured by
     the growth of random velocities between steps 1000 and 2000.
-(c) Contact, T_c/dt_p: dry head-on collisions (collide()) at 2..300 steps per contact, for
-    several phases of the first overlap within a step; restitution and duration error.
-    Analytic stability estimate (velocity Verlet on the Hertz oscillator at its stiffest
-    point, the largest overlap): omega_max dt_p < 2 with omega_max^2 = (3/2) k_n
+(c) Contact, T_c/dt_p: dry head-on collisions at 1..300 steps per contact, for several phases
+    of the first overlap within a step; restitution and duration error. Velocity Verlet on
+    the calibrated Hertz + dashpot law (the same law, integrated here without pair floc's
+    guard) against pair floc (collide()), which lengthens a collision of fewer than 10 steps
+    to 10. Analytic stability estimate (velocity Verlet on the Hertz oscillator at its
+    stiffest point, the largest overlap): omega_max dt_p < 2 with omega_max^2 = (3/2) k_n
     delta_max^{1/2} / m_eff, i.e. T_c/dt_p > omega_max T_c / 2 ~ 2.0 (derived in
-    :func:`contact_stability_steps`). Accuracy criterion of the pre-flight: T_c/dt_p >= 10.
+    :func:`contact_stability_steps`). Accuracy criterion: T_c/dt_p >= 10.
 
-Paper cases: dt = CFL h / u_max with CFL 0.5, u_max = 4 u_rms, 128^3, dt_p = dt/15,
-T_c = 10 dt (as tests/coupling/test_coupled_cases.py; numbers from
-coupler.coupling.preflight).
+Paper cases: dt = CFL h / u_max with CFL 0.5, u_max = 4 u_rms, 128^3, dt_p = dt/n_sub with
+the substeps the pre-flight plans in the paper's turbulence (table 2's eta and G; 15 but for
+Flo12, 13, 15), T_c = 10 dt (numbers from coupler.coupling.preflight).
 
 Writes docs/stability_map_{drag,lubrication,contact}.png and .csv and
 docs/stability_map_cases.csv; prints a summary table. About a minute on one loaded core.
@@ -49,7 +50,9 @@ import numpy as np
 
 from coupler.cases import load_case
 from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_PAIR_LIMIT,
-                                        MIN_CONTACT_STEPS, particle_numbers, stability_numbers)
+                                        MIN_CONTACT_STEPS, particle_numbers, plan_contacts,
+                                        shear_rate, stability_numbers)
+from coupler.particles import contact_model
 from coupler.models.paper_cases import FLOCCULATION, TURBULENCE
 from coupler.particles.collisions import collide
 from coupler.particles.drag_system import DragParticles
@@ -242,20 +245,66 @@ def contact_stability_steps(edry):
     return omega_th / t_h_over_tc / 2.0
 
 
-def contact_errors(nsub, edry, u=0.01, tc=0.015, phases=(0.1, 0.3, 0.5, 0.7, 0.9)):
+def verlet_collision(u, tc, nsub, edry, phase):
+    """A dry head-on collision of two of the paper's spheres integrated by velocity Verlet
+    in the relative coordinate with Biegert et al.'s calibration at u (k_n for duration tc),
+    without any guard: m_eff x'' = -k_n delta^(3/2) + d_n delta' on overlap delta = -x,
+    starting (3 + phase) steps of travel apart. Returns (e, duration) as pair floc's
+    collide() would, the duration from interpolated zero crossings of the gap."""
+    m_eff = float(sphere_mass(D_P, RHO_S)) / 2.0
+    k = contact_model.stiffness_for_duration(m_eff, u, tc, edry)
+    lam, tstar_per_tc = contact_model.ray_fit(edry)
+    d = 2.0 * lam * m_eff / (tstar_per_tc * tc)
+    dt = tc / nsub
+
+    def force(x, v):
+        return k * (-x) ** 1.5 - d * v if x < 0 else 0.0  # on the relative coordinate
+
+    x, v = (3 + phase) * u * dt, -u
+    f = force(x, v)
+    started = ended = None
+    for step in range(1, int(max(200, 40 * nsub))):
+        v += 0.5 * dt * f / m_eff
+        x_new = x + dt * v
+        f = force(x_new, v)
+        v += 0.5 * dt * f / m_eff
+        t = step * dt
+        if started is None and x_new < 0 <= x:
+            started = t - dt * x_new / (x_new - x)
+        if started is not None and ended is None and x_new >= 0 > x:
+            ended = t - dt * x_new / (x_new - x)
+            return v / u, ended - started
+        x = x_new
+        if not math.isfinite(x) or abs(v) > 1e6 * u:
+            break
+    return math.inf, math.inf
+
+
+def contact_errors(nsub, edry, u=0.01, tc=0.015, phases=(0.1, 0.3, 0.5, 0.7, 0.9),
+                   guarded=True):
     """Dry head-on collisions at T_c/dt_p = ``nsub`` (need not be an integer) for several
-    phases of the first overlap within a step (starting gap (3 + phase) steps of travel).
-    Returns the worst relative restitution error (against e_dry), the worst relative
-    duration error (against T_c), and the smallest and largest restitution e_min, e_max;
-    e_max > 1 means the integrated contact created energy (the unstable regime of the
-    discrete oscillator). A collision that never ends counts as e = inf."""
+    phases of the first overlap within a step (starting gap (3 + phase) steps of travel), by
+    pair floc (``guarded``: collisions of fewer than 10 steps are lengthened to 10) or by
+    :func:`verlet_collision` (the same law, unguarded). Returns the worst relative
+    restitution error (against e_dry), the worst relative duration error (against T_c), and
+    the smallest and largest restitution e_min, e_max; e_max > 1 means the integrated
+    contact created energy (the unstable regime of the discrete oscillator). A collision
+    that never ends counts as e = inf."""
     e_err, t_err, e_min, e_max = 0.0, 0.0, math.inf, 0.0
     for ph in phases:
         dt = tc / nsub
+        if not guarded:
+            e, duration = verlet_collision(u, tc, nsub, edry, ph)
+            if not math.isfinite(e):
+                return (math.inf,) * 4
+            e_err = max(e_err, abs(e / edry - 1.0))
+            t_err = max(t_err, abs(duration / tc - 1.0))
+            e_min, e_max = min(e_min, e), max(e_max, e)
+            continue
         with np.errstate(all="ignore"):
             try:
                 out = collide(u, tc=tc, nsub=nsub, edry=edry, gap0=(3 + ph) * u * dt,
-                              max_steps=int(max(200, 20 * nsub)))
+                              max_steps=int(max(200, 20 * nsub)), overlap=0.0)
             except Exception:            # lost atoms
                 return (math.inf,) * 4
         e = -(out["v"][0, 0] - out["v"][1, 0]) / u
@@ -275,15 +324,18 @@ def paper_case_numbers():
         case = load_case(os.path.join(REPO, "cases", f"{name}.toml"))
         n, re = case["fluid"]["grid"], case["fluid"]["Re"]
         dt = 0.5 * (1.0 / n) / (4.0 * TURBULENCE[tur][4])
-        nums = {x.name: x.value for x in stability_numbers(case, dt, n, re)}
-        dt_p = dt / case["coupling"]["n_sub"]
+        eta = TURBULENCE[tur][3]
+        plan = plan_contacts(case, dt, re, shear_rate(re, eta), eta)
+        nums = {x.name: x.value for x in stability_numbers(case, dt, n, re, eta=eta, plan=plan)}
+        dt_p = dt / plan.n_sub
         p = case["particles"]
         pn = particle_numbers(re, p["rho_s"], p["D_p"], dt_p, p["zmin"])
         rows.append(dict(case=name, dt_p=dt_p, tau_p=pn["tau_p"],
                          gamma_over_m=pn["gamma_lub_dt_over_m"] / dt_p,
                          tau_over_dt=nums["tau_p/dt_p"],
                          gamma_dt_over_m=nums["gamma_lub dt_p/m_eff"],
-                         tc_over_dt=nums["T_c/dt_p"]))
+                         tc_over_dt=nums["T_c/dt_p"], n_sub=plan.n_sub,
+                         collision_steps=nums["collision steps"]))
     return rows
 
 
@@ -456,63 +508,67 @@ def contact_map(out, cases_rows):
     steps = [1, 1.25, 1.5, 1.75, 2, 2.25, 2.5, 2.75, 3, 3.5, 4, 5, 6, 8, 10, 12, 15, 20, 30,
              50, 75, 100, 150, 300]
     rows = []
-    for edry in (0.97, 0.5):
-        sel = [(edry, n) + contact_errors(n, edry) for n in steps]
-        # discretisation error: against the finest step (Ray's fit itself is off by 1.4% at
-        # e_dry = 0.5, docs/pair_floc.md), e_ref = mean restitution at the finest step
-        e_ref = 0.5 * (sel[-1][4] + sel[-1][5])
-        rows += [r[:4] + (max(abs(r[4] - e_ref), abs(r[5] - e_ref)) / e_ref, r[5])
-                 for r in sel]
+    for integrator, guarded in (("verlet", False), ("pair floc", True)):
+        for edry in (0.97, 0.5):
+            sel = [(integrator, edry, n) + contact_errors(n, edry, guarded=guarded)
+                   for n in steps]
+            # discretisation error: against the finest step (Ray's fit itself is off by 1.2%
+            # at e_dry = 0.5, docs/pair_floc.md), e_ref = mean restitution at the finest step
+            e_ref = 0.5 * (sel[-1][5] + sel[-1][6])
+            rows += [r[:5] + (max(abs(r[5] - e_ref), abs(r[6] - e_ref)) / e_ref, r[6])
+                     for r in sel]
     with open(os.path.join(out, "stability_map_contact.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["edry", "Tc_over_dt_p", "max_rel_restitution_error",
+        w.writerow(["integrator", "edry", "Tc_over_dt_p", "max_rel_restitution_error",
                     "max_rel_duration_error", "max_rel_error_vs_finest_step", "max_restitution"])
         w.writerows(rows)
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
-    for edry, mk, col in ((0.97, "o-", "tab:blue"), (0.5, "s--", "tab:orange")):
-        sel = [r for r in rows if r[0] == edry]
-        n = np.array([r[1] for r in sel], dtype=float)
-        axs[0].loglog(n, np.clip([r[2] for r in sel], 1e-6, 1e2), mk, color=col, ms=4,
-                      label=f"e_dry = {edry}")
-        axs[1].loglog(n, np.clip([r[3] for r in sel], 1e-6, 1e2), mk, color=col, ms=4,
-                      label=f"e_dry = {edry}")
-        axs[0].loglog(n, np.clip([r[4] for r in sel], 1e-6, 1e2), mk[0] + ":", color=col,
-                      ms=3, lw=0.8, alpha=0.6, label=f"e_dry = {edry}: against the finest step")
-        gain = [(r[1], r[2]) for r in sel if r[5] > 1.0]
-        if gain:
-            axs[0].plot(*zip(*gain), "rx", ms=8, mew=2,
-                        label=f"energy gain e > 1 (e_dry {edry})")
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2), sharex=True)
+    for integrator, lw in (("verlet", 1.6), ("pair floc", 0.9)):
+        for edry, mk, col in ((0.97, "o-", "tab:blue"), (0.5, "s--", "tab:orange")):
+            sel = [r for r in rows if r[0] == integrator and r[1] == edry]
+            n = np.array([r[2] for r in sel], dtype=float)
+            kw = dict(color=col if integrator == "verlet" else "k", ms=4 if lw > 1 else 2, lw=lw,
+                      label=f"{integrator}, e_dry = {edry}")
+            axs[0].loglog(n, np.clip([r[3] for r in sel], 1e-6, 1e2), mk, **kw)
+            axs[1].loglog(n, np.clip([r[4] for r in sel], 1e-6, 1e2), mk, **kw)
+            gain = [(r[2], r[3]) for r in sel if r[6] > 1.0]
+            if gain:
+                axs[0].plot(*zip(*gain), "rx", ms=8, mew=2,
+                            label=f"energy gain e > 1 ({integrator}, e_dry {edry})")
     tcs = sorted({round(c["tc_over_dt"], 6) for c in cases_rows})
     for ax in axs:
         ax.axvline(contact_stability_steps(0.97), color="r", lw=1.5,
                    label=f"analytic: omega_max dt_p = 2 ({contact_stability_steps(0.97):.2f})")
         ax.axvline(MIN_CONTACT_STEPS, color="k", ls="--", lw=1,
-                   label=f"pre-flight limit T_c/dt_p = {MIN_CONTACT_STEPS:g}")
+                   label=f"pair floc's floor: {MIN_CONTACT_STEPS:g} steps")
         for t in tcs:
             ax.axvline(t, color="k", ls=":", lw=1.5, label=f"paper Flo1-15: {t:g}")
         ax.set_xlabel("steps per contact T_c/dt_p")
     axs[0].axhline(0.01, color="gray", lw=0.8)
     axs[0].set_ylabel("max relative restitution error (5 impact phases)")
     axs[1].set_ylabel("max |duration/T_c - 1|")
-    axs[0].legend(fontsize=6)
-    fig.suptitle("Dry head-on contact (Hertz + dashpot calibrated per collision), u_in = 0.01",
-                 fontsize=10)
+    axs[0].legend(fontsize=5.5)
+    fig.suptitle("Dry head-on contact (Hertz + dashpot calibrated per collision), u_in = 0.01: "
+                 "velocity Verlet unguarded, and pair floc", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "stability_map_contact.png"), dpi=130)
     plt.close(fig)
 
-    def resolved_from(edry, tol, col):
+    def resolved_from(integrator, edry, tol, col):
         """Smallest T_c/dt_p from which on every larger one has error < tol."""
-        sel = [r for r in rows if r[0] == edry]
-        ok = [r[1] for i, r in enumerate(sel) if all(s[col] < tol for s in sel[i:])]
+        sel = [r for r in rows if r[0] == integrator and r[1] == edry]
+        ok = [r[2] for i, r in enumerate(sel) if all(s[col] < tol for s in sel[i:])]
         return ok[0] if ok else math.nan
 
-    def gain_up_to(edry):
-        sel = [r[1] for r in rows if r[0] == edry and r[5] > 1.0]
+    def gain_up_to(integrator, edry):
+        sel = [r[2] for r in rows if r[0] == integrator and r[1] == edry and r[6] > 1.0]
         return max(sel) if sel else math.nan
-    return dict(e1=resolved_from(0.97, 0.01, 2), e1_05=resolved_from(0.5, 0.01, 4),
-                t5=resolved_from(0.97, 0.05, 3), gain=gain_up_to(0.97), gain05=gain_up_to(0.5),
-                at=[r for r in rows if r[1] in (2, 10, 150)])
+    return dict(e1=resolved_from("verlet", 0.97, 0.01, 3),
+                e1_05=resolved_from("verlet", 0.5, 0.01, 5),
+                t5=resolved_from("verlet", 0.97, 0.05, 4), gain=gain_up_to("verlet", 0.97),
+                gain05=gain_up_to("verlet", 0.5), gain_floc=gain_up_to("pair floc", 0.97),
+                e_floc=max(r[3] for r in rows if r[0] == "pair floc" and r[1] == 0.97),
+                at=[r for r in rows if r[2] in (2, 10, 150)])
 
 
 def main():
@@ -533,14 +589,15 @@ def main():
     con = contact_map(args.out, cases_rows)
     t3 = time.perf_counter()
 
-    print("paper cases (dt = 0.5 h / (4 u_rms), 128^3, dt_p = dt/15, T_c = 10 dt):")
-    print(f"  {'case':6s} {'dt_p':>9s} {'tau_p/dt_p':>11s} {'gamma dt_p/m_eff':>17s} "
-          f"{'T_c/dt_p':>9s}  explicit lubrication")
+    print("paper cases (dt = 0.5 h / (4 u_rms), 128^3, dt_p = dt/n_sub, T_c = 10 dt):")
+    print(f"  {'case':6s} {'n_sub':>5s} {'dt_p':>9s} {'tau_p/dt_p':>11s} {'gamma dt_p/m_eff':>17s} "
+          f"{'T_c/dt_p':>9s} {'collision':>9s}  explicit lubrication")
     for c in cases_rows:
         verdict = "UNSTABLE" if c["gamma_dt_over_m"] > EXPLICIT_LUBRICATION_PAIR_LIMIT else (
             "reverses g_n" if c["gamma_dt_over_m"] > 1 else "ok")
-        print(f"  {c['case']:6s} {c['dt_p']:9.3g} {c['tau_over_dt']:11.3g} "
-              f"{c['gamma_dt_over_m']:17.3g} {c['tc_over_dt']:9.3g}  {verdict}")
+        print(f"  {c['case']:6s} {c['n_sub']:5d} {c['dt_p']:9.3g} {c['tau_over_dt']:11.3g} "
+              f"{c['gamma_dt_over_m']:17.3g} {c['tc_over_dt']:9.3g} {c['collision_steps']:9.3g}"
+              f"  {verdict}")
     print()
 
     def row(term, analytic, measured, seconds=None):
@@ -567,10 +624,12 @@ def main():
         f"|e/e_dry - 1| < 1% from T_c/dt_p = {con['e1']:g}")
     row("", "", f"e_dry 0.5: 1% of the finest step from {con['e1_05']:g}")
     row("", "", f"|T/T_c - 1| < 5% from {con['t5']:g}")
+    row("", "pair floc (guarded)", f"e > 1 up to {con['gain_floc']:g}; |e/e_dry - 1| <= "
+        f"{con['e_floc']:.3g} at every T_c/dt_p")
     for r in con["at"]:
-        print(f"    e_dry {r[0]:4.2f}, T_c/dt_p = {r[1]:3g}: |e/e_dry - 1| <= {r[2]:.3g} "
-              f"({r[4]:.3g} against the finest step), |T/T_c - 1| <= {r[3]:.3g}, "
-              f"max e {r[5]:.3g}")
+        print(f"    {r[0]:9s} e_dry {r[1]:4.2f}, T_c/dt_p = {r[2]:3g}: |e/e_dry - 1| <= "
+              f"{r[3]:.3g} ({r[5]:.3g} against the finest step), |T/T_c - 1| <= {r[4]:.3g}, "
+              f"max e {r[6]:.3g}")
     print(f"wrote {args.out}/stability_map_{{drag,lubrication,contact,cases}}.csv and .png "
           f"({t3 - t0:.0f} s)")
 
