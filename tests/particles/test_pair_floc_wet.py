@@ -194,6 +194,19 @@ def wet_restitution(stokes, u=0.05, tc=0.015):
     return -(out["v"][0, 0] - out["v"][1, 0]) / u / 0.97
 
 
+@pytest.mark.parametrize("stokes", [20.0, 50.0, 100.0, 1000.0])
+def test_wet_restitution_matches_the_lubrication_impulse(stokes):
+    """Above the rebound threshold the squeeze force removes, on the way in and again on the
+    way out, the impulse int gamma_n dzeta = 6 pi mu R_eff^2 (1 + ln(h_lub/zeta_min)) (Cox's
+    1/zeta law down to zeta_min, held there to contact), and the dry contact keeps e_dry in
+    between: e_wet/e_dry = 1 - (1 + 1/e_dry)(1 + ln(h_lub/zeta_min)) / (2 St), St = rho D u /
+    (9 mu). The runs follow it within 0.4% (the step's discretisation of the squeeze
+    impulse, largest at St = 20 where the contact speed is smallest); a factor 2 in the
+    squeeze coefficient would move it by 5.6% (St = 100) to 36% (St = 20)."""
+    predicted = 1 - (1 + 1 / 0.97) * (1 + np.log(0.1 / 0.0015)) / (2 * stokes)
+    assert wet_restitution(stokes) == pytest.approx(predicted, rel=5e-3)
+
+
 def test_wet_restitution_increases_with_stokes_number():
     """e_wet/e_dry rises monotonically with St, approaches 1 for large St and vanishes (no
     rebound) at small St, the behaviour measured by Joseph et al. (2001) and Gondret et al.
