@@ -215,3 +215,65 @@ def test_contact_storage_grows_past_any_fixed_limit():
     radial = np.einsum("ij,ij->i", f[1:], dirs)
     assert np.all(radial > 0.9 * np.linalg.norm(f[1:], axis=1))
     assert collisions == 40
+
+
+def resistance_matrix(x, d, mu, zmin=0.0015, hlub=0.1):
+    """Gamma of equal spheres at centres x (open box): sum over pairs in the lubrication
+    range of B_p^T G_p B_p (6 unknowns per sphere, velocity and angular velocity), written out
+    from the force laws of docs/pair_floc.md: B_p q = v_a - v_b - (l_a w_a + l_b w_b) x n,
+    G_p = gamma_n n n^T + gamma_t (1 - n n^T)."""
+    n_at = len(x)
+    a = 0.5 * d
+    gam = np.zeros((6 * n_at, 6 * n_at))
+    for i in range(n_at):
+        for j in range(i + 1, n_at):
+            r = x[i] - x[j]
+            dist = np.linalg.norm(r)
+            zeta = dist - d
+            if not 0 < zeta <= hlub * d:
+                continue
+            n = r / dist
+            gap = max(zeta, zmin * d)
+            g_n = 6 * np.pi * mu * (a / 2) ** 2 / gap
+            g_t = 6 * np.pi * mu * a * (1 / 6) * np.log(d / (2 * gap))
+            skew = np.array([[0, -n[2], n[1]], [n[2], 0, -n[0]], [-n[1], n[0], 0]])
+            b = np.zeros((3, 6 * n_at))
+            b[:, 6 * i:6 * i + 3] = np.eye(3)
+            b[:, 6 * i + 3:6 * i + 6] = 0.5 * dist * skew       # -(l w) x n = l [n]x w
+            b[:, 6 * j:6 * j + 3] = -np.eye(3)
+            b[:, 6 * j + 3:6 * j + 6] = 0.5 * dist * skew
+            gp = g_n * np.outer(n, n) + g_t * (np.eye(3) - np.outer(n, n))
+            gam += b.T @ gp @ b
+    return gam
+
+
+def test_implicit_solve_of_a_compact_cluster_equals_the_dense_solve():
+    """A sphere with its 12 fcc neighbours moved out radially to centre gaps between 0.2
+    zeta_min and 0.03 D_p (36 lubricated pairs, normal and tangential lubrication, rotation)
+    with random velocities and spins, at Flo9's dt_p: the resistance forces and torques pair
+    floc applies equal -Gamma v', v' from a dense solve of (M/dt + Gamma) v' = M v/dt (no
+    other force), to the solver's tolerance (set to 1e-12 here)."""
+    rng = np.random.default_rng(4)
+    x = fcc_cluster(0.0)
+    out = x[1:] - x[0]
+    x[1:] += rng.uniform(0.0003, 0.03, size=(12, 1)) * D_P * out / np.linalg.norm(out, axis=1,
+                                                                                   keepdims=True)
+    v = 1e-3 * rng.standard_normal((13, 3))
+    w = 1e-3 / D_P * rng.standard_normal((13, 3))
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, tolerance=1e-12)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, x, D_P, RHO_S, pair, DT_P, v=v, omega=w, skin=0.5 * D_P)
+    lmp.command("run 0")
+    f, tq = gather_by_id(lmp, "f"), gather_by_id(lmp, "torque")
+    pairs = resistance_diagnostics(lmp)["lubricated_pairs"]
+    lmp.close()
+    gam = resistance_matrix(x, D_P, MU)
+    inertia = 0.4 * M_P * (D_P / 2) ** 2
+    mass = np.tile([M_P] * 3 + [inertia] * 3, 13) / DT_P
+    q = np.hstack([v, w]).ravel()
+    q_new = np.linalg.solve(np.diag(mass) + gam, mass * q)
+    expected = -(gam @ q_new).reshape(13, 6)
+    assert pairs == 36
+    scale = np.abs(expected).max()
+    np.testing.assert_allclose(f, expected[:, :3], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(tq, expected[:, 3:], rtol=0, atol=1e-9 * scale * D_P)
