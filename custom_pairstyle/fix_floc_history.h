@@ -34,8 +34,11 @@ class FixFlocHistory : public Fix {
   // history of local atom i with partner tag jtag: pointer to its NVALUE doubles, or nullptr;
   // mark = true flags the contact as still active in this force evaluation
   double *find(int i, tagint jtag, bool mark = true);
-  // new zeroed (and marked) slot for local atom i and partner jtag; grows the storage
+  // new zeroed (and marked) slot for local atom i and partner jtag; grows the storage, which
+  // moves every atom's slots: pointers from find() or add() are then invalid (see reserve)
   double *add(int i, tagint jtag);
+  // room for `need` partners per atom, so that the next add() calls up to it move nothing
+  void reserve(int need) { ensure_capacity(need); }
   // forget every contact of the first nlocal atoms not marked since the last call, and clear
   // the marks: contacts that ended (or left the neighbor list) disappear in one sweep
   void prune_unmarked(int nlocal);

@@ -308,6 +308,10 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
         stats.shortest_steps = std::min(stats.shortest_steps,
                                         hertz_duration(rayfit, meff, u_res, cc.k_n) / update->dt);
     }
+    // both copies are added before either is written: growing the table for the second
+    // would move the first
+    history->reserve(1 + std::max(a < nlocal ? history->partners(a) : 0,
+                                  b < nlocal ? history->partners(b) : 0));
     if (a < nlocal) ha = history->add(a, tag[b]);
     if (b < nlocal) hb = history->add(b, tag[a]);
     for (double *h : {ha, hb})

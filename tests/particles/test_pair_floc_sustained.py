@@ -197,14 +197,16 @@ def test_stokes_drag_terminal_velocity_under_a_sustained_force():
 
 def test_contact_storage_grows_past_any_fixed_limit():
     """A sphere of diameter 5 D_p touched by 40 spheres of D_p (more than any fixed table of
-    partners): every contact is calibrated and pushes its small sphere radially out."""
+    partners): every contact is calibrated and pushes its small sphere radially out. The big
+    sphere has the last atom ID, so its table grows while the contact of a small one is being
+    created (both copies of the new contact must survive the reallocation)."""
     big, small = 5 * D_P, D_P
     k = np.arange(40) + 0.5
     polar, azim = np.arccos(1 - 2 * k / 40), np.pi * (1 + 5**0.5) * k
     dirs = np.stack([np.sin(polar) * np.cos(azim), np.sin(polar) * np.sin(azim), np.cos(polar)], 1)
     centre = np.array([0.5, 0.5, 0.5])
-    x = np.vstack([centre, centre + (0.5 * (big + small) - 1e-3 * small) * dirs])
-    d = np.array([big] + [small] * 40)
+    x = np.vstack([centre + (0.5 * (big + small) - 1e-3 * small) * dirs, centre])
+    d = np.array([small] * 40 + [big])
     pair = FlocPairStyle(mu=0.0, tc=0.015)
     lmp = new_lammps(["-screen", "none"])
     build_spheres(lmp, x, d, RHO_S, pair, 1e-4, skin=0.5 * small)
@@ -212,8 +214,9 @@ def test_contact_storage_grows_past_any_fixed_limit():
     f = gather_by_id(lmp, "f")
     collisions = resistance_diagnostics(lmp)["collisions"]
     lmp.close()
-    radial = np.einsum("ij,ij->i", f[1:], dirs)
-    assert np.all(radial > 0.9 * np.linalg.norm(f[1:], axis=1))
+    radial = np.einsum("ij,ij->i", f[:40], dirs)
+    assert np.all(radial > 0.9 * np.linalg.norm(f[:40], axis=1))
+    np.testing.assert_allclose(radial, radial.mean(), rtol=1e-6)     # all alike
     assert collisions == 40
 
 
