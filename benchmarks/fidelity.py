@@ -6,8 +6,8 @@
 For each scene (the paper's case file with its particles, early stage), the fluid is spun
 up once on the faithful grid and every rung starts from that field (regridded spectrally)
 with the same particle placement. The most faithful rung: 128^3, volume average, u_f linear
-in time over a fluid step, n_sub = 15, T_c = 10 dt, stable lubrication, tangential contact
-force on. Each other rung changes one choice. Measured per rung: wall seconds per unit
+in time over a fluid step, n_sub automatic (the smallest >= 15 that resolves the rigid
+contacts), T_c = 10 dt, rigid contacts, stable lubrication, tangential contact force on. Each other rung changes one choice. Measured per rung: wall seconds per unit
 simulated time (cost_ratio = relative to the faithful rung) and the errors against the
 faithful rung over the frames t = 0 .. duration:
 
@@ -41,8 +41,9 @@ from coupler.fluid import TurbulenceSolver
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
-FAITHFUL = {"coupling": {"sampling": "volume", "time_interpolation": "linear", "n_sub": 15},
-            "fluid": {"grid": 128}, "particles": {"lubrication": "stable", "friction": 0.15}}
+FAITHFUL = {"coupling": {"sampling": "volume", "time_interpolation": "linear"},
+            "fluid": {"grid": 128},
+            "particles": {"lubrication": "stable", "friction": 0.15, "contact": "rigid"}}
 RUNGS = [
     ("faithful", {}),
     ("held u_f", {"coupling": {"time_interpolation": "held"}}),
@@ -57,6 +58,7 @@ RUNGS = [
     ("T_c 5 dt", {"coupling": {"T_c_factor": 0.5}}),
     ("explicit lubrication", {"particles": {"lubrication": "explicit"}}),
     ("no tangential contact", {"particles": {"friction": 0.0}}),
+    ("paper contacts", {"particles": {"contact": "paper"}}),
 ]
 
 

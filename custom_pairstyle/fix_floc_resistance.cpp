@@ -132,59 +132,70 @@ void FixFlocResistance::post_force(int vflag)
   double *rmass = atom->rmass, *radius = atom->radius;
   const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
 
-  // ---- the network: owned atoms with lubricated pairs; global flags and diagnostics
+  // ---- sort the lubricated pairs: an isolated pair (neither atom in another lubricated
+  // pair; the counts of ghost atoms come from their owners) is solved in closed form; the
+  // others form the network of the conjugate-gradient solve (owned atoms in net, compact
+  // index cidx). The split is the same for any domain decomposition.
   if ((int) cidx.size() < nall) cidx.resize(nall, -1);
-  net.clear();
+  if ((int) nbond.size() < nall) nbond.resize(nall, 0);
   int ghost_endpoint = 0;
   double own_pairs = 0.0;
   for (const auto &bd : bonds) {
-    for (int e : {bd.a, bd.b}) {
-      if (e >= nlocal) ghost_endpoint = 1;
-      else if (cidx[e] < 0) {
-        cidx[e] = (int) net.size();
-        net.push_back(e);
-      }
-    }
+    if (bd.a < nlocal) nbond[bd.a]++;
+    else ghost_endpoint = 1;
+    if (bd.b < nlocal) nbond[bd.b]++;
+    else ghost_endpoint = 1;
     if (bd.a < nlocal) own_pairs += 1.0;    // a pair split over two ranks counted once
   }
-  const PairFloc::ContactStats &cs = pair->contact_stats();
-  double mx[5] = {bonds.empty() ? 0.0 : 1.0, (double) ghost_endpoint, cs.largest_overlap,
-                  -cs.shortest_steps, cs.fastest_impact};
-  double sm[3] = {own_pairs, cs.collisions, cs.capped}, gmx[5], gsm[3];
-  MPI_Allreduce(mx, gmx, 5, MPI_DOUBLE, MPI_MAX, world);
-  MPI_Allreduce(sm, gsm, 3, MPI_DOUBLE, MPI_SUM, world);
-  const bool solve = gmx[0] > 0.0, communicate = gmx[1] > 0.0;
-  largest_overlap = gmx[2];
-  shortest_steps = -gmx[3];
-  fastest_impact = gmx[4];
-  last_pairs = gsm[0];
-  collisions = gsm[1];
-  capped = gsm[2];
-
-  // ---- atoms outside the network: the exact drag update alone
-  const bool drag = pair->stokes_drag();
-  if (drag)
-    for (int i = 0; i < nlocal; i++) {
-      if (cidx[i] >= 0) continue;
-      double *res = history->resistance(i);
-      for (int m = 0; m < W; m++) res[m] = 0.0;
-      const DragFactors df = drag_factors(i);
-      for (int d = 0; d < 3; d++) f[i][d] = df.phi * f[i][d] - df.loss * v[i][d];
-    }
-  last_iterations = 0.0;
-  last_residual = 0.0;
-  if (!solve) return;
-
-  // ---- right-hand side: no-lubrication update v*; warm start delta_0 = D^-1 f_lub, the
-  // lubrication force the atom felt last time it was in the network
-  const int nn = (int) net.size();
-  for (auto *vec : {&dmass, &precond, &vstar, &x, &r, &z, &p, &gp, &y}) vec->resize(W * nn);
-  std::fill(precond.begin(), precond.end(), 0.0);
+  int any[2] = {bonds.empty() ? 0 : 1, ghost_endpoint}, gany[2];
+  MPI_Allreduce(any, gany, 2, MPI_INT, MPI_MAX, world);
+  const bool communicate = gany[1] > 0;
   if (atom->nmax > nmax_full) {
     nmax_full = atom->nmax;
     memory->destroy(full);
     memory->create(full, nmax_full, W, "floc/resistance:full");
   }
+  if (communicate) {
+    comm_mode = COMM_COUNT;
+    exchange(1);
+  }
+  net.clear();
+  netbonds.clear();
+  isolated.clear();
+  for (int k = 0; k < (int) bonds.size(); k++) {
+    const auto &bd = bonds[k];
+    if (bond_count(bd.a) == 1 && bond_count(bd.b) == 1) {
+      isolated.push_back(k);
+      continue;
+    }
+    netbonds.push_back(k);
+    for (int e : {bd.a, bd.b})
+      if (e < nlocal && cidx[e] < 0) {
+        cidx[e] = (int) net.size();
+        net.push_back(e);
+      }
+  }
+  const PairFloc::ContactStats &cs = pair->contact_stats();
+  double mx[4] = {netbonds.empty() ? 0.0 : 1.0, cs.largest_overlap, -cs.shortest_steps,
+                  cs.fastest_impact};
+  double sm[3] = {own_pairs, cs.collisions, cs.capped}, gmx[4], gsm[3];
+  MPI_Allreduce(mx, gmx, 4, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(sm, gsm, 3, MPI_DOUBLE, MPI_SUM, world);
+  const bool solve = gmx[0] > 0.0;
+  largest_overlap = gmx[1];
+  shortest_steps = -gmx[2];
+  fastest_impact = gmx[3];
+  last_pairs = gsm[0];
+  collisions = gsm[1];
+  capped = gsm[2];
+  last_iterations = 0.0;
+  last_residual = 0.0;
+
+  // ---- right-hand side of the network: no-lubrication update v*; warm start delta_0 =
+  // D^-1 f_lub, the lubrication force the atom felt last time it was in the network
+  const int nn = (int) net.size();
+  for (auto *vec : {&dmass, &precond, &vstar, &x, &r, &z, &p, &gp, &y}) vec->resize(W * nn);
+  std::fill(precond.begin(), precond.end(), 0.0);
   for (int k = 0; k < nn; k++) {
     const int i = net[k];
     const DragFactors df = drag_factors(i);
@@ -204,9 +215,31 @@ void FixFlocResistance::post_force(int vflag)
       row[c] = q[c] + x[W * k + c];    // v* + delta_0
     }
   }
+  // ghosts: v* + delta_0 of network atoms, v* of the others (pack_forward_comm); sent before
+  // any force is changed below
   if (communicate) {
     comm_mode = COMM_START;
     exchange(W);
+  }
+
+  // ---- isolated pairs, then atoms without lubricated pairs: the exact drag update alone
+  solve_isolated_pairs(vflag);
+  const bool drag = pair->stokes_drag();
+  if (drag)
+    for (int i = 0; i < nlocal; i++) {
+      if (nbond[i] > 0) continue;
+      double *res = history->resistance(i);
+      for (int m = 0; m < W; m++) res[m] = 0.0;
+      const DragFactors df = drag_factors(i);
+      for (int d = 0; d < 3; d++) f[i][d] = df.phi * f[i][d] - df.loss * v[i][d];
+    }
+  for (const auto &bd : bonds) {
+    if (bd.a < nlocal) nbond[bd.a] = 0;
+    if (bd.b < nlocal) nbond[bd.b] = 0;
+  }
+  if (!solve) {
+    for (int i : net) cidx[i] = -1;
+    return;
   }
 
   // first pass: y = Gamma (v* + delta_0) and the Jacobi preconditioner D + diag(Gamma)
@@ -320,7 +353,9 @@ void FixFlocResistance::gamma_times(std::vector<double> &out, std::vector<double
   double *__restrict dg = diag ? diag->data() : nullptr;
   const int *__restrict ci = cidx.data();
   double F[3], nxF[3];
-  for (const auto &bd : pair->lub_bonds()) {
+  const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
+  for (int k : netbonds) {
+    const auto &bd = bonds[k];
     bond_resistance(bd, full[bd.a], full[bd.b], F, nxF);
     for (int side = 0; side < 2; side++) {
       const int e = side ? bd.b : bd.a;
@@ -342,15 +377,23 @@ void FixFlocResistance::gamma_times(std::vector<double> &out, std::vector<double
   }
 }
 
+// Lubricated pairs of atom i: counted for owned atoms, sent by the owner for ghosts (in the
+// first column of full, before anything else is written there).
+int FixFlocResistance::bond_count(int i) const
+{
+  return i < atom->nlocal ? nbond[i] : static_cast<int>(full[i][0]);
+}
+
 // Virial of the lubrication forces, from the end-of-step velocities v' = v* + delta.
 void FixFlocResistance::tally_virial(int /*vflag*/)
 {
   const int nlocal = atom->nlocal;
   for (size_t k = 0; k < net.size(); k++)
     for (int c = 0; c < W; c++) full[net[k]][c] = vstar[W * k + c] + x[W * k + c];
+  const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
   int communicate = 0;
-  for (const auto &bd : pair->lub_bonds())
-    if (bd.a >= nlocal || bd.b >= nlocal) communicate = 1;
+  for (int k : netbonds)
+    if (bonds[k].a >= nlocal || bonds[k].b >= nlocal) communicate = 1;
   int any;
   MPI_Allreduce(&communicate, &any, 1, MPI_INT, MPI_MAX, world);
   if (any) {
@@ -358,7 +401,8 @@ void FixFlocResistance::tally_virial(int /*vflag*/)
     exchange(W);
   }
   double F[3], nxF[3];
-  for (const auto &bd : pair->lub_bonds()) {
+  for (int k : netbonds) {
+    const auto &bd = bonds[k];
     bond_resistance(bd, full[bd.a], full[bd.b], F, nxF);
     // force on a is -F, at separation del = r n
     double del[3], vir[6];
@@ -376,6 +420,85 @@ void FixFlocResistance::tally_virial(int /*vflag*/)
   }
 }
 
+/* Pairs that are the only lubricated pair of both their atoms: (D + Gamma) v' = D v* in
+   closed form. With B the pair's relative surface velocity, the Woodbury identity gives the
+   resistance F = S^-1 B v*, S = G^-1 + B D^-1 B^T = n n^T (1/gamma_n + alpha) + (1 - n n^T)
+   (1/gamma_t + alpha + beta), alpha = 1/D_a + 1/D_b, beta = l_a^2 dt/I_a + l_b^2 dt/I_b; the
+   atoms get -B^T F. The same solution as the network's, in a few operations. */
+void FixFlocResistance::solve_isolated_pairs(int vflag)
+{
+  const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
+  const double dt = update->dt;
+  double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  double *rmass = atom->rmass, *radius = atom->radius;
+  const int nlocal = atom->nlocal;
+  for (int k : isolated) {
+    const auto &bd = bonds[k];
+    const int ends[2] = {bd.a, bd.b};
+    DragFactors df[2];
+    double q[2][W], drot[2];
+    for (int s = 0; s < 2; s++) {
+      const int i = ends[s];
+      df[s] = drag_factors(i);    // a ghost's from its own mass and radius, as its owner's
+      const double irot = 0.4 * rmass[i] * radius[i] * radius[i];
+      drot[s] = irot / dt;
+      if (i >= nlocal) {          // v* sent by the owner
+        for (int c = 0; c < W; c++) q[s][c] = full[i][c];
+        continue;
+      }
+      for (int c = 0; c < 3; c++) {
+        q[s][c] = (df[s].keep * v[i][c] + f[i][c]) / df[s].diag;
+        q[s][3 + c] = omega[i][c] + dt * torque[i][c] / irot;
+      }
+    }
+    const double *n = bd.n;
+    double dv[3], w[3], wxn[3], gt[3];
+    for (int d = 0; d < 3; d++) {
+      dv[d] = q[0][d] - q[1][d];
+      w[d] = bd.la * q[0][3 + d] + bd.lb * q[1][3 + d];
+    }
+    cross3(w, n, wxn);
+    const double gn = dot3(dv, n);
+    const double alpha = 1.0 / df[0].diag + 1.0 / df[1].diag;
+    const double beta = bd.la * bd.la / drot[0] + bd.lb * bd.lb / drot[1];
+    const double cn = 1.0 / (1.0 / bd.gamma_n + alpha);
+    const double ct = bd.gamma_t > 0.0 ? 1.0 / (1.0 / bd.gamma_t + alpha + beta) : 0.0;
+    double F[3], nxF[3];
+    for (int d = 0; d < 3; d++) {
+      gt[d] = dv[d] - gn * n[d] - wxn[d];
+      F[d] = cn * gn * n[d] + ct * gt[d];
+    }
+    cross3(n, F, nxF);
+    for (int s = 0; s < 2; s++) {
+      const int i = ends[s];
+      if (i >= nlocal) continue;          // applied by the owner
+      const double sign = s ? 1.0 : -1.0, l = s ? bd.lb : bd.la;
+      double *res = history->resistance(i);
+      for (int c = 0; c < 3; c++) {
+        const double flub = sign * F[c];
+        f[i][c] = df[s].phi * (f[i][c] + flub) - df[s].loss * v[i][c];
+        res[c] = flub;
+        res[3 + c] = l * nxF[c];
+        torque[i][c] += res[3 + c];
+      }
+    }
+    if (vflag_either) {
+      double vir[6];
+      const double del[3] = {bd.r * n[0], bd.r * n[1], bd.r * n[2]};
+      vir[0] = -del[0] * F[0];
+      vir[1] = -del[1] * F[1];
+      vir[2] = -del[2] * F[2];
+      vir[3] = -del[0] * F[1];
+      vir[4] = -del[0] * F[2];
+      vir[5] = -del[1] * F[2];
+      int list[2], nown = 0;
+      for (int e : ends)
+        if (e < nlocal) list[nown++] = e;
+      v_tally(nown, list, 2.0, vir);
+    }
+  }
+}
+
 void FixFlocResistance::exchange(int width)
 {
   comm_width = width;
@@ -390,6 +513,10 @@ int FixFlocResistance::pack_forward_comm(int n, int *list, double *buf, int /*pb
 {
   const int nlocal = atom->nlocal;
   int m = 0;
+  if (comm_mode == COMM_COUNT) {
+    for (int ii = 0; ii < n; ii++) buf[m++] = bond_count(list[ii]);
+    return m;
+  }
   for (int ii = 0; ii < n; ii++) {
     const int j = list[ii];
     if (j < nlocal && cidx[j] < 0) {
@@ -413,6 +540,10 @@ int FixFlocResistance::pack_forward_comm(int n, int *list, double *buf, int /*pb
 void FixFlocResistance::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
+  if (comm_mode == COMM_COUNT) {
+    for (int i = first; i < first + n; i++) full[i][0] = buf[m++];
+    return;
+  }
   for (int i = first; i < first + n; i++)
     for (int c = 0; c < comm_width; c++) full[i][c] = buf[m++];
 }

@@ -70,13 +70,15 @@ class FixFlocResistance : public Fix {
 
   // owned atoms of the lubrication network and per-atom compact index (-1: not in it)
   std::vector<int> net, cidx;
+  std::vector<int> nbond;              // per owned atom: its lubricated pairs (transient)
+  std::vector<int> netbonds, isolated; // indices of the pair's bonds: network, isolated pairs
   // per network atom, 6 components (v, omega): the diagonal D, the preconditioner
   // D + diag(Gamma), the no-lubrication update v*, the solution delta = v' - v*, the
   // residual, preconditioned residual, search direction, Gamma p, and Gamma (v* + delta)
   std::vector<double> dmass, precond, vstar, x, r, z, p, gp, y;
   double **full;      // per atom (owned + ghost), the vector the matvec reads (6 wide)
   int nmax_full, comm_width;
-  enum CommMode { COMM_START, COMM_DIRECTION, COMM_FINAL };
+  enum CommMode { COMM_COUNT, COMM_START, COMM_DIRECTION, COMM_FINAL };
   int comm_mode;    // what the forward communication carries (see pack_forward_comm)
 
   double last_iterations, last_pairs, last_residual;
@@ -90,6 +92,8 @@ class FixFlocResistance : public Fix {
   void exchange(int width);
   double dot(const std::vector<double> &u, const std::vector<double> &v) const;
   void tally_virial(int vflag);
+  void solve_isolated_pairs(int vflag);
+  int bond_count(int i) const;
 };
 
 }    // namespace LAMMPS_NS
