@@ -624,7 +624,8 @@ def main():
         f"|e/e_dry - 1| < 1% from T_c/dt_p = {con['e1']:g}")
     row("", "", f"e_dry 0.5: 1% of the finest step from {con['e1_05']:g}")
     row("", "", f"|T/T_c - 1| < 5% from {con['t5']:g}")
-    row("", "pair floc (guarded)", f"e > 1 up to {con['gain_floc']:g}; |e/e_dry - 1| <= "
+    gain_floc = "never" if math.isnan(con["gain_floc"]) else f"up to {con['gain_floc']:g}"
+    row("", "pair floc (guarded)", f"e > 1 {gain_floc}; |e/e_dry - 1| <= "
         f"{con['e_floc']:.3g} at every T_c/dt_p")
     for r in con["at"]:
         print(f"    {r[0]:9s} e_dry {r[1]:4.2f}, T_c/dt_p = {r[2]:3g}: |e/e_dry - 1| <= "
