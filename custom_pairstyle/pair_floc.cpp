@@ -383,15 +383,18 @@ void PairFloc::compute(int eflag, int vflag)
     const int jnum = numneigh[i];
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      // evaluate in tag order so that both ranks holding this pair compute identical numbers
-      int a = i, b = j;
-      if (tag[j] < tag[i]) std::swap(a, b);
-
-      const double del[3] = {x[a][0] - x[b][0], x[a][1] - x[b][1], x[a][2] - x[b][2]};
+      double del[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
       const double rsq = dot3(del, del);
-      const double radsum = radius[a] + radius[b];    // = mean diameter (D_a + D_b)/2
+      const double radsum = radius[i] + radius[j];    // = mean diameter (D_a + D_b)/2
       const double rcut = radsum * (1.0 + range_frac);
       if (rsq >= rcut * rcut) continue;
+      // evaluate in tag order so that both ranks holding this pair compute identical numbers
+      // (the range test above is symmetric: it needs no order)
+      int a = i, b = j;
+      if (tag[j] < tag[i]) {
+        std::swap(a, b);
+        for (int d = 0; d < 3; d++) del[d] = -del[d];
+      }
       const double r = std::sqrt(rsq);
       const double zeta = r - radsum;
       const double n[3] = {del[0] / r, del[1] / r, del[2] / r};

@@ -280,3 +280,30 @@ def test_implicit_solve_of_a_compact_cluster_equals_the_dense_solve():
     scale = np.abs(expected).max()
     np.testing.assert_allclose(f, expected[:, :3], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(tq, expected[:, 3:], rtol=0, atol=1e-9 * scale * D_P)
+
+
+def test_paper_calibration_at_production_settings_uses_the_velocity_floor():
+    """The paper's calibration alone (overlap off) at Flo9's settings (mu = 2e-4, T_c = 150
+    dt_p = 0.45): a slow contact is calibrated at Biegert et al.'s floor u_crit = 9 St_crit
+    mu / (rho_p D_p) = 0.42 (their eq. 23), k_n = m_eff / sqrt(u_crit t*^5) ~ 8e-5, so a
+    sustained load F sinks it by Hertz's (F/k_n)^(2/3): here F = 6.4e-10 gives 5% of D_p
+    (F = Co would give 1.6 D_p). Measured within 2%."""
+    from coupler.particles.contact_model import ray_fit
+
+    lam, tstar_per_tc = ray_fit(0.97)
+    m_eff = M_P / 2
+    u_crit = 9 * 5.0 * MU / (RHO_S * D_P)
+    assert u_crit == pytest.approx(0.4245, rel=1e-3)
+    k_n = m_eff / math.sqrt(u_crit * (tstar_per_tc * 150 * DT_P) ** 5)
+    force = 6.4e-10
+    expected = (force / k_n) ** (2 / 3) / D_P
+    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, overlap=0.0, drag=True)
+    lmp = new_lammps(["-screen", "none"])
+    build_spheres(lmp, chain(2, 0.0005), D_P, RHO_S, pair, DT_P, skin=0.5 * D_P)
+    lmp.commands_list(["group two id 2", "unfix integrate", "fix integrate two nve/sphere",
+                       f"fix press two addforce {-force:.17g} 0 0", "run 20000"])
+    xs = gather_by_id(lmp, "x")
+    lmp.close()
+    overlap = (D_P - (xs[1, 0] - xs[0, 0])) / D_P
+    assert expected == pytest.approx(0.05, rel=0.05)
+    assert overlap == pytest.approx(expected, rel=0.02)
