@@ -277,13 +277,13 @@ void FixFlocResistance::post_force(int vflag)
       exchange(W);
     }
     gamma_times(gp);
-    double pq = 0.0;
+    double pq = 0.0;    // never address-taken, so that it stays in a register
     for (int m = 0; m < len; m++) {
       Z[m] = DM[m] * P[m] + GP[m];             // q = (D + Gamma) p, held in z
       pq += P[m] * Z[m];
     }
-    double gpq;
-    MPI_Allreduce(&pq, &gpq, 1, MPI_DOUBLE, MPI_SUM, world);
+    double send = pq, gpq;
+    MPI_Allreduce(&send, &gpq, 1, MPI_DOUBLE, MPI_SUM, world);
     if (!(gpq > 0.0)) break;    // p = 0 to round-off: nothing left to solve
     const double alpha = rz / gpq;
     double rz_new = 0.0, yy = 0.0;
