@@ -110,3 +110,53 @@ def test_alignment_analysis_and_missing_fluid_velocity(tmp_path):
     plain = open_dumps(str(write_dump(tmp_path / "b.lammpstrj", frames)))
     with pytest.raises(DumpFormatError, match="'d_ufx'.*alignment"):
         FlocAlignment(plain, eta=2.5 * D).run()
+
+
+def doublet_in_strain(direction, rate=1.0):
+    """Two touching spheres along ``direction`` in the planar strain u = (G x, -G y, 0)
+    (extension along x, compression along y), sampled at the sphere centres."""
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    x = np.array([[0.5, 0.5, 0.5], [0.5, 0.5, 0.5] + D * d])
+    u = rate * np.column_stack([x[:, 0] - 0.5, -(x[:, 1] - 0.5), np.zeros(2)])
+    return find_flocs(x, np.full(2, D / 2), [1, 1, 1]), u, d
+
+
+@pytest.mark.parametrize("direction", [(1.0, 0.4, 0.2), (0.3, 1.0, 0.5)])
+def test_paper_strain_eigenvectors_follow_the_flow_direction(direction):
+    """The paper's A(m,n) = du_n/dx_m is the outer product a b^T of a = 1/dx (elementwise) and
+    b = du, so S = (a b^T + b a^T)/2 has r_1 = (a.b + |a||b|)/2 with e_1 along a/|a| + b/|b|
+    and r_3 = (a.b - |a||b|)/2 with e_3 along a/|a| - b/|b|. In the strain u = (G x, -G y, 0),
+    du = (G dx_x, -G dx_y, 0), worked out here by hand: a sign error in du or in S swaps e_1
+    and e_3 and fails (for these directions |cos| differs between the two)."""
+    f, u, d = doublet_in_strain(direction)
+    out = floc_tensors(f, u, dt=0.01)
+    dx = -0.5 * D * d                      # x_c - x_j, j the far end (particle 2)
+    du = np.array([dx[0], -dx[1], 0.0])   # u(x_c) - u(x_j) of the linear flow
+    a, b = 1.0 / dx, du
+    e1 = a / np.linalg.norm(a) + b / np.linalg.norm(b)
+    e3 = a / np.linalg.norm(a) - b / np.linalg.norm(b)
+    cos = dict(zip(PAIRS, out["cos"][0]))
+    expected_1 = abs(d @ e1) / np.linalg.norm(e1)
+    expected_3 = abs(d @ e3) / np.linalg.norm(e3)
+    assert abs(expected_1 - expected_3) > 0.05          # the two are distinguishable
+    assert cos["xf_e1"] == pytest.approx(expected_1, rel=1e-9)
+    assert cos["xf_e3"] == pytest.approx(expected_3, rel=1e-9)
+    r = out["r"][0]
+    assert r[0] == pytest.approx(0.5 * (a @ b + np.linalg.norm(a) * np.linalg.norm(b)), rel=1e-9)
+    assert r[2] == pytest.approx(0.5 * (a @ b - np.linalg.norm(a) * np.linalg.norm(b)), rel=1e-9)
+
+
+def test_coarse_gradient_finds_the_extension_axis():
+    """A flat 5 x 2 patch of spheres, long along x, in u = (G x, -G y, 0) with the
+    coarse-grained gradient: S = diag(G, -G, 0) on the patch's plane, so e_1 is x (extension)
+    and e_3 is y (compression); the patch's orientation x_f (centre to farthest sphere, a
+    corner at (2, 0.5) D) has |cos| = 2/sqrt(4.25) with e_1 and 0.5/sqrt(4.25) with e_3; the
+    vorticity vanishes. A sign error in du swaps the two."""
+    x = np.array([[0.5 + i * D, 0.5 + j * D, 0.5] for i in range(5) for j in range(2)])
+    u = np.column_stack([x[:, 0] - 0.5, -(x[:, 1] - 0.5), np.zeros(len(x))])
+    f = find_flocs(x, np.full(len(x), D / 2), [1, 1, 1])
+    out = floc_tensors(f, u, dt=0.01, gradient="coarse", select=[0])
+    cos = dict(zip(PAIRS, out["cos"][0]))
+    assert cos["xf_e1"] == pytest.approx(2 / np.sqrt(4.25), rel=1e-9)
+    assert cos["xf_e3"] == pytest.approx(0.5 / np.sqrt(4.25), rel=1e-9)
+    np.testing.assert_allclose(out["r"][0], [1.0, 0.0, -1.0], atol=1e-9)
