@@ -125,3 +125,30 @@ def test_box_spanning_floc_is_flagged():
 def test_bad_radii_are_refused():
     with pytest.raises(ValueError, match="radii"):
         find_flocs(np.zeros((2, 3)) + 0.5, np.array([R, -R]), [1, 1, 1])
+
+
+def test_frame_summary_of_a_known_frame():
+    """One frame with a 3-chain, a touching pair, a 13-sphere cuboctahedron and 4 single
+    spheres (far apart), eta = 2.5 D_p: every per-frame statistic of paper section 4 by hand.
+    D_f: 3, 2, 3, 1 (x4) D; D_g: 2 D sqrt(8/12), sqrt(1.6) D (the paper's N_p = 2 value),
+    2 D sqrt(12/13), D; n_f: 1, 1, ln 13/ln 3, 1; n_f,lar over N_p >= 3 only (the chain and
+    the cluster); big flocs (D_f > eta): the chain and the cluster."""
+    from coupler.analysis.statistics import frame_summary
+
+    parts = [chain(3, start=(0.1, 0.1, 0.1)), chain(2, start=(0.1, 0.6, 0.1)),
+             cuboctahedron(centre=(0.6, 0.6, 0.6))]
+    singles = np.array([[0.1, 0.1, 0.8], [0.4, 0.1, 0.8], [0.7, 0.1, 0.8], [0.8, 0.8, 0.1]])
+    x = np.vstack(parts + [singles])
+    f = find_flocs(x, np.full(len(x), R), [1, 1, 1])
+    s = frame_summary(f, eta=2.5 * D)
+    nf_cluster = np.log(13) / np.log(3)
+    assert (s["N"], s["N_f"], s["N_f_1"], s["N_f_2"], s["N_f_3"], s["N_f_gt3"]) == (22, 7, 4, 1, 1, 1)
+    assert s["N_p_mean"] == pytest.approx(22 / 7, rel=1e-12)
+    assert s["D_f_mean"] == pytest.approx(12 * D / 7, rel=1e-12)
+    d_g = [2 * D * np.sqrt(8 / 12), np.sqrt(1.6) * D, 2 * D * np.sqrt(12 / 13)] + [D] * 4
+    assert s["D_g_mean"] == pytest.approx(np.mean(d_g), rel=1e-12)
+    assert s["n_f_mean"] == pytest.approx((6 + nf_cluster) / 7, rel=1e-12)
+    assert s["n_f_lar_mean"] == pytest.approx((1 + nf_cluster) / 2, rel=1e-12)
+    assert s["D_f_max"] == pytest.approx(3 * D, rel=1e-12)
+    assert s["N_f_big"] == 2 and s["theta_big"] == pytest.approx(2 / 7, rel=1e-12)
+    assert s["N_f_percolating"] == 0
