@@ -53,9 +53,30 @@ def test_forcing_variance_matches_convention():
         if i >= 100:
             acc += np.mean(np.abs(s.forcing.b) ** 2)
             m += 1
-    # <|b_j|^2> = 2 sigma^2, sigma^2 = D_s / Re^3 (SPEC.md section 3); 3900 correlated
+    # <|b_j|^2> = 2 sigma^2, sigma^2 = D_s / Re^3 (T_L = 1, docs/fluid.md); 3900 correlated
     # samples of 84 processes: the mean is good to a few percent
     assert acc / m == pytest.approx(2.0 * 5e4 / 5000.0 ** 3, rel=0.05)
+
+
+@pytest.mark.parametrize("t_l", [0.5, 2.0])
+def test_forcing_variance_and_correlation_time_scale_with_t_l(t_l):
+    """The paper's D_s = sigma^2 T_L L0^4 / nu^3 fixes sigma^2 = D_s / (T_L Re^3): at T_L =
+    0.5 and 2 the stationary <|b_j|^2> is 2 sigma^2 (4x apart), and the OU amplitudes
+    decorrelate as exp(-tau/T_L) (measured at lags T_L/2 and T_L: exp(-1/2), exp(-1)). 84
+    processes over 400 correlation times: the estimates hold to a few percent."""
+    s = solver(n=16, re=5000.0, d_s=5e4, t_l=t_l)
+    dt = 0.05 * t_l
+    lag_half, lag_one = 10, 20                                  # T_L/2 and T_L in steps
+    series = []
+    for _ in range(8000):
+        s.forcing.advance(dt)
+        series.append(s.forcing.b.copy())
+    b = np.array(series[200:])                                  # (T, modes, 3)
+    var = np.mean(np.abs(b) ** 2)
+    assert var == pytest.approx(2.0 * 5e4 / (t_l * 5000.0 ** 3), rel=0.05)
+    for lag, expected in ((lag_half, math.exp(-0.5)), (lag_one, math.exp(-1.0))):
+        corr = np.mean(np.real(b[lag:] * np.conj(b[:-lag]))) / var
+        assert corr == pytest.approx(expected, abs=0.03)
 
 
 def taylor_green(s, amplitude):
