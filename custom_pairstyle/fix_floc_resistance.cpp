@@ -270,6 +270,7 @@ void FixFlocResistance::post_force(int vflag)
   // ---- preconditioned conjugate gradients on (D + Gamma) delta = -Gamma v*
   const double tol2 = pair->solver_tolerance() * pair->solver_tolerance();
   int it = 0;
+  bool exhausted = false;    // the search direction vanished to round-off: solved
   for (int k = 0; k < nn; k++) memcpy(full[net[k]], P + W * k, W * sizeof(double));
   while (rz > tol2 * scale2 && it < MAX_ITERATIONS) {
     if (communicate) {
@@ -284,7 +285,10 @@ void FixFlocResistance::post_force(int vflag)
     }
     double send = pq, gpq;
     MPI_Allreduce(&send, &gpq, 1, MPI_DOUBLE, MPI_SUM, world);
-    if (!(gpq > 0.0)) break;    // p = 0 to round-off: nothing left to solve
+    if (!(gpq > 0.0)) {         // p = 0 to round-off (velocities decayed to nothing)
+      exhausted = true;
+      break;
+    }
     const double alpha = rz / gpq;
     double rz_new = 0.0, yy = 0.0;
     for (int m = 0; m < len; m++) {
@@ -316,7 +320,7 @@ void FixFlocResistance::post_force(int vflag)
   totals.total_iterations += it;
   totals.solves += 1.0;
   last_residual = (scale2 > 0.0) ? std::sqrt(rz / scale2) : 0.0;
-  if (rz > tol2 * scale2) {
+  if (rz > tol2 * scale2 && !exhausted) {
     totals.unconverged += 1.0;
     if (!warned && comm->me == 0)
       error->warning(FLERR, "fix floc/resistance: the implicit lubrication solve stopped after "
