@@ -42,7 +42,7 @@ def run_and_analyse(runs_dir: str, name: str) -> None:
     env = dict(os.environ, PYTHONPATH=REPO + os.pathsep + os.environ.get("PYTHONPATH", ""))
     subprocess.run(cmd, check=True, env=env)
     subprocess.run([sys.executable, "-m", "coupler", "analyse", out, "--out",
-                    os.path.join(out, "analysis")], check=True, env=env)
+                    os.path.join(out, "analysis"), "--quiet"], check=True, env=env)
 
 
 def read_frames(path: str) -> dict:

@@ -37,8 +37,9 @@ inline void cross3(const double *a, const double *b, double *c)
 /* Resistance of one lubricated pair to the generalised velocities qa, qb (v, omega of its two
    atoms): the relative surface velocity g = v_a - v_b - (la w_a + lb w_b) x n, the resistance
    F = gamma_n (g.n) n + gamma_t g_t (the lubrication force on a is -F) and n x F. */
-inline void bond_resistance(const PairFloc::LubBond &bd, const double *qa, const double *qb,
-                            double *F, double *nxF)
+__attribute__((always_inline)) inline void bond_resistance(const PairFloc::LubBond &bd,
+                                                          const double *qa, const double *qb,
+                                                          double *F, double *nxF)
 {
   const double *n = bd.n;
   double dv[3], w[3], wxn[3], gt[3];
@@ -175,6 +176,28 @@ void FixFlocResistance::post_force(int vflag)
         net.push_back(e);
       }
   }
+  // the network's bonds with compact indices into [owned network atoms | ghost endpoints]:
+  // the matvec then streams through them and gathers from compact, local rows
+  const int nn = (int) net.size();
+  ghosts.clear();
+  netlinks.resize(netbonds.size());
+  for (size_t q = 0; q < netbonds.size(); q++) {
+    const auto &bd = bonds[netbonds[q]];
+    int ends[2] = {bd.a, bd.b}, ci[2];
+    for (int s2 = 0; s2 < 2; s2++) {
+      const int e = ends[s2];
+      if (e < nlocal) {
+        ci[s2] = cidx[e];
+      } else {
+        if (cidx[e] < 0) {
+          cidx[e] = nn + (int) ghosts.size();
+          ghosts.push_back(e);
+        }
+        ci[s2] = cidx[e];
+      }
+    }
+    netlinks[q] = {ci[0], ci[1], bd.a < nlocal, bd.b < nlocal};
+  }
   const PairFloc::ContactStats &cs = pair->contact_stats();
   double mx[4] = {netbonds.empty() ? 0.0 : 1.0, cs.largest_overlap, -cs.shortest_steps,
                   cs.fastest_impact};
@@ -193,8 +216,10 @@ void FixFlocResistance::post_force(int vflag)
 
   // ---- right-hand side of the network: no-lubrication update v*; warm start delta_0 =
   // D^-1 f_lub, the lubrication force the atom felt last time it was in the network
-  const int nn = (int) net.size();
-  for (auto *vec : {&dmass, &precond, &vstar, &x, &r, &z, &p, &gp, &y}) vec->resize(W * nn);
+  const int ng = (int) ghosts.size();
+  for (auto *vec : {&dmass, &precond, &vstar, &x, &r, &z, &gp, &y}) vec->resize(W * nn);
+  p.resize(W * (nn + ng));
+  q_start.resize(W * (nn + ng));
   std::fill(precond.begin(), precond.end(), 0.0);
   for (int k = 0; k < nn; k++) {
     const int i = net[k];
@@ -212,7 +237,7 @@ void FixFlocResistance::post_force(int vflag)
     }
     for (int c = 0; c < W; c++) {
       x[W * k + c] = res[c] / d[c];
-      row[c] = q[c] + x[W * k + c];    // v* + delta_0
+      row[c] = q_start[W * k + c] = q[c] + x[W * k + c];    // v* + delta_0
     }
   }
   // ghosts: v* + delta_0 of network atoms, v* of the others (pack_forward_comm); sent before
@@ -220,6 +245,7 @@ void FixFlocResistance::post_force(int vflag)
   if (communicate) {
     comm_mode = COMM_START;
     exchange(W);
+    gather_ghosts(q_start);
   }
 
   // ---- isolated pairs, then atoms without lubricated pairs: the exact drag update alone
@@ -238,12 +264,12 @@ void FixFlocResistance::post_force(int vflag)
     if (bd.b < nlocal) nbond[bd.b] = 0;
   }
   if (!solve) {
-    for (int i : net) cidx[i] = -1;
+    reset_indices();
     return;
   }
 
   // first pass: y = Gamma (v* + delta_0) and the Jacobi preconditioner D + diag(Gamma)
-  gamma_times(y, &precond);
+  gamma_times(q_start.data(), y, &precond);
   // residual of the warm start r0 = b - (D + Gamma) delta_0 = -Gamma (v* + delta_0) - D delta_0;
   // stop when |r|_P < tol (|F|_P + |f_lub|_P), the P^-1-weighted norms of the residual, the
   // other forces and the lubrication forces (preconditioner P = D + diag(Gamma))
@@ -253,6 +279,7 @@ void FixFlocResistance::post_force(int vflag)
   double *__restrict PINV = precond.data();
   const double *__restrict DM = dmass.data();
   double rz = 0.0, force_scale = 0.0, lub_scale = 0.0;
+#pragma omp simd reduction(+ : rz, force_scale, lub_scale)
   for (int m = 0; m < len; m++) {
     PINV[m] = 1.0 / (PINV[m] + DM[m]);     // the preconditioner, stored as its inverse
     R[m] = -Y[m] - DM[m] * X[m];
@@ -276,9 +303,11 @@ void FixFlocResistance::post_force(int vflag)
     if (communicate) {
       comm_mode = COMM_DIRECTION;
       exchange(W);
+      gather_ghosts(p);
     }
-    gamma_times(gp);
+    gamma_times(p.data(), gp);
     double pq = 0.0;    // never address-taken, so that it stays in a register
+#pragma omp simd reduction(+ : pq)
     for (int m = 0; m < len; m++) {
       Z[m] = DM[m] * P[m] + GP[m];             // q = (D + Gamma) p, held in z
       pq += P[m] * Z[m];
@@ -291,6 +320,7 @@ void FixFlocResistance::post_force(int vflag)
     }
     const double alpha = rz / gpq;
     double rz_new = 0.0, yy = 0.0;
+#pragma omp simd reduction(+ : rz_new, yy)
     for (int m = 0; m < len; m++) {
       X[m] += alpha * P[m];
       R[m] -= alpha * Z[m];
@@ -344,34 +374,56 @@ void FixFlocResistance::post_force(int vflag)
     }
   }
   if (vflag_either) tally_virial(vflag);
-  for (int i : net) cidx[i] = -1;
+  reset_indices();
 }
 
-// out = Gamma * (the vector in full) for the owned atoms of the network; with diag, also
-// accumulate the diagonal of Gamma into it.
-void FixFlocResistance::gamma_times(std::vector<double> &out, std::vector<double> *diag)
+// Ghost rows of full (just communicated) into the ghost part of a compact vector.
+void FixFlocResistance::gather_ghosts(std::vector<double> &v)
 {
-  const int nlocal = atom->nlocal;
+  const int nn = (int) net.size();
+  for (size_t g = 0; g < ghosts.size(); g++)
+    memcpy(&v[W * (nn + g)], full[ghosts[g]], W * sizeof(double));
+}
+
+void FixFlocResistance::reset_indices()
+{
+  for (int i : net) cidx[i] = -1;
+  for (int i : ghosts) cidx[i] = -1;
+}
+
+// out = Gamma q for the owned atoms of the network, q compact ([owned network atoms | ghost
+// endpoints], 6 per atom); with diag, also accumulate the diagonal of Gamma into it.
+void FixFlocResistance::gamma_times(const double *q, std::vector<double> &out,
+                                    std::vector<double> *diag)
+{
   std::fill(out.begin(), out.end(), 0.0);
   double *__restrict o = out.data();
   double *__restrict dg = diag ? diag->data() : nullptr;
-  const int *__restrict ci = cidx.data();
-  double F[3], nxF[3];
   const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
-  for (int k : netbonds) {
-    const auto &bd = bonds[k];
-    bond_resistance(bd, full[bd.a], full[bd.b], F, nxF);
-    for (int side = 0; side < 2; side++) {
-      const int e = side ? bd.b : bd.a;
-      if (e >= nlocal) continue;
-      const double l = side ? bd.lb : bd.la, sign = side ? -1.0 : 1.0;
-      double *oe = o + W * ci[e];
+  double F[3], nxF[3];
+  for (size_t k = 0; k < netbonds.size(); k++) {
+    const auto &bd = bonds[netbonds[k]];
+    const NetLink &ln = netlinks[k];
+    bond_resistance(bd, q + W * ln.a, q + W * ln.b, F, nxF);
+    if (ln.own_a) {
+      double *oa = o + W * ln.a;
       for (int d = 0; d < 3; d++) {
-        oe[d] += sign * F[d];
-        oe[3 + d] -= l * nxF[d];
+        oa[d] += F[d];
+        oa[3 + d] -= bd.la * nxF[d];
       }
-      if (!dg) continue;
-      double *de = dg + W * ci[e];
+    }
+    if (ln.own_b) {
+      double *ob = o + W * ln.b;
+      for (int d = 0; d < 3; d++) {
+        ob[d] -= F[d];
+        ob[3 + d] -= bd.lb * nxF[d];
+      }
+    }
+    if (!dg) continue;
+    for (int side = 0; side < 2; side++) {
+      if (!(side ? ln.own_b : ln.own_a)) continue;
+      const double l = side ? bd.lb : bd.la;
+      double *de = dg + W * (side ? ln.b : ln.a);
       for (int d = 0; d < 3; d++) {
         const double nn2 = bd.n[d] * bd.n[d];
         de[d] += bd.gamma_n * nn2 + bd.gamma_t * (1.0 - nn2);
@@ -393,21 +445,20 @@ void FixFlocResistance::tally_virial(int /*vflag*/)
 {
   const int nlocal = atom->nlocal;
   for (size_t k = 0; k < net.size(); k++)
-    for (int c = 0; c < W; c++) full[net[k]][c] = vstar[W * k + c] + x[W * k + c];
+    for (int c = 0; c < W; c++)
+      full[net[k]][c] = q_start[W * k + c] = vstar[W * k + c] + x[W * k + c];
   const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
-  int communicate = 0;
-  for (int k : netbonds)
-    if (bonds[k].a >= nlocal || bonds[k].b >= nlocal) communicate = 1;
-  int any;
+  int any, communicate = ghosts.empty() ? 0 : 1;
   MPI_Allreduce(&communicate, &any, 1, MPI_INT, MPI_MAX, world);
   if (any) {
     comm_mode = COMM_FINAL;
     exchange(W);
+    gather_ghosts(q_start);
   }
   double F[3], nxF[3];
-  for (int k : netbonds) {
-    const auto &bd = bonds[k];
-    bond_resistance(bd, full[bd.a], full[bd.b], F, nxF);
+  for (size_t q = 0; q < netbonds.size(); q++) {
+    const auto &bd = bonds[netbonds[q]];
+    bond_resistance(bd, &q_start[W * netlinks[q].a], &q_start[W * netlinks[q].b], F, nxF);
     // force on a is -F, at separation del = r n
     double del[3], vir[6];
     for (int d = 0; d < 3; d++) del[d] = bd.r * bd.n[d];

@@ -72,6 +72,13 @@ class FixFlocResistance : public Fix {
   std::vector<int> net, cidx;
   std::vector<int> nbond;              // per owned atom: its lubricated pairs (transient)
   std::vector<int> netbonds, isolated; // indices of the pair's bonds: network, isolated pairs
+  std::vector<int> ghosts;             // ghost endpoints of the network (compact index nn + g)
+  struct NetLink {
+    int a, b;                          // compact indices of the bond's atoms
+    bool own_a, own_b;                 // owned by this rank
+  };
+  std::vector<NetLink> netlinks;       // per network bond
+  std::vector<double> q_start;         // v* + delta_0 (then v'), compact with ghosts
   // per network atom, 6 components (v, omega): the diagonal D, the preconditioner
   // D + diag(Gamma), the no-lubrication update v*, the solution delta = v' - v*, the
   // residual, preconditioned residual, search direction, Gamma p, and Gamma (v* + delta)
@@ -88,7 +95,10 @@ class FixFlocResistance : public Fix {
   mutable double cached_mass, cached_radius, cached_dt, cached_mu;
 
   DragFactors drag_factors(int i) const;
-  void gamma_times(std::vector<double> &out, std::vector<double> *diag = nullptr);
+  void gamma_times(const double *q, std::vector<double> &out,
+                   std::vector<double> *diag = nullptr);
+  void gather_ghosts(std::vector<double> &v);
+  void reset_indices();
   void exchange(int width);
   double dot(const std::vector<double> &u, const std::vector<double> &v) const;
   void tally_virial(int vflag);
