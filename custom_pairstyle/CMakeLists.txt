@@ -31,9 +31,11 @@ add_library(flocplugin MODULE plugin.cpp pair_floc.cpp fix_floc_history.cpp
 target_include_directories(flocplugin PRIVATE "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
 # The wheel uses the default integer sizes (LAMMPS_SMALLBIG: 32-bit tags, 64-bit bigint).
 target_compile_definitions(flocplugin PRIVATE FLOC_LAMMPS_VERSION="${LAMMPS_VERSION_STRING}")
-# -fopenmp-simd: the '#pragma omp simd' reductions of the resistance solve vectorise without
-# -ffast-math (no OpenMP runtime is used)
-target_compile_options(flocplugin PRIVATE -O2 -fopenmp-simd -Wall -Wextra -Wno-unused-parameter)
+# -O3: the lubrication matvec and the pair loop run ~25% faster than at -O2 (measured with
+# benchmarks/pair_floc_vs_granular.py); IEEE semantics are kept (no -ffast-math), so results
+# are the same. -fopenmp-simd: the '#pragma omp simd' reductions of the resistance solve
+# vectorise (no OpenMP runtime is used)
+target_compile_options(flocplugin PRIVATE -O3 -fopenmp-simd -Wall -Wextra -Wno-unused-parameter)
 # LAMMPS resolves the plugin's references into liblammps when it dlopen()s it; linking
 # against the same soname (liblammps.so.0) makes that explicit and lets the dynamic loader
 # reuse the copy that is already loaded.

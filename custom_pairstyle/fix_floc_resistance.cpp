@@ -20,6 +20,8 @@ using namespace FixConst;
 namespace {
 
 constexpr int W = 6;    // unknowns per atom: velocity and angular velocity
+constexpr int PW = 12;  // preconditioner per atom: inverses of its translational and rotational
+                        // 3x3 blocks of D + Gamma, symmetric (xx yy zz xy xz yz each)
 
 
 inline double dot3(const double *a, const double *b)
@@ -32,6 +34,43 @@ inline void cross3(const double *a, const double *b, double *c)
   c[0] = a[1] * b[2] - a[2] * b[1];
   c[1] = a[2] * b[0] - a[0] * b[2];
   c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// In place: the symmetric 3x3 matrix s (xx yy zz xy xz yz) plus d on the diagonal, inverted.
+inline void invert_shifted_sym3(double *s, double d)
+{
+  const double a = s[0] + d, b = s[1] + d, c = s[2] + d, xy = s[3], xz = s[4], yz = s[5];
+  const double ca = b * c - yz * yz, cb = a * c - xz * xz, cc = a * b - xy * xy;
+  const double cxy = xz * yz - c * xy, cxz = xy * yz - b * xz, cyz = xy * xz - a * yz;
+  const double inv = 1.0 / (a * ca + xy * cxy + xz * cxz);
+  s[0] = ca * inv;
+  s[1] = cb * inv;
+  s[2] = cc * inv;
+  s[3] = cxy * inv;
+  s[4] = cxz * inv;
+  s[5] = cyz * inv;
+}
+
+// out = P^-1 in for one atom's 6 unknowns, pinv its 12 preconditioner entries.
+inline void precondition(const double *pinv, const double *in, double *out)
+{
+  for (int h = 0; h < 2; h++) {
+    const double *s = pinv + 6 * h, *u = in + 3 * h;
+    double *o = out + 3 * h;
+    o[0] = s[0] * u[0] + s[3] * u[1] + s[4] * u[2];
+    o[1] = s[3] * u[0] + s[1] * u[1] + s[5] * u[2];
+    o[2] = s[4] * u[0] + s[5] * u[1] + s[2] * u[2];
+  }
+}
+
+// u^T P^-1 u for one atom.
+inline double weighted_norm2(const double *pinv, const double *u)
+{
+  double o[W];
+  precondition(pinv, u, o);
+  double s = 0.0;
+  for (int c = 0; c < W; c++) s += u[c] * o[c];
+  return s;
 }
 
 /* Resistance of one lubricated pair to the generalised velocities qa, qb (v, omega of its two
@@ -217,7 +256,8 @@ void FixFlocResistance::post_force(int vflag)
   // ---- right-hand side of the network: no-lubrication update v*; warm start delta_0 =
   // D^-1 f_lub, the lubrication force the atom felt last time it was in the network
   const int ng = (int) ghosts.size();
-  for (auto *vec : {&dmass, &precond, &vstar, &x, &r, &z, &gp, &y}) vec->resize(W * nn);
+  for (auto *vec : {&dmass, &vstar, &x, &r, &z, &gp, &y}) vec->resize(W * nn);
+  precond.resize(PW * nn);
   p.resize(W * (nn + ng));
   q_start.resize(W * (nn + ng));
   std::fill(precond.begin(), precond.end(), 0.0);
@@ -268,25 +308,28 @@ void FixFlocResistance::post_force(int vflag)
     return;
   }
 
-  // first pass: y = Gamma (v* + delta_0) and the Jacobi preconditioner D + diag(Gamma)
+  // first pass: y = Gamma (v* + delta_0) and the block-Jacobi preconditioner P: per atom, the
+  // translational and the rotational 3x3 diagonal blocks of D + Gamma (their coupling and the
+  // off-diagonal atom blocks left out), stored inverted
   gamma_times(q_start.data(), y, &precond);
   // residual of the warm start r0 = b - (D + Gamma) delta_0 = -Gamma (v* + delta_0) - D delta_0;
   // stop when |r|_P < tol (|F|_P + |f_lub|_P), the P^-1-weighted norms of the residual, the
-  // other forces and the lubrication forces (preconditioner P = D + diag(Gamma))
+  // other forces and the lubrication forces
   const int len = W * nn;
   double *__restrict X = x.data(), *__restrict R = r.data(), *__restrict Z = z.data();
   double *__restrict P = p.data(), *__restrict GP = gp.data(), *__restrict Y = y.data();
   double *__restrict PINV = precond.data();
   const double *__restrict DM = dmass.data();
   double rz = 0.0, force_scale = 0.0, lub_scale = 0.0;
-#pragma omp simd reduction(+ : rz, force_scale, lub_scale)
-  for (int m = 0; m < len; m++) {
-    PINV[m] = 1.0 / (PINV[m] + DM[m]);     // the preconditioner, stored as its inverse
-    R[m] = -Y[m] - DM[m] * X[m];
-    P[m] = R[m] * PINV[m];
-    rz += R[m] * P[m];
-    force_scale += Z[m] * Z[m] * PINV[m];
-    lub_scale += Y[m] * Y[m] * PINV[m];
+  for (int k = 0; k < nn; k++) {
+    double *pk = PINV + PW * k;
+    invert_shifted_sym3(pk, DM[W * k]);
+    invert_shifted_sym3(pk + 6, DM[W * k + 3]);
+    for (int c = 0; c < W; c++) R[W * k + c] = -Y[W * k + c] - DM[W * k + c] * X[W * k + c];
+    precondition(pk, R + W * k, P + W * k);
+    for (int c = 0; c < W; c++) rz += R[W * k + c] * P[W * k + c];
+    force_scale += weighted_norm2(pk, Z + W * k);
+    lub_scale += weighted_norm2(pk, Y + W * k);
   }
   double sums[3] = {rz, force_scale, lub_scale}, gsums[3];
   MPI_Allreduce(sums, gsums, 3, MPI_DOUBLE, MPI_SUM, world);
@@ -319,15 +362,17 @@ void FixFlocResistance::post_force(int vflag)
       break;
     }
     const double alpha = rz / gpq;
-    double rz_new = 0.0, yy = 0.0;
-#pragma omp simd reduction(+ : rz_new, yy)
+#pragma omp simd
     for (int m = 0; m < len; m++) {
       X[m] += alpha * P[m];
       R[m] -= alpha * Z[m];
       Y[m] += alpha * GP[m];
-      Z[m] = R[m] * PINV[m];
-      rz_new += R[m] * Z[m];
-      yy += Y[m] * Y[m] * PINV[m];
+    }
+    double rz_new = 0.0, yy = 0.0;
+    for (int k = 0; k < nn; k++) {
+      precondition(PINV + PW * k, R + W * k, Z + W * k);
+      for (int c = 0; c < W; c++) rz_new += R[W * k + c] * Z[W * k + c];
+      yy += weighted_norm2(PINV + PW * k, Y + W * k);
     }
     double it_sums[2] = {rz_new, yy}, git_sums[2];
     MPI_Allreduce(it_sums, git_sums, 2, MPI_DOUBLE, MPI_SUM, world);
@@ -392,7 +437,8 @@ void FixFlocResistance::reset_indices()
 }
 
 // out = Gamma q for the owned atoms of the network, q compact ([owned network atoms | ghost
-// endpoints], 6 per atom); with diag, also accumulate the diagonal of Gamma into it.
+// endpoints], 6 per atom); with diag, also accumulate the translational and rotational 3x3
+// diagonal blocks of Gamma into it (PW per atom).
 void FixFlocResistance::gamma_times(const double *q, std::vector<double> &out,
                                     std::vector<double> *diag)
 {
@@ -420,14 +466,19 @@ void FixFlocResistance::gamma_times(const double *q, std::vector<double> &out,
       }
     }
     if (!dg) continue;
+    // diagonal blocks: gamma_t + (gamma_n - gamma_t) n n^T (translation), l^2 gamma_t
+    // (1 - n n^T) (rotation)
+    const double *n = bd.n, g = bd.gamma_n - bd.gamma_t;
+    const double nn6[6] = {n[0] * n[0], n[1] * n[1], n[2] * n[2],
+                           n[0] * n[1], n[0] * n[2], n[1] * n[2]};
     for (int side = 0; side < 2; side++) {
       if (!(side ? ln.own_b : ln.own_a)) continue;
-      const double l = side ? bd.lb : bd.la;
-      double *de = dg + W * (side ? ln.b : ln.a);
-      for (int d = 0; d < 3; d++) {
-        const double nn2 = bd.n[d] * bd.n[d];
-        de[d] += bd.gamma_n * nn2 + bd.gamma_t * (1.0 - nn2);
-        de[3 + d] += l * l * bd.gamma_t * (1.0 - nn2);
+      const double l = side ? bd.lb : bd.la, rot = l * l * bd.gamma_t;
+      double *de = dg + PW * (side ? ln.b : ln.a);
+      for (int c = 0; c < 6; c++) {
+        const double unit = c < 3 ? 1.0 : 0.0;
+        de[c] += unit * bd.gamma_t + g * nn6[c];
+        de[6 + c] += rot * (unit - nn6[c]);
       }
     }
   }

@@ -19,7 +19,8 @@
  * a relative velocity and only removes kinetic energy, in any cluster.
  *
  * The system is symmetric positive definite and sparse: it is solved by conjugate gradients
- * with a Jacobi preconditioner over the atoms that have lubricated pairs, started from the last
+ * with a block-Jacobi preconditioner (per atom, the translational and the rotational 3x3
+ * diagonal blocks of D + Gamma) over the atoms that have lubricated pairs, started from the last
  * step's lubrication force (kept per atom in fix floc/history, so that it migrates and
  * restarts with the atoms), until the preconditioned residual is below `tolerance` times that
  * of the right-hand side. The fluid velocity of the drag enters through F, as the force
@@ -79,10 +80,10 @@ class FixFlocResistance : public Fix {
   };
   std::vector<NetLink> netlinks;       // per network bond
   std::vector<double> q_start;         // v* + delta_0 (then v'), compact with ghosts
-  // per network atom, 6 components (v, omega): the diagonal D, the preconditioner
-  // D + diag(Gamma), the no-lubrication update v*, the solution delta = v' - v*, the
-  // residual, preconditioned residual, search direction, Gamma p, and Gamma (v* + delta)
-  std::vector<double> dmass, precond, vstar, x, r, z, p, gp, y;
+  // per network atom, 6 components (v, omega): the diagonal D, the no-lubrication update v*,
+  // the solution delta = v' - v*, the residual, preconditioned residual, search direction,
+  // Gamma p, and Gamma (v* + delta); and 12: the inverted 3x3 blocks of the preconditioner
+  std::vector<double> dmass, vstar, x, r, z, p, gp, y, precond;
   double **full;      // per atom (owned + ghost), the vector the matvec reads (6 wide)
   int nmax_full, comm_width;
   enum CommMode { COMM_COUNT, COMM_START, COMM_DIRECTION, COMM_FINAL };
