@@ -1,0 +1,198 @@
+"""Mutation check: deliberate wrong-physics edits that the test suite must catch.
+
+Each mutation below is one small edit (a flipped sign, a factor, a dropped term) of the
+physics code. For each, this script copies the checkout (tracked files) into a scratch
+directory, applies the edit there, rebuilds the LAMMPS plugin when the edit is in
+``custom_pairstyle/`` (the scratch build is loaded through ``FLOC_PLUGIN_DIR``), and runs
+the tests named for it. A mutation is *killed* when those tests fail; the report lists the
+kill rate, and the script exits non-zero unless every mutation is killed. Before the
+mutations, the same tests run on the unmodified copy and must pass, so a kill is never an
+artefact of a broken set-up.
+
+    python tests/mutations.py               # all mutations (~15 min on 2 cores)
+    python tests/mutations.py --list        # names, edits and killing tests
+    python tests/mutations.py squeeze_x2    # only the named ones
+
+Run it with the interpreter of an environment where the project is installed
+(``.venv/bin/python tests/mutations.py``); it needs ``cmake`` (installed with the
+project's build requirements) for the plugin mutations. The file is not collected by
+pytest (its name does not start with ``test_``).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@dataclass(frozen=True)
+class Mutation:
+    name: str
+    why: str                       # the physics it breaks
+    path: str                      # file, relative to the repository root
+    old: str                       # exact text; must occur `count` times
+    new: str
+    tests: tuple[str, ...]         # pytest node ids that must fail
+    count: int = 1
+
+    @property
+    def needs_build(self) -> bool:
+        return self.path.startswith("custom_pairstyle/")
+
+
+SUSTAINED = "tests/particles/test_pair_floc_sustained.py"
+ALIGN = "tests/analysis/test_analysis_stages_alignment.py"
+
+MUTATIONS = (
+    Mutation("alignment_du_sign", "velocity difference du = u_f,j - u_f,c: extension and "
+             "compression swap", "coupler/analysis/alignment.py",
+             "du = ufc_all[sel] - u_f[j]", "du = u_f[j] - ufc_all[sel]", (ALIGN,)),
+    Mutation("alignment_strain_sign", "S = -sym(A): eigenvalue order reversed",
+             "coupler/analysis/alignment.py",
+             "S = 0.5 * (A + np.swapaxes(A, 1, 2))", "S = -0.5 * (A + np.swapaxes(A, 1, 2))",
+             (ALIGN,)),
+    Mutation("squeeze_x2", "squeeze resistance 12 pi mu R_eff^2 / zeta (Cox 1974 has 6 pi)",
+             "custom_pairstyle/floc_forces.h",
+             "return 6.0 * PI * mu * r_eff * r_eff / gap;",
+             "return 12.0 * PI * mu * r_eff * r_eff / gap;",
+             ("tests/particles/test_pair_floc_wet.py::test_wet_restitution_matches_the_lubrication_impulse",
+              f"{SUSTAINED}::test_pulled_chains_open_at_the_resolved_rate")),
+    Mutation("contact_damping_plus_15pct", "normal dashpot 15% too strong (Biegert et al. eq. 18)",
+             "custom_pairstyle/floc_forces.h",
+             "return 2.0 * fit.lambda * m_eff / (fit.tstar_per_tc * t_c);",
+             "return 2.3 * fit.lambda * m_eff / (fit.tstar_per_tc * t_c);",
+             ("tests/particles/test_pair_floc_contact.py::test_head_on_restitution_and_duration",)),
+    Mutation("stokes_drag_plus_5pct", "Stokes drag 3.15 pi mu D instead of 3 pi mu D",
+             "custom_pairstyle/floc_forces.h",
+             "return 3.0 * PI * mu * diameter;", "return 3.15 * PI * mu * diameter;",
+             (f"{SUSTAINED}::test_stokes_drag_terminal_velocity_under_a_sustained_force",)),
+    Mutation("lubrication_without_sustained_force",
+             "the implicit lubrication update ignores the other forces (damps v only): a "
+             "pulled pair drifts at F dt/(m c) instead of F/gamma",
+             "custom_pairstyle/fix_floc_resistance.cpp",
+             "v[i][c] + f[i][c]) / df", "v[i][c]) / df",
+             (f"{SUSTAINED}::test_pulled_chains_open_at_the_resolved_rate",), count=2),
+    Mutation("forcing_variance_without_T_L", "forcing variance D_s/Re^3 (no 1/T_L)",
+             "coupler/fluid/forcing.py",
+             "self.sigma2 = d_s / (t_l * re ** 3)", "self.sigma2 = d_s / re ** 3",
+             ("tests/fluid/test_fluid_solver.py::test_forcing_variance_and_correlation_time_scale_with_t_l",)),
+    Mutation("forcing_correlation_without_T_L", "OU factor exp(-dt) instead of exp(-dt/T_L)",
+             "coupler/fluid/forcing.py",
+             "a = np.exp(-dt / self.t_l)", "a = np.exp(-dt)",
+             ("tests/fluid/test_fluid_solver.py::test_forcing_variance_and_correlation_time_scale_with_t_l",)),
+    Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
+             "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
+             ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),
+)
+
+
+def copy_checkout(dest: str) -> None:
+    """Copy the tracked files of the checkout (with uncommitted edits) into ``dest``."""
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, check=True,
+                           capture_output=True).stdout.decode().split("\0")
+    for rel in filter(None, files):
+        src = os.path.join(REPO, rel)
+        if not os.path.isfile(src):
+            continue
+        os.makedirs(os.path.dirname(os.path.join(dest, rel)), exist_ok=True)
+        shutil.copy2(src, os.path.join(dest, rel))
+
+
+def apply(m: Mutation, root: str) -> None:
+    path = os.path.join(root, m.path)
+    with open(path) as fh:
+        text = fh.read()
+    found = text.count(m.old)
+    if found != m.count:
+        raise SystemExit(f"mutation {m.name}: {m.path} holds {found} copies of {m.old!r}, "
+                         f"expected {m.count}; update tests/mutations.py to the code")
+    with open(path, "w") as fh:
+        fh.write(text.replace(m.old, m.new))
+
+
+def build_plugin(root: str, log) -> str:
+    """Configure and compile the plugin of the scratch copy; returns the build directory."""
+    build = os.path.join(root, "_build")
+    cmake = shutil.which("cmake", path=os.path.dirname(sys.executable)) or shutil.which("cmake")
+    if not cmake:
+        raise SystemExit("cmake not found (pip install cmake, or install the project's "
+                         "build requirements)")
+    for cmd in ([cmake, "-S", os.path.join(root, "custom_pairstyle"), "-B", build,
+                 f"-DPython_EXECUTABLE={sys.executable}"],
+                [cmake, "--build", build, "-j", str(os.cpu_count() or 1)]):
+        subprocess.run(cmd, check=True, stdout=log, stderr=subprocess.STDOUT)
+    return build
+
+
+def run_tests(root: str, tests: tuple[str, ...], plugin_dir: str | None, log) -> int:
+    env = dict(os.environ, PYTHONPATH=root, OMP_NUM_THREADS="1")
+    env.pop("FLOC_PLUGIN_DIR", None)
+    if plugin_dir:
+        env["FLOC_PLUGIN_DIR"] = plugin_dir
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                           *tests], cwd=root, env=env, stdout=log, stderr=subprocess.STDOUT)
+    return proc.returncode
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("names", nargs="*", help="mutations to run (default: all)")
+    ap.add_argument("--list", action="store_true", help="print the mutations and exit")
+    ap.add_argument("--keep", action="store_true", help="keep the scratch directories")
+    args = ap.parse_args()
+    known = {m.name: m for m in MUTATIONS}
+    unknown = [n for n in args.names if n not in known]
+    if unknown:
+        raise SystemExit(f"unknown mutation(s) {unknown}; known: {sorted(known)}")
+    chosen = [known[n] for n in args.names] if args.names else list(MUTATIONS)
+    if args.list:
+        for m in chosen:
+            print(f"{m.name}: {m.why}\n    {m.path}: {m.old!r} -> {m.new!r}\n    must fail: "
+                  + " ".join(m.tests))
+        return 0
+
+    scratch = tempfile.mkdtemp(prefix="floc-mutations-")
+    print(f"scratch directory {scratch} (logs per mutation there)")
+    base = os.path.join(scratch, "baseline")
+    copy_checkout(base)
+    tests = tuple(dict.fromkeys(t for m in chosen for t in m.tests))
+    with open(os.path.join(scratch, "baseline.log"), "w") as log:
+        plugin = build_plugin(base, log) if any(m.needs_build for m in chosen) else None
+        rc = run_tests(base, tests, plugin, log)
+    if rc != 0:
+        print(f"the unmodified checkout fails its tests (pytest rc {rc}); see "
+              f"{scratch}/baseline.log")
+        return 2
+    print(f"baseline: the {len(tests)} killing test sets pass on the unmodified checkout")
+
+    killed = []
+    for m in chosen:
+        root = os.path.join(scratch, m.name)
+        copy_checkout(root)
+        apply(m, root)
+        t0 = time.perf_counter()
+        with open(os.path.join(scratch, f"{m.name}.log"), "w") as log:
+            plugin = build_plugin(root, log) if m.needs_build else None
+            rc = run_tests(root, m.tests, plugin, log)
+        # pytest: 1 = tests failed (killed); 0 = survived; anything else = set-up error
+        status = {0: "SURVIVED", 1: "killed"}.get(rc, f"ERROR (pytest rc {rc})")
+        if rc == 1:
+            killed.append(m.name)
+        print(f"  {m.name:38s} {status:9s} {time.perf_counter() - t0:6.0f} s   {m.why}")
+        if not args.keep:
+            shutil.rmtree(root, ignore_errors=True)
+    print(f"kill rate {len(killed)}/{len(chosen)}")
+    if not args.keep:
+        shutil.rmtree(base, ignore_errors=True)
+    return 0 if len(killed) == len(chosen) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
