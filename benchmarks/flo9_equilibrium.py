@@ -28,6 +28,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 CASES = {"rigid": "Flo9_64", "paper": "Flo9_64_paper_contacts"}
 D_P = 0.008
+ETA = 2.25 * D_P        # Kolmogorov length of Tur5 (paper, table of the Flo cases: eta/D_p)
 COLUMNS = ("time", "N_f", "D_f_mean", "n_f_lar_mean", "theta_big", "contacts",
            "overlap_median", "overlap_p99", "overlap_max")
 
@@ -103,6 +104,9 @@ def plot(runs: dict, path: str) -> None:
         axs[1, 1].semilogy(t, np.maximum(fr["overlap_p99"], 1e-5), lw=1.2, **style[label])
         axs[1, 1].semilogy(t, np.maximum(fr["overlap_max"], 1e-5), lw=0.6, ls=":",
                            color=style[label]["color"])
+    axs[0, 1].axhline(ETA / D_P, color="k", lw=0.6, ls="--")
+    axs[0, 1].text(0.02, ETA / D_P, r" $\eta$ (the paper: $\overline{D}_f < \eta$ at all times)",
+                   transform=axs[0, 1].get_yaxis_transform(), va="bottom", fontsize=8)
     axs[0, 0].set_ylabel("number of flocs $N_f$")
     axs[0, 1].set_ylabel(r"mean Feret diameter $\overline{D}_f / D_p$")
     axs[1, 0].set_ylabel(r"mean fractal dimension $\overline{n}_{f,lar}$ ($N_p \geq 3$)")

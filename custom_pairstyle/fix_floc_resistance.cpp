@@ -266,7 +266,7 @@ void FixFlocResistance::post_force(int vflag)
     const DragFactors df = drag_factors(i);
     const double irot = 0.4 * rmass[i] * radius[i] * radius[i];    // solid sphere
     const double *res = history->resistance(i);
-    double *q = &vstar[W * k], *d = &dmass[W * k], *other = &z[W * k], *row = full[i];
+    double *q = &vstar[W * k], *d = &dmass[W * k], *other = &z[W * k];
     for (int c = 0; c < 3; c++) {
       q[c] = (df.keep * v[i][c] + f[i][c]) / df.diag;
       q[3 + c] = omega[i][c] + dt * torque[i][c] / irot;
@@ -277,8 +277,9 @@ void FixFlocResistance::post_force(int vflag)
     }
     for (int c = 0; c < W; c++) {
       x[W * k + c] = res[c] / d[c];
-      row[c] = q_start[W * k + c] = q[c] + x[W * k + c];    // v* + delta_0
+      q_start[W * k + c] = q[c] + x[W * k + c];    // v* + delta_0
     }
+    if (communicate) memcpy(full[i], &q_start[W * k], W * sizeof(double));
   }
   // ghosts: v* + delta_0 of network atoms, v* of the others (pack_forward_comm); sent before
   // any force is changed below
@@ -341,7 +342,9 @@ void FixFlocResistance::post_force(int vflag)
   const double tol2 = pair->solver_tolerance() * pair->solver_tolerance();
   int it = 0;
   bool exhausted = false;    // the search direction vanished to round-off: solved
-  for (int k = 0; k < nn; k++) memcpy(full[net[k]], P + W * k, W * sizeof(double));
+  // full: what the ghosts of other ranks receive (only when some pair has a ghost endpoint)
+  if (communicate)
+    for (int k = 0; k < nn; k++) memcpy(full[net[k]], P + W * k, W * sizeof(double));
   while (rz > tol2 * scale2 && it < MAX_ITERATIONS) {
     if (communicate) {
       comm_mode = COMM_DIRECTION;
@@ -377,14 +380,10 @@ void FixFlocResistance::post_force(int vflag)
     double it_sums[2] = {rz_new, yy}, git_sums[2];
     MPI_Allreduce(it_sums, git_sums, 2, MPI_DOUBLE, MPI_SUM, world);
     const double beta = git_sums[0] / rz;
-    for (int k = 0; k < nn; k++) {
-      double *row = full[net[k]];
-      for (int c = 0; c < W; c++) {
-        const int m = W * k + c;
-        P[m] = Z[m] + beta * P[m];
-        row[c] = P[m];
-      }
-    }
+#pragma omp simd
+    for (int m = 0; m < len; m++) P[m] = Z[m] + beta * P[m];
+    if (communicate)
+      for (int k = 0; k < nn; k++) memcpy(full[net[k]], P + W * k, W * sizeof(double));
     rz = git_sums[0];
     scale2 = force_scale + git_sums[1];
     it++;
