@@ -493,7 +493,6 @@ int FixFlocResistance::bond_count(int i) const
 // Virial of the lubrication forces, from the end-of-step velocities v' = v* + delta.
 void FixFlocResistance::tally_virial(int /*vflag*/)
 {
-  const int nlocal = atom->nlocal;
   for (size_t k = 0; k < net.size(); k++)
     for (int c = 0; c < W; c++)
       full[net[k]][c] = q_start[W * k + c] = vstar[W * k + c] + x[W * k + c];
@@ -509,19 +508,7 @@ void FixFlocResistance::tally_virial(int /*vflag*/)
   for (size_t q = 0; q < netbonds.size(); q++) {
     const auto &bd = bonds[netbonds[q]];
     bond_resistance(bd, &q_start[W * netlinks[q].a], &q_start[W * netlinks[q].b], F, nxF);
-    // force on a is -F, at separation del = r n
-    double del[3], vir[6];
-    for (int d = 0; d < 3; d++) del[d] = bd.r * bd.n[d];
-    vir[0] = -del[0] * F[0];
-    vir[1] = -del[1] * F[1];
-    vir[2] = -del[2] * F[2];
-    vir[3] = -del[0] * F[1];
-    vir[4] = -del[0] * F[2];
-    vir[5] = -del[1] * F[2];
-    int list[2], n = 0;
-    if (bd.a < nlocal) list[n++] = bd.a;
-    if (bd.b < nlocal) list[n++] = bd.b;
-    v_tally(n, list, 2.0, vir);
+    tally_pair_virial(bd.r, bd.n, bd.a, bd.b, F);
   }
 }
 
@@ -587,21 +574,22 @@ void FixFlocResistance::solve_isolated_pairs(int vflag)
         torque[i][c] += res[3 + c];
       }
     }
-    if (vflag_either) {
-      double vir[6];
-      const double del[3] = {bd.r * n[0], bd.r * n[1], bd.r * n[2]};
-      vir[0] = -del[0] * F[0];
-      vir[1] = -del[1] * F[1];
-      vir[2] = -del[2] * F[2];
-      vir[3] = -del[0] * F[1];
-      vir[4] = -del[0] * F[2];
-      vir[5] = -del[1] * F[2];
-      int list[2], nown = 0;
-      for (int e : ends)
-        if (e < nlocal) list[nown++] = e;
-      v_tally(nown, list, 2.0, vir);
-    }
+    if (vflag_either) tally_pair_virial(bd.r, bd.n, bd.a, bd.b, F);
   }
+}
+
+// Virial of one lubricated pair of atoms a, b whose force on a is -F (separation r n, n
+// from b to a), tallied for its owned atoms.
+void FixFlocResistance::tally_pair_virial(double r, const double *n, int a, int b,
+                                          const double *F)
+{
+  const double del[3] = {r * n[0], r * n[1], r * n[2]};
+  double vir[6] = {-del[0] * F[0], -del[1] * F[1], -del[2] * F[2],
+                   -del[0] * F[1], -del[0] * F[2], -del[1] * F[2]};
+  int list[2], nown = 0;
+  for (int e : {a, b})
+    if (e < atom->nlocal) list[nown++] = e;
+  v_tally(nown, list, 2.0, vir);
 }
 
 void FixFlocResistance::exchange(int width)

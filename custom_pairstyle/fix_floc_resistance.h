@@ -99,6 +99,7 @@ class FixFlocResistance : public Fix {
   void gamma_times(const double *q, std::vector<double> &out,
                    std::vector<double> *diag = nullptr);
   void gather_ghosts(std::vector<double> &v);
+  void tally_pair_virial(double r, const double *n, int a, int b, const double *F);
   void reset_indices();
   void exchange(int width);
   double dot(const std::vector<double> &u, const std::vector<double> &v) const;
