@@ -102,7 +102,7 @@ FixFlocResistance::FixFlocResistance(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), pair(nullptr), history(nullptr), full(nullptr), nmax_full(0),
     comm_width(0), comm_mode(COMM_START), last_iterations(0.0), last_pairs(0.0),
     last_residual(0.0), collisions(0.0), capped(0.0), shortest_steps(0.0),
-    fastest_impact(0.0), largest_overlap(0.0), warned(0), cached{0.0, 0.0, 0.0, 0.0},
+    fastest_impact(0.0), largest_overlap(0.0), warned(0), cached{0.0, 0.0, 0.0, 0.0, 0.0},
     cached_mass(-1.0), cached_radius(-1.0), cached_dt(-1.0), cached_mu(-1.0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix floc/resistance command: it takes no arguments");
@@ -148,13 +148,13 @@ void FixFlocResistance::setup(int vflag)
 DragFactors FixFlocResistance::drag_factors(int i) const
 {
   const double m = atom->rmass[i], rad = atom->radius[i], dt = update->dt, mu = pair->viscosity();
-  if (!pair->stokes_drag()) return {m / dt, m / dt, 1.0, 0.0};
+  if (!pair->stokes_drag()) return {m / dt, m / dt, 1.0, 0.0, dt / m};
   // equal spheres share their factors: keep the last atom's
   if (m == cached_mass && rad == cached_radius && dt == cached_dt && mu == cached_mu) return cached;
   const double gamma = FlocForces::stokes_resistance(mu, 2.0 * rad);
   const double h = gamma * dt / m;
   const double lost = -std::expm1(-h);    // 1 - e^-h
-  cached = {gamma / lost, gamma / std::expm1(h), lost / h, m * lost / dt};
+  cached = {gamma / lost, gamma / std::expm1(h), lost / h, m * lost / dt, lost / gamma};
   cached_mass = m;
   cached_radius = rad;
   cached_dt = dt;
@@ -265,20 +265,20 @@ void FixFlocResistance::post_force(int vflag)
     const int i = net[k];
     const DragFactors df = drag_factors(i);
     const double irot = 0.4 * rmass[i] * radius[i] * radius[i];    // solid sphere
+    const double dt_irot = dt / irot;
     const double *res = history->resistance(i);
-    double *q = &vstar[W * k], *d = &dmass[W * k], *other = &z[W * k];
+    double *q = &vstar[W * k], *d = &dmass[W * k], *other = &z[W * k], *xk = &x[W * k];
     for (int c = 0; c < 3; c++) {
-      q[c] = (df.keep * v[i][c] + f[i][c]) / df.diag;
-      q[3 + c] = omega[i][c] + dt * torque[i][c] / irot;
+      q[c] = (df.keep * v[i][c] + f[i][c]) * df.inv_diag;
+      q[3 + c] = omega[i][c] + dt_irot * torque[i][c];
       d[c] = df.diag;
       d[3 + c] = irot / dt;
       other[c] = f[i][c];          // the other forces, the scale of the stopping test
       other[3 + c] = torque[i][c];
+      xk[c] = res[c] * df.inv_diag;
+      xk[3 + c] = res[3 + c] * dt_irot;
     }
-    for (int c = 0; c < W; c++) {
-      x[W * k + c] = res[c] / d[c];
-      q_start[W * k + c] = q[c] + x[W * k + c];    // v* + delta_0
-    }
+    for (int c = 0; c < W; c++) q_start[W * k + c] = q[c] + xk[c];    // v* + delta_0
     if (communicate) memcpy(full[i], &q_start[W * k], W * sizeof(double));
   }
   // ghosts: v* + delta_0 of network atoms, v* of the others (pack_forward_comm); sent before
@@ -539,8 +539,8 @@ void FixFlocResistance::solve_isolated_pairs(int vflag)
         continue;
       }
       for (int c = 0; c < 3; c++) {
-        q[s][c] = (df[s].keep * v[i][c] + f[i][c]) / df[s].diag;
-        q[s][3 + c] = omega[i][c] + dt * torque[i][c] / irot;
+        q[s][c] = (df[s].keep * v[i][c] + f[i][c]) * df[s].inv_diag;
+        q[s][3 + c] = omega[i][c] + (dt / irot) * torque[i][c];
       }
     }
     const double *n = bd.n;
@@ -551,7 +551,7 @@ void FixFlocResistance::solve_isolated_pairs(int vflag)
     }
     cross3(w, n, wxn);
     const double gn = dot3(dv, n);
-    const double alpha = 1.0 / df[0].diag + 1.0 / df[1].diag;
+    const double alpha = df[0].inv_diag + df[1].inv_diag;
     const double beta = bd.la * bd.la / drot[0] + bd.lb * bd.lb / drot[1];
     const double cn = 1.0 / (1.0 / bd.gamma_n + alpha);
     const double ct = bd.gamma_t > 0.0 ? 1.0 / (1.0 / bd.gamma_t + alpha + beta) : 0.0;
@@ -618,8 +618,8 @@ int FixFlocResistance::pack_forward_comm(int n, int *list, double *buf, int /*pb
         const DragFactors df = drag_factors(j);
         const double irot = 0.4 * atom->rmass[j] * atom->radius[j] * atom->radius[j];
         for (int c = 0; c < 3; c++) {
-          vs[c] = (df.keep * atom->v[j][c] + atom->f[j][c]) / df.diag;
-          vs[3 + c] = atom->omega[j][c] + update->dt * atom->torque[j][c] / irot;
+          vs[c] = (df.keep * atom->v[j][c] + atom->f[j][c]) * df.inv_diag;
+          vs[3 + c] = atom->omega[j][c] + (update->dt / irot) * atom->torque[j][c];
         }
       }
       for (int c = 0; c < comm_width; c++) buf[m++] = (c < W) ? vs[c] : 0.0;

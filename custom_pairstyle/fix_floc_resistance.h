@@ -48,6 +48,7 @@ namespace LAMMPS_NS {
 
 struct DragFactors {
   double diag, keep, phi, loss;    // D, D', phi, (m/dt)(1 - e^-h): see drag_factors()
+  double inv_diag;                 // 1/D
 };
 
 class FixFlocResistance : public Fix {
