@@ -4,8 +4,10 @@ Runs (or resumes) the two cases ``cases/Flo9_64.toml`` (rigid contacts, the defa
 ``cases/Flo9_64_paper_contacts.toml`` (Biegert et al.'s calibration alone), analyses their
 dumps with ``coupler analyse`` and writes, for docs/flo9_equilibrium.md:
 
-* ``docs/flo9_equilibrium.csv``: per dumped frame and run, N_f, mean D_f / D_p, mean n_f of
-  flocs with N_p >= 3, theta_big and the overlap percentiles of touching pairs;
+* ``docs/flo9_equilibrium.csv``: per dumped frame and run, N_f (and by N_p = 1, 2, 3, > 3),
+  mean D_f, mean D_g, largest D_f, mean n_f of flocs with N_p >= 3, theta_big, the number of
+  touching pairs and their overlap median, 99th percentile and maximum (``coupler analyse``'s
+  frames.csv columns of the same names, docs/analysis.md);
 * ``docs/flo9_equilibrium.png``: the same against time, both runs;
 * the equilibrium stage (N_f,eq, t_eq; paper section 4.1) and the wall time of each run.
 
@@ -13,7 +15,7 @@ dumps with ``coupler analyse`` and writes, for docs/flo9_equilibrium.md:
     python benchmarks/flo9_equilibrium.py --runs-dir runs --collect  # collect only
 
 A run that was interrupted is resumed from its last checkpoint (``coupler run --resume``).
-Each run takes about an hour on one core of the 2-core development machine.
+Each run takes 2-3 hours on one core of the 2-core development machine.
 """
 import argparse
 import csv
@@ -29,8 +31,9 @@ sys.path.insert(0, REPO)
 CASES = {"rigid": "Flo9_64", "paper": "Flo9_64_paper_contacts"}
 D_P = 0.008
 ETA = 2.25 * D_P        # Kolmogorov length of Tur5 (paper, table of the Flo cases: eta/D_p)
-COLUMNS = ("time", "N_f", "D_f_mean", "n_f_lar_mean", "theta_big", "contacts",
-           "overlap_median", "overlap_p99", "overlap_max")
+COLUMNS = ("time", "N_f", "N_f_1", "N_f_2", "N_f_3", "N_f_gt3", "D_f_mean", "D_g_mean",
+           "D_f_max", "n_f_lar_mean", "theta_big", "contacts", "overlap_median", "overlap_p99",
+           "overlap_max")
 
 
 def run_and_analyse(runs_dir: str, name: str) -> None:
