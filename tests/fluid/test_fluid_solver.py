@@ -166,6 +166,37 @@ def test_statistics_consistent_with_spectra_and_definitions():
     assert st["G"] == pytest.approx(1 / (s.re * st["eta"] ** 2))
 
 
+def test_small_scale_statistics_from_physical_space_gradients():
+    """eta, G, lambda and Re_lambda recomputed from the physical-space velocity alone:
+    velocity gradients by numpy's FFT on the grid (an implementation independent of the
+    solver's pyfftw slabs and spectral sums), epsilon = nu <du_i/dx_j du_i/dx_j> (equal to
+    2 nu <s_ij s_ij> in a periodic box), and the textbook definitions eta = (nu^3/eps)^(1/4),
+    G = (eps/nu)^(1/2), u' = (<u_i u_i>/3)^(1/2), lambda = (15 nu u'^2/eps)^(1/2),
+    Re_lambda = u' lambda/nu (Pope 2000, ch. 5-6). The field is dealiased, so the spectral
+    gradients are exact and the agreement is to round-off."""
+    s = solver(n=16)
+    for _ in range(5):
+        s.step()
+    st, u = statistics(s), np.array(s.velocity())
+    n, nu = u.shape[-1], 1.0 / s.re
+    k = 2 * np.pi * np.fft.fftfreq(n, d=1.0 / n)
+    kvec = np.meshgrid(k, k, k, indexing="ij")
+    grad_sq = 0.0
+    for i in range(3):
+        ui = np.fft.fftn(u[i])
+        for j in range(3):
+            grad_sq += np.mean(np.real(np.fft.ifftn(1j * kvec[j] * ui)) ** 2)
+    eps = nu * grad_sq
+    u_prime = math.sqrt(np.mean(np.sum(u ** 2, axis=0)) / 3)
+    lam = math.sqrt(15 * nu * u_prime ** 2 / eps)
+    assert st["epsilon"] == pytest.approx(eps, rel=1e-10)
+    assert st["eta"] == pytest.approx((nu ** 3 / eps) ** 0.25, rel=1e-10)
+    assert st["G"] == pytest.approx(math.sqrt(eps / nu), rel=1e-10)
+    assert st["u_rms"] == pytest.approx(u_prime, rel=1e-10)
+    assert st["lambda"] == pytest.approx(lam, rel=1e-10)
+    assert st["Re_lambda"] == pytest.approx(u_prime * lam / nu, rel=1e-10)
+
+
 def test_cfl_adaptive_dt():
     s = solver(n=16, init_urms=0.5)
     s.step()
