@@ -85,6 +85,8 @@ register_section("coupling", Section(
                        low_inclusive=False),
         "flow_Re": Key(float, 5000.0, "-", "Reynolds number (viscosity 1/Re of the drag) "
                                            "of a frozen flow", low=0.0, low_inclusive=False),
+        "flow_period": Key(float, 0.0, "T0", "period P of a time-harmonic frozen flow, "
+                                             "u(x) cos(2 pi t / P); 0: steady", low=0.0),
         "spinup": Key(float, 0.0, "T0", "fluid-only time before the particles are inserted "
                                         "(ignored with fluid_checkpoint)", low=0.0),
         "fluid_checkpoint": Key(str, None, "-", "start the fluid from this checkpoint of "

@@ -29,10 +29,15 @@ def frozen_flow(name: str, amplitude: float):
 
 
 class FrozenFlowSource:
-    """Time-independent velocity field on the N^3 grid, fixed step ``dt`` (T0)."""
+    """Analytic velocity field on the N^3 grid, fixed step ``dt`` (T0): steady, or with
+    ``period`` P > 0 time-harmonic, u(x) cos(2 pi t / P) (a uniform one is the classic test
+    of a Stokes particle's lag: amplitude 1/sqrt(1 + (omega tau_p)^2), phase atan(omega
+    tau_p))."""
 
-    def __init__(self, flow, n_grid: int, dt: float, re: float, comm):
-        self.flow, self.n, self.comm = flow, int(n_grid), comm
+    def __init__(self, flow, n_grid: int, dt: float, re: float, comm, period: float = 0.0):
+        if period < 0:
+            raise ValueError(f"period of a frozen flow must be >= 0 (0: steady), got {period}")
+        self.flow, self.n, self.comm, self.period = flow, int(n_grid), comm, float(period)
         self.nu, self.re = 1.0 / re, re
         self.dt_fixed, self.dt, self.cfl = dt, 0.0, 0.0
         self.time, self.step_count = 0.0, 0
@@ -49,7 +54,7 @@ class FrozenFlowSource:
     def from_case(cls, case, comm) -> "FrozenFlowSource":
         c = case["coupling"]
         return cls(frozen_flow(c["flow"], c["flow_amplitude"]), c["flow_grid"],
-                   c["flow_dt"], c["flow_Re"], comm)
+                   c["flow_dt"], c["flow_Re"], comm, period=c["flow_period"])
 
     def step(self, max_dt: float | None = None) -> float:
         """Advance the clock by ``dt`` (or ``max_dt`` if shorter); returns the step (T0)."""
@@ -60,8 +65,12 @@ class FrozenFlowSource:
         return dt
 
     def velocity(self) -> np.ndarray:
-        """(3, nx_local, N, N) read-only field (U0)."""
-        return self._u
+        """(3, nx_local, N, N) read-only field (U0) at :attr:`time`."""
+        if not self.period:
+            return self._u
+        u = self._u * np.cos(2.0 * np.pi * self.time / self.period)
+        u.setflags(write=False)
+        return u
 
     def save_checkpoint(self, path: str) -> None:
         if self.comm.rank == 0:

@@ -187,3 +187,34 @@ def test_linear_time_interpolation_and_explicit_drag_rungs(tmp_path):
     h = 0.003 / tau
     bound = np.exp(-0.27 / tau) * (0.27 / tau) * h / 2
     assert 0.3 * bound < err < 2 * bound
+
+
+def test_stokes_particles_in_an_oscillating_uniform_flow(tmp_path):
+    """u_f = U cos(omega t): a Stokes particle follows v(t) = U [cos(omega t) + omega tau
+    sin(omega t)] / (1 + (omega tau)^2) plus the transient of its initial slip, decaying as
+    exp(-t/tau). Linear time interpolation of u_f over the fluid step (omega dt = 0.31 here,
+    the substeps at their midpoints) is second order: its error is the chord's, at most
+    U (omega dt)^2 / 8 = 1.2% of U. Holding the end-of-step value shifts the forcing by half
+    a step, a first-order error of about U omega dt / 2 (16%)."""
+    U, re, rho, d, period, dt = 0.05, 5000.0, 2.65, 0.008, 1.0, 0.05
+    tau, omega = rho * d**2 * re / 18, 2 * np.pi / period
+    base = {"flow": "uniform", "flow_amplitude": U, "flow_dt": dt, "flow_Re": re,
+            "flow_grid": 16, "flow_period": period, "duration": 2.0, "dump_every": 0.1,
+            "checkpoint_every": 0.0}
+    err = {}
+    for interp in ("held", "linear"):
+        case = write_case(tmp_path / f"{interp}.toml", {"N": 10, "rho_s": rho, "Co": 0.0},
+                          {**base, "time_interpolation": interp})
+        run_case(case, str(tmp_path / interp), MPI.COMM_WORLD, quiet=True)
+        times, frames = read_dumps(tmp_path / interp)
+        steady = U * (np.cos(omega * times) + omega * tau * np.sin(omega * times)) / (1 + (omega * tau) ** 2)
+        v0 = frames[0][:, 6].mean()
+        expected = steady + (v0 - steady[0]) * np.exp(-(times - times[0]) / tau)
+        measured = np.array([fr[:, 6].mean() for fr in frames])
+        spread = max(np.ptp(fr[:, 6]) for fr in frames)
+        assert spread < 1e-12 * U                     # a uniform flow: every particle alike
+        err[interp] = np.abs(measured - expected)[1:].max() / U
+    print(f"largest error / U over t = 0.1 .. 2: held {err['held']:.4f}, linear {err['linear']:.4f}")
+    assert err["linear"] < 1.2 * (omega * dt) ** 2 / 8
+    assert err["held"] > 5 * err["linear"]
+    assert 0.3 < err["held"] / (omega * dt / 2) < 1.5
