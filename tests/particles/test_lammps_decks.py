@@ -64,7 +64,26 @@ def test_wet_collision_deck(tmp_path):
     assert np.all(np.diff(rows[:, 2]) >= 0)
 
 
-def test_floc_box_deck_writes_dumps(tmp_path):
+def test_floc_box_deck_dumps_drag_relaxation(tmp_path):
+    """in.floc_box: spheres in fluid at rest with `drag yes`. A sphere that meets no other
+    relaxes exactly, by exp(-dt/tau_p) per step with tau_p = rho_s D^2 Re/18 (the exact
+    exponential update, between dumps after the first step, whose setup forces come from
+    the full-step velocities); in this dilute box (500 spheres, phi = 0.013%) that is nearly
+    all of them. The dump's 6 significant digits set the tolerance."""
     run_deck("in.floc_box", tmp_path, ("N", 500), ("steps", 200), ("every", 100))
     text = (tmp_path / "dump.floc_box.lammpstrj").read_text()
     assert text.count("ITEM: ATOMS id type radius x y z vx vy vz") == 3
+    frames = []
+    for block in text.split("ITEM: TIMESTEP")[1:]:
+        lines = block.strip().splitlines()
+        n = int(lines[lines.index("ITEM: NUMBER OF ATOMS") + 1])
+        start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+        a = np.loadtxt(lines[start:start + n])
+        frames.append(a[np.argsort(a[:, 0])])
+    d, rho, re, dt = 0.008, 2.65, 5000.0, 0.003
+    tau = rho * d**2 * re / 18
+    assert np.allclose(frames[0][:, 2], d / 2)
+    assert ((frames[1][:, 3:6] >= 0) & (frames[1][:, 3:6] <= 1)).all()
+    ratio = frames[2][:, 6:9] / frames[1][:, 6:9]
+    exact = np.abs(ratio / np.exp(-100 * dt / tau) - 1) < 1e-5
+    assert exact.all(axis=1).mean() > 0.95
