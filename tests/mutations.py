@@ -77,7 +77,7 @@ MUTATIONS = (
              "the implicit lubrication update ignores the other forces (damps v only): a "
              "pulled pair drifts at F dt/(m c) instead of F/gamma",
              "custom_pairstyle/fix_floc_resistance.cpp",
-             "v[i][c] + f[i][c]) / df", "v[i][c]) / df",
+             "v[i][c] + f[i][c]) * df", "v[i][c]) * df",
              (f"{SUSTAINED}::test_pulled_chains_open_at_the_resolved_rate",), count=2),
     Mutation("forcing_variance_without_T_L", "forcing variance D_s/Re^3 (no 1/T_L)",
              "coupler/fluid/forcing.py",
@@ -87,6 +87,10 @@ MUTATIONS = (
              "coupler/fluid/forcing.py",
              "a = np.exp(-dt / self.t_l)", "a = np.exp(-dt)",
              ("tests/fluid/test_fluid_solver.py::test_forcing_variance_and_correlation_time_scale_with_t_l",)),
+    Mutation("time_interpolation_reversed", "linear u_f over a fluid step runs from the "
+             "end-of-step value back to the start one", "coupler/particles/drag_system.py",
+             "self.gamma * (uf - (1.0 - s) * du)", "self.gamma * (uf - s * du)",
+             ("tests/coupling/test_coupled_run.py::test_stokes_particles_in_an_oscillating_uniform_flow",)),
     Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
              "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
              ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),
