@@ -1,5 +1,5 @@
-"""Speed of the floc analysis (issue 6; SPEC.md section 9: "floc detection against freud's
-cluster analysis").
+"""Speed of the floc analysis against freud's cluster analysis (the
+reference implementation of periodic cluster detection).
 
 1. Floc detection + per-frame statistics for 10,000 particles, random dilute
    (phi = 0.268%, D_p = 0.008) and strongly flocculated, against freud's

@@ -1,4 +1,4 @@
-"""Solver-free check of the forcing normalisation (SPEC.md section 3).
+"""Solver-free check of the forcing normalisation (paper eq. fluid momentum conservation, F_tur; Eswaran and Pope 1988).
 
 With sigma^2 = D_s / (T_L Re^3), each Cartesian component of b a complex OU process with
 <|b_j|^2> = 2 sigma^2 and the forcing field real over the N_F full-space modes

@@ -5,7 +5,7 @@ For each grid N (default 64 and 128), serial, in one process:
 * ``fft_min``: the transforms a step needs, 9 real-to-complex + 18 complex-to-real
   scalar N^3 transforms (3 stages x [u and omega back, u x omega forth]), each timed as
   one plain ``pyfftw.builders.rfftn/irfftn`` of the full box with the same threads,
-  repeated back to back on the same array (warm cache: the issue's FFT-bound minimum);
+  repeated back to back on the same array (warm cache: the FFT-bound minimum);
 * ``fft_cold``: the same, each transform timed right after a solver step (its data no
   longer in cache, as inside a step);
 * ``fft_pruned``: the 27 transforms as the solver's own unblocked calls do them

@@ -166,7 +166,7 @@ def bond_laplacian(x, bond=1.1 * D_P):
     """Bond Laplacian of the normal projections of equal spheres at centres x (n, 3):
     K = sum over bonds (centre distance < ``bond``) of (e_i - e_j)(e_i - e_j)^T x n n^T,
     (3n, 3n). The explicit squeeze update of a cluster is v <- v - (gamma dt_p/m) K v
-    (SPEC.md section 4). Returns (K, number of bonds)."""
+    Returns (K, number of bonds)."""
     n = len(x)
     k = np.zeros((3 * n, 3 * n))
     bonds = 0

@@ -238,7 +238,7 @@ def schema_markdown() -> str:
 
 
 # ---------------------------------------------------------------------------------------
-# Tables of the fluid solver (SPEC.md section 3, paper table tab:single-phase turbulence
+# Tables of the fluid solver (paper section 3 and table tab:single-phase turbulence
 # simulations). Other parts of the model register theirs in their own modules or below.
 # ---------------------------------------------------------------------------------------
 
@@ -276,7 +276,7 @@ register_section("case", Section(
 
 register_section("fluid", Section(
     doc="Forced homogeneous isotropic turbulence in the periodic unit box, "
-        "pseudo-spectral (SPEC.md section 3; paper eq. fluid momentum conservation). "
+        "pseudo-spectral (paper eq. fluid momentum conservation). "
         "Eswaran-Pope forcing of the modes 0 < |k| <= k_f k_0, k_0 = 2 pi.",
     keys={
         "Re": Key(float, REQUIRED, "-", "Reynolds number Re = U0 L0 / nu; nu = 1/Re",

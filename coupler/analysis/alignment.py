@@ -13,7 +13,7 @@ each particle), with ``dx = x_c - x_p,j``, ``du = u_f,c - u_f,j`` and the floc o
   ``A_jk = du_k/dx_j``), ``e_omega = omega/|omega|``;
   ``B(m,n) = dx_m / (dx_n + dt du_n)`` (modified deformation gradient), ``C = B B^T``
   with eigenvalues ``r_L1 > r_L2 > r_L3`` and eigenvectors ``e_Lm``.
-  As SPEC.md notes, these A and B are rank one (outer products), so ``r_2 = 0``,
+  As written in the paper, these A and B are rank one (outer products), so ``r_2 = 0``,
   ``e_omega`` is parallel to ``e_2`` and ``x_f`` to ``e_L1`` *by construction*; ``C`` has
   ``r_L2 = r_L3 = 0`` and ``e_L2, e_L3`` are undefined (reported as NaN). A floc with
   ``|dx_m| < 1e-3 |dx|`` for some m (or a vanishing B denominator) has no A (or B) and is

@@ -1,4 +1,4 @@
-"""Floc detection and per-floc geometry (paper section 4.2-4.3, SPEC.md section 6).
+"""Floc detection and per-floc geometry (paper sections 4.2-4.3).
 
 Two particles belong to the same floc when their surface gap is smaller than half the
 cohesive range, ``zeta_ij < h_co/2`` (paper section 4.2). As in the pair style, ``h_co`` is
@@ -19,7 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-#: Default cohesive range as a fraction of the pair's mean diameter (SPEC.md section 4).
+#: Default cohesive range as a fraction of the pair's mean diameter (paper eq. cohesive force).
 HCO_DEFAULT = 0.05
 
 

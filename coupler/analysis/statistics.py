@@ -1,4 +1,4 @@
-"""Per-frame floc statistics (paper section 4.2-4.3 and 4.6; SPEC.md section 6).
+"""Per-frame floc statistics (paper sections 4.2-4.3 and 4.6).
 
 :class:`FlocFinder` turns an MDAnalysis timestep into :class:`~coupler.analysis.flocs.Flocs`
 (and caches the last frame, so that several analyses run over the same pass detect the flocs

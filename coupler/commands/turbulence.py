@@ -117,7 +117,7 @@ def run(args) -> int:
             fh.write(dump_case(case))
     comm.Barrier()
 
-    # guard: Eswaran-Pope estimate of epsilon -> expected k_max eta (SPEC.md section 3)
+    # guard: Eswaran-Pope estimate of epsilon -> expected k_max eta (Eswaran and Pope 1988)
     solver = TurbulenceSolver.from_case(case, comm=comm)
     eps_est = eswaran_pope_epsilon(solver.forcing.sigma2, fl["T_L"], solver.forcing.n_forced)
     if eps_est > 0:

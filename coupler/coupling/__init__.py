@@ -1,7 +1,7 @@
 """Coupling the fluid grid to the particles.
 
 * :mod:`coupler.coupling.sphere_cell_overlap` -- exact volume of a sphere inside the cells of
-  a Cartesian grid (the ``phi_ik`` of SPEC.md section 4).
+  a Cartesian grid (the ``phi_ik`` of the paper's eq. particle motion).
 * :mod:`coupler.coupling.stencils` -- per-particle sampling stencils in node units: volume
   average over the sphere, trilinear interpolation, nearest node, and the default rule.
 * :mod:`coupler.coupling.sampling` -- sampling a slab-decomposed velocity field at particle

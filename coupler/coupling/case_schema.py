@@ -70,7 +70,7 @@ register_section("particles", Section(
     checks=[_check_gaps]))
 
 register_section("coupling", Section(
-    doc="The one-way coupled run (SPEC.md section 5): per fluid step dt, n_sub LAMMPS "
+    doc="The one-way coupled run (paper section 2): per fluid step dt, n_sub LAMMPS "
         "steps dt_p = dt/n_sub with Stokes drag from the fluid velocity sampled at the "
         "particles.",
     keys={

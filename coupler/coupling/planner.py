@@ -1,11 +1,11 @@
-"""Planning a coupled run without running it (issue 8, `coupler plan`): the fluid step and
+"""Planning a coupled run without running it (`coupler plan`): the fluid step and
 Kolmogorov scale it will see, its stability numbers, its cost on this machine, and the
 cheapest rung of the fidelity ladder that meets an error tolerance.
 
 * Fluid estimate: from a ``[coupling] fluid_checkpoint`` (exact), else from the paper's
   table 2 when (Re, D_s) is one of its rows, else from the Eswaran & Pope (1988) dissipation
   estimate with ``k = 1.6 (epsilon / k_0)^(2/3)`` (calibrated on Tur5 and Tur8, +-20%). The
-  fluid step is ``dt = min(dt_max, CFL h / (4 u_rms))`` (SPEC.md: u_max ~ 4 u_rms).
+  fluid step is ``dt = min(dt_max, CFL h / (4 u_rms))`` (u_max ~ 4 u_rms in the paper's turbulence).
 * Cost: a short calibration on this machine -- a few fluid steps on the case's grid, 50
   LAMMPS steps of N dilute particles, one sampling call -- combined as
   ``cost per unit time = (t_fluid + t_sampling + n_sub t_lammps) / dt``.

@@ -1,4 +1,4 @@
-"""Stability numbers of a coupled run, checked before it starts (SPEC.md section 4,
+"""Stability numbers of a coupled run, checked before it starts (docs/stability_maps.md,
 "Stability facts"). One place for the limits; `coupler run` and `coupler plan` use it.
 
 Numbers, for a particle step dt_p = dt / n_sub:
@@ -60,7 +60,7 @@ class Number:
 
 
 def particle_numbers(re: float, rho_s: float, d_p: float, dt_p: float, zmin: float) -> dict:
-    """tau_p (T0), m_p, m_eff and gamma_lub dt_p / m_eff of equal spheres (SPEC.md table)."""
+    """tau_p (T0), m_p, m_eff and gamma_lub dt_p / m_eff of equal spheres."""
     mu = 1.0 / re
     m_p = math.pi * rho_s * d_p**3 / 6.0
     m_eff = m_p / 2.0

@@ -1,4 +1,4 @@
-"""The multiscale step loop of a one-way coupled run (SPEC.md section 5; paper section 2).
+"""The multiscale step loop of a one-way coupled run (paper section 2).
 
 Per fluid step ``dt`` (CFL <= 0.5): advance the fluid, sample its velocity at every
 particle (volume average or interpolation, :class:`coupler.coupling.sampling.SlabSampler`),

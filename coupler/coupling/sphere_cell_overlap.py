@@ -2,7 +2,7 @@
 
 This is the geometry behind the particle volume average of the paper (``u_f,i = sum_k
 phi_ik u_f,k``, ``phi_ik`` the fraction of particle ``i``'s volume in the cell of node ``k``;
-paper section 2, SPEC.md section 4). Everything here is in units of the sphere radius,
+paper section 2). Everything here is in units of the sphere radius,
 with the sphere centred at the origin: the unit ball ``B``.
 
 Method (closed form, no quadrature). Let ``F(x, y, z) = |B ∩ {X<=x, Y<=y, Z<=z}|``.

@@ -6,7 +6,7 @@ tensor block of ``mx * my * mz`` nodes starting at integer node ``start`` with w
 sum to one. Arrays put the particle index last (``(3, n)``, ``(mx, my, mz, n)``) so numpy's
 inner loops run over particles.
 
-Three ways to sample the fluid velocity ``u_f`` at particle ``i`` (SPEC.md section 4):
+Three ways to sample the fluid velocity ``u_f`` at particle ``i`` (paper section 2, eq. particle motion):
 
 * ``volume``: the paper's average over the particle volume, ``u_f,i = sum_k phi_ik u_f,k``
   with ``phi_ik`` the fraction of the sphere in cell ``k`` (paper section 2, below
@@ -49,7 +49,7 @@ def choose_methods(diameters: np.ndarray, h: float, method: str = "auto") -> np.
     diameters : (n,) particle diameters ``D_p`` (length units, box edge = 1).
     h : grid spacing (length units).
     method : ``"auto"`` (volume average where ``D_p >= h``, trilinear otherwise: the rule
-        of SPEC.md section 4), or one of ``"volume"``, ``"trilinear"``, ``"nearest"`` for all.
+        of the paper's volume average), or one of ``"volume"``, ``"trilinear"``, ``"nearest"`` for all.
 
     Returns an array of method names, one per particle. Refuses ``"volume"`` when any
     ``D_p < h``, and non-positive or non-finite diameters.

@@ -1,4 +1,4 @@
-"""Pseudo-spectral forced homogeneous isotropic turbulence (SPEC.md section 3).
+"""Pseudo-spectral forced homogeneous isotropic turbulence (paper section 3).
 
 Modules: :mod:`~coupler.fluid.fft` (slab FFT plans), :mod:`~coupler.fluid.wavenumbers`
 (wavenumbers, dealiasing, Parseval weights), :mod:`~coupler.fluid.forcing`

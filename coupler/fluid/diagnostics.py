@@ -1,5 +1,5 @@
 """Box-averaged turbulence statistics and one-dimensional spectra (paper section 3,
-table tab:single-phase turbulence simulations; SPEC.md section 3).
+table tab:single-phase turbulence simulations; Pope 2000, ch. 6).
 
 Sums over Fourier modes use Parseval with the half-space weights of
 :mod:`coupler.fluid.wavenumbers`. Work arrays are borrowed from the solver (its

@@ -1,5 +1,5 @@
 """Eswaran & Pope (1988) stochastic forcing, as used by Chouippe & Uhlmann (2015) and the
-paper (eq. fluid momentum conservation, F_tur; SPEC.md section 3).
+paper (eq. fluid momentum conservation, F_tur; Eswaran and Pope 1988).
 
 Each Cartesian component of a complex amplitude b(n) is an Ornstein-Uhlenbeck process of
 time scale T_L and stationary variance <|b_j|^2> = 2 sigma^2, for the half-space integer

@@ -49,7 +49,7 @@ def _default_threads(comm) -> int:
 class TurbulenceSolver:
     """Forced homogeneous isotropic turbulence on an N^3 grid, x-slab MPI decomposition.
 
-    Parameters (the paper's dimensionless units, SPEC.md section 2):
+    Parameters (the paper's dimensionless units, section 2: lengths L0, velocities U0, times L0/U0):
     ``n`` grid nodes per edge; ``re`` Reynolds number (nu = 1/re); ``d_s`` forcing
     parameter D_s (0: unforced); ``comm`` mpi4py communicator (default COMM_WORLD);
     ``t_l`` OU time scale (T0); ``k_f`` forcing cut-off (units of k_0 = 2 pi); ``cfl``

@@ -51,4 +51,4 @@ class Wavenumbers:
                             for a in (self.nx, self.ny, self.nz))
         self.dealias[self.k2 == 0.0] = 0.0  # the mean flow is not evolved (stays zero)
         self.weight = np.where(self.nz == 0, 1.0, 2.0)
-        self.k_max = TWO_PI * n / 3.0  # resolution measure k_max eta (SPEC.md section 3)
+        self.k_max = TWO_PI * n / 3.0  # resolution measure k_max eta (2/3-rule cut-off)

@@ -2,7 +2,7 @@
 
 The coupled runs start from particles at rest, placed at random with no two surfaces
 closer than a minimum gap (default the cohesion range ``h_co = 0.05 D_p`` of
-``eq:cohesive force``, SPEC.md section 4, with ``D_p`` the mean diameter), so no pair
+``eq:cohesive force``, with ``D_p`` the mean diameter), so no pair
 starts inside the range of cohesion, lubrication or contact.
 
 Method: random sequential addition (RSA) in rounds. Each round proposes a position for

@@ -1,4 +1,4 @@
-"""`coupler plan`: estimates, refusals and the ladder choice (issue 8)."""
+"""`coupler plan`: estimates, refusals and the ladder choice."""
 import os
 
 import pytest

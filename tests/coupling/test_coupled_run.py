@@ -1,4 +1,4 @@
-"""Coupled runs (issue 5): drag against analytic solutions, 1 vs 2 ranks, resume after a
+"""Coupled runs: drag against analytic solutions, 1 vs 2 ranks, resume after a
 kill, refusal of bad cases."""
 import glob
 import os

@@ -1,5 +1,5 @@
-"""The analytic stability limits of the particle-side terms (SPEC.md section 4, "Stability
-facts"; issue 8), pinned by short runs, and the pre-flight refusing exactly the
+"""The analytic stability limits of the particle-side terms (derived in the
+docstrings below and in docs/stability_maps.md), pinned by short runs, and the pre-flight refusing exactly the
 combinations beyond them. The maps around these limits: benchmarks/stability_maps.py,
 docs/stability_maps.md.
 
@@ -122,7 +122,7 @@ def test_stable_lubrication_holds_far_beyond_the_explicit_limit():
 def fcc_cluster_and_limit():
     """A sphere and its 12 fcc neighbours at gap zeta_min/2 (36 bonds), and the analytic limit
     of explicit squeeze lubrication there: the update v <- v - (gamma dt/m) K v, K the bond
-    Laplacian of the normal projections (SPEC.md section 4), is stable for
+    Laplacian of the normal projections, is stable for
     (gamma dt/m) lambda_max(K) <= 2, i.e. gamma dt/m_eff <= 4/lambda_max (pair: 4/2 = 2)."""
     s = D_P * (1 + 0.5 * ZMIN) / math.sqrt(2)
     shell = [(a, b, 0) for a in (-s, s) for b in (-s, s)]

@@ -1,4 +1,4 @@
-"""Dry contact model of pair_style floc (SPEC.md section 4, Biegert et al. 2017)."""
+"""Dry contact model of pair_style floc (Biegert et al. 2017; Ray et al. 2015)."""
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

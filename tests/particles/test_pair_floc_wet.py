@@ -1,4 +1,4 @@
-"""Cohesion and lubrication of pair_style floc (SPEC.md section 4; issue 3)."""
+"""Cohesion and lubrication of pair_style floc (paper eq. cohesive force; Cox 1974 lubrication)."""
 import numpy as np
 import pytest
 
@@ -7,7 +7,7 @@ from coupler.particles.lammps_instance import new_lammps
 from floc_scenes import D_P, RHO_S, collide, fcc_cluster
 
 MU = 1 / 5000          # Flo9: Re = 5000
-DT_P = 0.003           # Flo9 particle time step (SPEC.md stability table)
+DT_P = 0.003           # Flo9 particle time step (fluid dt / 15 substeps)
 
 
 def pair_force(gap, rel_v=(0.0, 0.0, 0.0), d=(D_P, D_P), dt=1e-4, **pair_kw):
@@ -172,9 +172,10 @@ def run_cluster(lubrication, steps, seed=0):
 
 
 def test_dense_cohesive_cluster_stable_for_1e5_steps():
-    """A centre with 12 close lubricated neighbours: per-pair exact decay alone would
-    over-correct (SPEC.md); the coordination-aware scaling keeps 1e5 Flo9 steps finite and
-    the speeds below their initial value (no energy source)."""
+    """A centre with 12 close lubricated neighbours: a per-pair exact decay alone would
+    over-correct where the pairs share atoms; the implicit solve over the whole network
+    keeps 1e5 Flo9 steps finite and the speeds below their initial value (no energy
+    source)."""
     speeds, v0 = run_cluster("stable", 100_000)
     assert np.all(np.isfinite(speeds))
     assert speeds.max() <= v0
