@@ -165,12 +165,13 @@ def stability_numbers(case, dt: float, n_grid: int, re: float, cfl: float | None
     g = pn["gamma_lub_dt_over_m"]
     if p["lubrication"] == "explicit":
         status = "ok" if g <= EXPLICIT_LUBRICATION_LIMIT else "fail"
-        note = "explicit lubrication"
+        limit, note = f"<= {EXPLICIT_LUBRICATION_LIMIT:g}", "explicit lubrication" + (
+            " (a compact floc; an isolated pair holds to 2)" if status == "fail" else "")
     else:
-        status, note = "ok", f"lubrication {p['lubrication']}: no limit"
-    out.append(Number("gamma_lub dt_p/m_eff", g, f"<= {EXPLICIT_LUBRICATION_LIMIT:g} (explicit)",
-                      status, note + (" (a compact floc; an isolated pair holds to 2)"
-                                      if status == "fail" else "")))
+        status, limit = "ok", "none (implicit)"
+        note = (f"lubrication {p['lubrication']} (explicit would need <= "
+                f"{EXPLICIT_LUBRICATION_LIMIT:g})")
+    out.append(Number("gamma_lub dt_p/m_eff", g, limit, status, note))
     r = t_c / dt_p
     out.append(Number("T_c/dt_p", r, f">= {MIN_CONTACT_STEPS:g}",
                       "ok" if r >= MIN_CONTACT_STEPS else "fail",

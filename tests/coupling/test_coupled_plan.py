@@ -35,7 +35,7 @@ def test_plan_refuses_explicit_lubrication_at_flo9(tmp_path, capsys):
     path.write_text(text)
     assert main(["plan", str(path), "--no-calibrate"]) == 2
     out = capsys.readouterr().out
-    assert "gamma_lub dt_p/m_eff = 10.47 violates <= 0.7289 (explicit)" in out
+    assert "gamma_lub dt_p/m_eff = 10.47 violates <= 0.7289 (explicit lubrication" in out
 
 
 def test_plan_accepts_the_paper_case(capsys):

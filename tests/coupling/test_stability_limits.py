@@ -268,7 +268,7 @@ def test_preflight_refuses_explicit_lubrication_beyond_the_floc_limit(tmp_path):
                              {"flow_dt": 15 * dt_p, "n_sub": 15})
         if refused:
             assert msg is not None
-            assert f"gamma_lub dt_p/m_eff = {g:g} violates <= 0.7289 (explicit)" in msg
+            assert f"gamma_lub dt_p/m_eff = {g:g} violates <= 0.7289 (explicit lubrication" in msg
         else:
             assert msg is None
     # stable lubrication at the same step as Flo1-5 (gamma dt_p/m_eff = 19) is accepted
