@@ -2,6 +2,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "error.h"
 #include "fix_floc_history.h"
 #include "fix_floc_resistance.h"
@@ -45,6 +46,7 @@ PairFloc::PairFloc(LAMMPS *lmp) :
 {
   single_enable = 1;
   restartinfo = 1;
+  writedata = 1;
   no_virial_fdotr_compute = 1;    // forces go to owned atoms only: tally the virial per pair
   stats.shortest_steps = INFINITY;
 }
@@ -128,9 +130,10 @@ void PairFloc::settings(int narg, char **arg)
   if (hlub_frac <= zmin_frac || hlub_frac >= 0.5)
     error->all(FLERR, "Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
   rayfit = ray_fit(e_dry);
-  // created now so that thermo_style and variables can name it before the first run; init
-  // moves it behind any fix defined later (place_resistance_fix)
-  if (!modify->get_fix_by_id(RESISTANCE_ID))
+  // created now (when the box exists) so that thermo_style and variables can name it before
+  // the first run; init moves it behind any fix defined later (place_resistance_fix). A
+  // pair_style given before the box (as read_data of Pair Coeffs needs) gets it at init.
+  if (domain->box_exist && !modify->get_fix_by_id(RESISTANCE_ID))
     modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
 }
 
@@ -210,6 +213,20 @@ void PairFloc::place_resistance_fix()
   if (mine < 0) modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
   resistance = dynamic_cast<FixFlocResistance *>(modify->get_fix_by_id(RESISTANCE_ID));
   if (!resistance) error->all(FLERR, "Pair style floc: could not create its fix floc/resistance");
+}
+
+// write_data: the "Pair Coeffs" section (I Co for like types) and, with `write_data ... pair
+// ij`, the "PairIJ Coeffs" section (I J Co). There is no mixing rule: a data file with
+// several types needs the ij form to be read back (or pair_coeff commands after it).
+void PairFloc::write_data(FILE *fp)
+{
+  for (int i = 1; i <= atom->ntypes; i++) fprintf(fp, "%d %.17g\n", i, co[i][i]);
+}
+
+void PairFloc::write_data_all(FILE *fp)
+{
+  for (int i = 1; i <= atom->ntypes; i++)
+    for (int j = i; j <= atom->ntypes; j++) fprintf(fp, "%d %d %.17g\n", i, j, co[i][j]);
 }
 
 double PairFloc::init_one(int i, int j)

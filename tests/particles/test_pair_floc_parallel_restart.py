@@ -72,3 +72,33 @@ def test_restart_split_equals_uninterrupted(split, tmp_path, mpirun, child_env, 
     divergence = np.abs(second[:, :3] - split[:, :3]).max() / D_P
     print(f"restart split vs uninterrupted ({np_} rank(s)): {divergence:.3e} D")
     assert divergence < 1e-8
+
+
+@pytest.mark.parametrize("form", ["ii", "ij"])
+def test_write_data_round_trip(tmp_path, form):
+    """write_data writes the cohesive number (Pair Coeffs, or PairIJ Coeffs with `pair ij`);
+    read_data after the same pair_style restores it: the same forces at `run 0`."""
+    from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id
+    from coupler.particles.lammps_instance import new_lammps
+    pair = FlocPairStyle(mu=2e-4, tc=0.45, co=1.2e-7)
+    x = [[0.3, 0.5, 0.5], [0.3 + 1.01 * D_P, 0.5, 0.5]]        # cohesive gap 0.01 D
+    path = tmp_path / "floc.data"
+    lmp = new_lammps()
+    build_spheres(lmp, x, D_P, 2.65, pair, 0.003)
+    lmp.commands_list(["run 0", f"write_data {path} pair {form}"])
+    f_before = gather_by_id(lmp, "f")
+    lmp.close()
+    text = path.read_text()
+    header = "PairIJ Coeffs # floc" if form == "ij" else "Pair Coeffs # floc"
+    assert header in text
+    row = text.split(header)[1].split("\n")[2].split()     # the first line after the header
+    assert row[:-1] == (["1", "1"] if form == "ij" else ["1"])
+    assert float(row[-1]) == 1.2e-7                            # written to round-trip exactly
+    lmp = new_lammps()
+    lmp.commands_list(["units lj", "atom_style sphere", "atom_modify map array",
+                       "comm_modify vel yes", pair.commands()[0], f"read_data {path}",
+                       "neighbor 0.004 bin", "timestep 0.003", "run 0"])
+    f_after = gather_by_id(lmp, "f")
+    lmp.close()
+    assert abs(f_before[0, 0]) > 0.1 * 1.2e-7      # cohesion acts (less the lubrication it meets)
+    np.testing.assert_allclose(f_after, f_before, rtol=1e-12, atol=0)
