@@ -87,3 +87,21 @@ def test_floc_box_deck_dumps_drag_relaxation(tmp_path):
     ratio = frames[2][:, 6:9] / frames[1][:, 6:9]
     exact = np.abs(ratio / np.exp(-100 * dt / tau) - 1) < 1e-5
     assert exact.all(axis=1).mean() > 0.95
+
+
+def test_the_example_of_the_pair_style_page_runs(tmp_path):
+    """The example deck of docs/pair_floc.md, as printed there, runs with `lmp` and opens
+    the pulled pair (its thermo shows the resistance diagnostics)."""
+    with open(os.path.join(REPO, "docs", "pair_floc.md")) as fh:
+        page = fh.read()
+    deck = page.split("Example (")[1].split("```")[1].strip("\n")
+    assert deck.startswith("units lj") and "pair_style floc" in deck
+    (tmp_path / "in.example").write_text(
+        deck + "\nvariable gap equal bound(all,xmax)-bound(all,xmin)-0.008\n"
+        "print \"GAP ${gap}\"\n")
+    out = subprocess.run([LMP, "-in", "in.example", "-log", "none"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert "f_FLOC_RESISTANCE[1]" in out.stdout
+    gap = float(out.stdout.split("GAP ")[-1].split()[0])
+    assert gap > 0.005 * 0.008          # started at 0.002 D; 0.0115 D after t = 0.6 (drag on)
