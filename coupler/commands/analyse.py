@@ -9,6 +9,7 @@ import time as _time
 
 #: Fluid statistics files looked for in a run directory when --eta is not given.
 FLUID_STATS_GLOB = "fluid*.csv"
+FLUID_SERIES_H5 = "fluid_stats.h5"      # written during a coupled run (the csv at its end)
 
 
 def register(sub) -> None:
@@ -29,7 +30,8 @@ def register(sub) -> None:
                         "(default 0.05); bonded when the surface gap < h_co/2")
     p.add_argument("--eta", type=float, default=None,
                    help="Kolmogorov length (simulation units); default: mean 'eta' column "
-                        f"of {FLUID_STATS_GLOB} in the run directory")
+                        f"of {FLUID_STATS_GLOB} in the run directory, else of the last "
+                        f"stretch of {FLUID_SERIES_H5} as long as the dumps span")
     p.add_argument("--dT", type=float, default=3.0,
                    help="interval of the floc transitions (default 3, the paper's)")
     p.add_argument("--step-dt", type=float, default=None,
@@ -63,7 +65,28 @@ def eta_from_run_dir(run_dir: str, t_range: tuple[float, float] | None = None):
             values = [(None, e) for e in inside] or values
         if values:
             return sum(e for _, e in values) / len(values), path
-    return None
+    return _eta_from_series(os.path.join(run_dir, FLUID_SERIES_H5), t_range)
+
+
+def _eta_from_series(path: str, t_range):
+    """Mean of ``series/eta`` of a coupled run's ``fluid_stats.h5`` (a run still going or
+    one that died, which has no csv yet) over its last stretch of the dumps' time span: the
+    series counts time from the start of the spin-up, the dumps from insertion."""
+    if not os.path.isfile(path):
+        return None
+    import h5py
+    import numpy as np
+    try:
+        with h5py.File(path, "r") as f:
+            t, eta = f["series/t"][...], f["series/eta"][...]
+    except (OSError, KeyError):
+        return None
+    if eta.size == 0:
+        return None
+    if t_range is not None and t.size == eta.size:
+        keep = t >= t[-1] - (t_range[1] - t_range[0])
+        eta = eta[keep] if keep.any() else eta
+    return float(np.mean(eta)), path
 
 
 def run(args) -> int:
@@ -97,7 +120,8 @@ def run(args) -> int:
     if eta is None:
         print("coupler analyse: the Kolmogorov length eta is needed for theta_big, the "
               "big-floc transitions, Delta t_big,gro and the alignment classes: pass --eta "
-              f"or run on a run directory with {FLUID_STATS_GLOB} holding an 'eta' column",
+              f"or run on a run directory with {FLUID_STATS_GLOB} holding an 'eta' column "
+              f"(or {FLUID_SERIES_H5} with series/eta)",
               file=sys.stderr)
         return 2
     out = args.out or os.path.join(run_dir or ".", "analysis")

@@ -118,3 +118,18 @@ def test_csv_writer_chunks_keep_every_row(tmp_path):
               ("frame", "D_f"))
     rows = read_csv(tmp_path / "x.csv")
     assert len(rows) == n and rows[-1] == {"frame": str((n - 1) % 7), "D_f": "1"}
+
+
+def test_eta_from_the_fluid_series_of_a_run_still_going(run_dir, capsys):
+    """Without fluid_stats.csv (written at the end of a coupled run) eta comes from
+    fluid_stats.h5: the mean of its last stretch as long as the dumps span (its clock
+    starts at the spin-up, 10 time units before the dumps' here)."""
+    path, n, sizes = run_dir
+    (path / "fluid_stats.csv").unlink()
+    t = np.arange(0.0, 16.01, 0.5)                      # spin-up 0..10, dumps span 6 after it
+    with h5py.File(path / "fluid_stats.h5", "w") as f:
+        f["series/t"] = t
+        f["series/eta"] = np.where(t < 10.0 - 1e-9, 0.05, 0.017)
+    assert main(["analyse", str(path), "--out", str(path / "o"), "--quiet", "--no-plots"]) == 0
+    stdout = capsys.readouterr().out
+    assert "eta = 0.017 " in stdout and "fluid_stats.h5" in stdout
