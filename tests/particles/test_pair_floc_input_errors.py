@@ -53,3 +53,15 @@ def test_wrong_atom_style():
 def test_ghost_velocities_required():
     msg = error_of(["pair_style floc mu 0.1 tc 0.1", "pair_coeff 1 1 0", "run 0"])
     assert "comm_modify vel yes" in msg
+
+
+def test_plugin_dir_override_must_hold_the_plugin(tmp_path, child_env):
+    """FLOC_PLUGIN_DIR (a development build, docs/testing.md) pointing at a folder without
+    flocplugin.so is an error that names the variable, not a LAMMPS without pair floc."""
+    import subprocess
+    import sys
+    env = dict(child_env, FLOC_PLUGIN_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", "import lammps"], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    assert f"FLOC_PLUGIN_DIR={tmp_path} holds no flocplugin.so" in out.stderr
