@@ -195,24 +195,40 @@ def main():
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
+    plot_pareto(rows, os.path.join(args.out, "fidelity_pareto.png"), args.N)
+    print("wrote", os.path.join(args.out, "fidelity.csv"), "and fidelity_pareto.png")
+
+
+FLOOR = 1e-4    # errors below this are drawn on it, with one shared label
+
+
+def plot_pareto(rows, path, n_particles):
+    """Error against cost of every rung that ran, one panel per scene."""
     scenes = sorted({r["scene"] for r in rows})
     fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes), 4.5), squeeze=False)
     for ax, scene in zip(axes[0], scenes):
+        floor = []
         for r in rows:
             if r["scene"] != scene or r["status"] != "ok":
                 continue
             err = max(float(r["err_N_f"]), float(r["err_D_f"]), np.nan_to_num(float(r["err_n_f_lar"])))
-            ax.loglog(float(r["cost_ratio"]), max(err, 1e-4), "o")
-            ax.annotate(r["rung"], (float(r["cost_ratio"]), max(err, 1e-4)), fontsize=7,
-                        xytext=(3, 3), textcoords="offset points")
+            cost = float(r["cost_ratio"])
+            ax.loglog(cost, max(err, FLOOR), "o")
+            if err < FLOOR:
+                floor.append(r["rung"])
+            else:
+                ax.annotate(r["rung"], (cost, err), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+        if floor:
+            ax.annotate(f"error < {FLOOR:g}: " + ", ".join(floor), (0.02, FLOOR),
+                        xycoords=("axes fraction", "data"), xytext=(0, 6),
+                        textcoords="offset points", fontsize=7)
         ax.set_xlabel("cost relative to the most faithful rung")
         ax.set_ylabel("largest relative error (N_f, mean D_f, n_f,lar)")
-        ax.set_title(f"{scene}: early stage, N = {args.N}")
+        ax.set_title(f"{scene}: early stage, N = {n_particles}")
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(os.path.join(args.out, "fidelity_pareto.png"), dpi=120)
-    print("wrote", os.path.join(args.out, "fidelity.csv"), "and fidelity_pareto.png")
-
+    fig.savefig(path, dpi=120)
 
 if __name__ == "__main__":
     main()
