@@ -61,6 +61,9 @@ def run(args) -> int:
               f"{costs['sampling'].get((grid, method), 0.0) * 1e3:.1f} ms")
         print(f"  estimated cost: {cpt:.3g} s per unit time, {cpt * c['duration'] / 3600:.3g} h "
               f"for duration {c['duration']:g} (+ spin-up), 1 rank")
+        print("  (the LAMMPS step is timed on the dilute particles of the start: once flocs "
+              "form, the implicit lubrication solve makes it up to ~30x dearer; "
+              "docs/coupled_runs.md, \"Cost\")")
     if args.tolerance is not None:
         ladder = planner.read_ladder()
         scene = planner.scene_for(case)
