@@ -117,9 +117,9 @@ def plot(runs: dict, path: str) -> None:
                          "dotted: maximum)")
     axs[1, 1].axhline(0.02, color="k", lw=0.6, ls="--")
     axs[1, 1].axhline(0.05, color="k", lw=0.6, ls="-.")
-    axs[1, 1].text(0.98, 0.02, "2%: bound of the 99th percentile", ha="right", va="top",
+    axs[1, 1].text(0.3, 0.02, "2%: bound of the 99th percentile", ha="left", va="bottom",
                    transform=axs[1, 1].get_yaxis_transform(), fontsize=7)
-    axs[1, 1].text(0.98, 0.05, "5%: bound of the maximum", ha="right", va="bottom",
+    axs[1, 1].text(0.3, 0.05, "5%: bound of the maximum", ha="left", va="bottom",
                    transform=axs[1, 1].get_yaxis_transform(), fontsize=7)
     for ax in axs[1]:
         ax.set_xlabel("time since insertion $t / T_0$")
