@@ -1,7 +1,7 @@
 """Sampling a slab-decomposed fluid velocity at particle positions.
 
-Decomposition (team preamble): the grid has ``N^3`` nodes, ``h = 1/N``; rank ``r`` of ``P``
-holds the x planes ``[r N/P, (r+1) N/P)`` as an array ``(3, N/P, N, N)``, ``[component, x,
+Decomposition (the fluid solver's, docs/fluid.md): the grid has ``N^3`` nodes, ``h = 1/N``;
+rank ``r`` of ``P`` holds the x planes ``[r N/P, (r+1) N/P)`` as an array ``(3, N/P, N, N)``, ``[component, x,
 y, z]``. Serial runs are ``P = 1`` on the same code path.
 
 Assumption on the particle side: LAMMPS runs with ``processors P 1 1`` and a box

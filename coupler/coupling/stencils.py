@@ -1,8 +1,8 @@
 """Per-particle sampling stencils on the fluid grid, in node units.
 
-Grid convention (team preamble): node ``k`` sits at ``x = k h`` and its cell is the cube of
-edge ``h`` centred on it. Positions here are in node units, ``xi = x / h``; a stencil is a
-tensor block of ``mx * my * mz`` nodes starting at integer node ``start`` with weights that
+Grid convention (the fluid solver's, docs/fluid.md): node ``k`` sits at ``x = k h`` and
+its cell is the cube of edge ``h`` centred on it. Positions here are in node units,
+``xi = x / h``; a stencil is a tensor block of ``mx * my * mz`` nodes starting at integer node ``start`` with weights that
 sum to one. Arrays put the particle index last (``(3, n)``, ``(mx, my, mz, n)``) so numpy's
 inner loops run over particles.
 
