@@ -225,15 +225,11 @@ void FixFlocResistance::post_force(int vflag)
     int ends[2] = {bd.a, bd.b}, ci[2];
     for (int s2 = 0; s2 < 2; s2++) {
       const int e = ends[s2];
-      if (e < nlocal) {
-        ci[s2] = cidx[e];
-      } else {
-        if (cidx[e] < 0) {
-          cidx[e] = nn + (int) ghosts.size();
-          ghosts.push_back(e);
-        }
-        ci[s2] = cidx[e];
+      if (e >= nlocal && cidx[e] < 0) {    // a ghost endpoint met for the first time
+        cidx[e] = nn + (int) ghosts.size();
+        ghosts.push_back(e);
       }
+      ci[s2] = cidx[e];
     }
     netlinks[q] = {ci[0], ci[1], bd.a < nlocal, bd.b < nlocal};
   }
@@ -417,7 +413,7 @@ void FixFlocResistance::post_force(int vflag)
       res[3 + c] = -y[W * k + 3 + c];
     }
   }
-  if (vflag_either) tally_virial(vflag);
+  if (vflag_either) tally_virial(communicate);
   reset_indices();
 }
 
@@ -491,19 +487,18 @@ int FixFlocResistance::bond_count(int i) const
 }
 
 // Virial of the lubrication forces, from the end-of-step velocities v' = v* + delta.
-void FixFlocResistance::tally_virial(int /*vflag*/)
+void FixFlocResistance::tally_virial(bool communicate)
 {
   for (size_t k = 0; k < net.size(); k++)
-    for (int c = 0; c < W; c++)
-      full[net[k]][c] = q_start[W * k + c] = vstar[W * k + c] + x[W * k + c];
-  const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
-  int any, communicate = ghosts.empty() ? 0 : 1;
-  MPI_Allreduce(&communicate, &any, 1, MPI_INT, MPI_MAX, world);
-  if (any) {
+    for (int c = 0; c < W; c++) q_start[W * k + c] = vstar[W * k + c] + x[W * k + c];
+  if (communicate) {    // the same decision on every rank (post_force reduced it)
+    for (size_t k = 0; k < net.size(); k++)
+      memcpy(full[net[k]], &q_start[W * k], W * sizeof(double));
     comm_mode = COMM_FINAL;
     exchange(W);
     gather_ghosts(q_start);
   }
+  const std::vector<PairFloc::LubBond> &bonds = pair->lub_bonds();
   double F[3], nxF[3];
   for (size_t q = 0; q < netbonds.size(); q++) {
     const auto &bd = bonds[netbonds[q]];

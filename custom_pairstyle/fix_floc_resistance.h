@@ -103,8 +103,7 @@ class FixFlocResistance : public Fix {
   void tally_pair_virial(double r, const double *n, int a, int b, const double *F);
   void reset_indices();
   void exchange(int width);
-  double dot(const std::vector<double> &u, const std::vector<double> &v) const;
-  void tally_virial(int vflag);
+  void tally_virial(bool communicate);
   void solve_isolated_pairs(int vflag);
   int bond_count(int i) const;
 };
