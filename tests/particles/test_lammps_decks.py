@@ -71,20 +71,17 @@ def test_floc_box_deck_dumps_drag_relaxation(tmp_path):
     the full-step velocities); in this dilute box (500 spheres, phi = 0.013%) that is nearly
     all of them. The dump's 6 significant digits set the tolerance."""
     run_deck("in.floc_box", tmp_path, ("N", 500), ("steps", 200), ("every", 100))
-    text = (tmp_path / "dump.floc_box.lammpstrj").read_text()
-    assert text.count("ITEM: ATOMS id type radius x y z vx vy vz") == 3
-    frames = []
-    for block in text.split("ITEM: TIMESTEP")[1:]:
-        lines = block.strip().splitlines()
-        n = int(lines[lines.index("ITEM: NUMBER OF ATOMS") + 1])
-        start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
-        a = np.loadtxt(lines[start:start + n])
-        frames.append(a[np.argsort(a[:, 0])])
+    from coupler.analysis import open_dumps
+    u = open_dumps(str(tmp_path / "dump.floc_box.lammpstrj"))     # atoms ordered by id
+    assert u.trajectory.n_frames == 3
+    frames = [np.column_stack([ts.data["radius"], ts.positions,
+                               ts.data["vx"], ts.data["vy"], ts.data["vz"]])
+              for ts in u.trajectory]
     d, rho, re, dt = 0.008, 2.65, 5000.0, 0.003
     tau = rho * d**2 * re / 18
-    assert np.allclose(frames[0][:, 2], d / 2)
-    assert ((frames[1][:, 3:6] >= 0) & (frames[1][:, 3:6] <= 1)).all()
-    ratio = frames[2][:, 6:9] / frames[1][:, 6:9]
+    assert np.allclose(frames[0][:, 0], d / 2)
+    assert ((frames[1][:, 1:4] >= 0) & (frames[1][:, 1:4] <= 1)).all()
+    ratio = frames[2][:, 4:7] / frames[1][:, 4:7]
     exact = np.abs(ratio / np.exp(-100 * dt / tau) - 1) < 1e-5
     assert exact.all(axis=1).mean() > 0.95
 
