@@ -30,33 +30,17 @@ sys.path.insert(0, REPO)
 from coupler.particles.floc_system import (FlocPairStyle, build_spheres,  # noqa: E402
                                            gather_by_id, resistance_diagnostics)
 from coupler.particles.lammps_instance import new_lammps  # noqa: E402
+from pair_floc_vs_granular import positions  # noqa: E402  (the dense-floc placement)
 
 D, RHO, MU, CO, DT, G = 0.008, 2.65, 2e-4, 1.2e-7, 0.003, 0.62
 TOLERANCES = (1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-6)
 
 
-def floc_positions(n: int, phi: float, seed: int = 3) -> np.ndarray:
-    """n spheres without overlaps in a cube at volume fraction phi, centred in the unit box."""
-    from scipy.spatial import cKDTree
-    side = (n * np.pi / 6 * D**3 / phi) ** (1 / 3)
-    rng = np.random.default_rng(seed)
-    x = rng.random((n, 3)) * side
-    for _ in range(300):
-        pairs = cKDTree(x).query_pairs(1.005 * D, output_type="ndarray")
-        if len(pairs) == 0:
-            break
-        d = x[pairs[:, 0]] - x[pairs[:, 1]]
-        r = np.linalg.norm(d, axis=1)[:, None]
-        push = 0.5 * (1.005 * D - r) * d / np.maximum(r, 1e-12)
-        np.add.at(x, pairs[:, 0], push)
-        np.add.at(x, pairs[:, 1], -push)
-    return x + 0.5 - 0.5 * side
-
-
 def relaxed_state(n: int, restart: str) -> None:
     """Relax the floc under cohesion alone and write a LAMMPS restart file."""
     lmp = new_lammps()
-    build_spheres(lmp, floc_positions(n, 0.3), D, RHO,
+    x, _ = positions(n, 0.3, seed=3, box=1.0)     # a cube at phi = 0.3 in the unit box
+    build_spheres(lmp, x, D, RHO,
                   FlocPairStyle(mu=MU, tc=150 * DT, co=CO, drag=True, tolerance=1e-10), DT,
                   skin=0.5 * D)
     lmp.commands_list(["run 300", f"write_restart {restart}"])
