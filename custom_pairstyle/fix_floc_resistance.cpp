@@ -113,6 +113,8 @@ FixFlocResistance::FixFlocResistance(LAMMPS *lmp, int narg, char **arg) :
   extvector = 0;
   virial_global_flag = virial_peratom_flag = 1;
   thermo_virial = 1;
+  force_reneighbor = 1;        // rebuilds at the steps pair_modify reneighbor asks for
+  next_reneighbor = -1;
 }
 
 FixFlocResistance::~FixFlocResistance()
@@ -137,7 +139,16 @@ void FixFlocResistance::init()
 // (as every velocity-dependent force of LAMMPS does there).
 void FixFlocResistance::setup(int vflag)
 {
-  post_force(vflag);
+  schedule_reneighbor();
+  if (!pair->keep_forces_at_setup()) post_force(vflag);
+}
+
+// The next multiple of pair_modify reneighbor's N after this step (a fixed grid of steps,
+// the same in a run and in its restarts).
+void FixFlocResistance::schedule_reneighbor()
+{
+  const bigint every = pair->reneighbor_interval();
+  next_reneighbor = every > 0 ? (update->ntimestep / every + 1) * every : -1;
 }
 
 /* Drag factors of owned atom i for the step (class comment): the diagonal D and the factor D'
@@ -165,6 +176,7 @@ DragFactors FixFlocResistance::drag_factors(int i) const
 void FixFlocResistance::post_force(int vflag)
 {
   v_init(vflag);
+  if (update->ntimestep >= next_reneighbor) schedule_reneighbor();
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   const double dt = update->dt;

@@ -102,6 +102,7 @@ class FixFlocResistance : public Fix {
   void gather_ghosts(std::vector<double> &v);
   void tally_pair_virial(double r, const double *n, int a, int b, const double *F);
   void reset_indices();
+  void schedule_reneighbor();
   void exchange(int width);
   void tally_virial(bool communicate);
   void solve_isolated_pairs(int vflag);

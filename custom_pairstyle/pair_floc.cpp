@@ -40,7 +40,8 @@ static constexpr int RESTART_FORMAT = 2;    // layout of the settings and per-at
 PairFloc::PairFloc(LAMMPS *lmp) :
     Pair(lmp), mu(-1.0), t_c(-1.0), e_dry(0.97), friction(0.15), zmin_frac(0.0015),
     hco_frac(0.05), hlub_frac(0.1), overlap_frac(0.01), fref(-1.0), tolerance(1e-3),
-    lub_mode(LUB_STABLE), lub_tangential(1), drag(0), rayfit{0.0, 0.0}, co(nullptr),
+    lub_mode(LUB_STABLE), lub_tangential(1), drag(0), reneighbor_every(0), setup_keep(false),
+    rayfit{0.0, 0.0}, co(nullptr),
     maxrad(nullptr), history(nullptr), resistance(nullptr), stats{0.0, 0.0, 0.0, 0.0, 0.0},
     solver{0.0, 0.0, 0.0, 0.0}
 {
@@ -155,6 +156,33 @@ void PairFloc::coeff(int narg, char **arg)
       count++;
     }
   if (count == 0) error->all(FLERR, "Incorrect args for pair coefficients");
+}
+
+/* pair_modify reneighbor N: fix floc/resistance asks for a neighbor-list rebuild at every
+   step that is a multiple of N (0: only LAMMPS' own rebuilds); pair_modify setup keep|solve:
+   keep leaves the forces, torques and the implicit solver's state of the last step untouched
+   by a run's setup (the caller restores the forces: exact restarts). Other keywords are
+   LAMMPS' own. */
+void PairFloc::modify_params(int narg, char **arg)
+{
+  std::vector<char *> rest;
+  for (int i = 0; i < narg; i++) {
+    const std::string key = arg[i];
+    if (key == "reneighbor") {
+      if (i + 1 >= narg) error->all(FLERR, "pair_modify reneighbor: expected a step interval N >= 0");
+      reneighbor_every = utils::bnumeric(FLERR, arg[++i], false, lmp);
+      if (reneighbor_every < 0) error->all(FLERR, "pair_modify reneighbor: N must be >= 0");
+    } else if (key == "setup") {
+      if (i + 1 >= narg) error->all(FLERR, "pair_modify setup: expected keep or solve");
+      const std::string val = arg[++i];
+      if (val != "keep" && val != "solve")
+        error->all(FLERR, "pair_modify setup {}: expected keep or solve", val);
+      setup_keep = (val == "keep");
+    } else {
+      rest.push_back(arg[i]);
+    }
+  }
+  if (!rest.empty()) Pair::modify_params(static_cast<int>(rest.size()), rest.data());
 }
 
 void PairFloc::init_style()
@@ -355,8 +383,10 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
   const double mag_new = std::sqrt(dot3(zt, zt));
   if (mag_new > 0.0)
     for (int d = 0; d < 3; d++) zt[d] *= mag_old / mag_new;
-  // the force evaluation of a run's setup repeats the last step's: accumulate nothing then
-  const double dt = update->setupflag ? 0.0 : update->dt;
+  // the force evaluation of a run's setup repeats the last step's: accumulate nothing then,
+  // and leave the stored spring as it is (below)
+  const bool setup = update->setupflag;
+  const double dt = setup ? 0.0 : update->dt;
   for (int d = 0; d < 3; d++) zt[d] += gt[d] * dt;
 
   for (int d = 0; d < 3; d++) ft[d] = -kt * zt[d] - dt_damp * gt[d];
@@ -371,6 +401,7 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
     }
   }
   for (int d = 0; d < 3; d++) {
+    if (setup) break;
     if (ha) ha[FixFlocHistory::ZT + d] = zt[d];
     if (hb) hb[FixFlocHistory::ZT + d] = -zt[d];
   }

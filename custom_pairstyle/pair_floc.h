@@ -49,6 +49,7 @@ class PairFloc : public Pair {
   void write_data(FILE *) override;
   void write_data_all(FILE *) override;
   void read_restart_settings(FILE *) override;
+  void modify_params(int, char **) override;
   double memory_usage() override;
 
   enum LubricationMode { LUB_OFF = 0, LUB_EXPLICIT = 1, LUB_STABLE = 2 };
@@ -66,6 +67,9 @@ class PairFloc : public Pair {
   bool stokes_drag() const { return drag && mu > 0.0; }
   double viscosity() const { return mu; }
   double solver_tolerance() const { return tolerance; }
+  // pair_modify reneighbor N / setup keep|solve (docs/pair_floc.md, "Exact restarts")
+  bigint reneighbor_interval() const { return reneighbor_every; }
+  bool keep_forces_at_setup() const { return setup_keep; }
   // contact diagnostics, this rank: collisions calibrated, of which capped for resolution,
   // the shortest calibrated collision in time steps, the fastest impact, the largest overlap
   // of this step (per mean diameter)
@@ -89,6 +93,8 @@ class PairFloc : public Pair {
   double fref;          // reference load of the static stiffness floor (< 0: the pair's Co)
   double tolerance;     // relative residual of the implicit resistance solve
   int lub_mode, lub_tangential, drag;
+  bigint reneighbor_every;  // > 0: neighbor lists rebuilt at every multiple of this step
+  bool setup_keep;          // a run's setup leaves the forces and the solver state alone
   FlocForces::RayFit rayfit;
   double **co;          // cohesive number per type pair
   double *maxrad;       // largest radius per type, for the type-based neighbor cutoff

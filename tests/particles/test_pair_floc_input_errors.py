@@ -65,3 +65,14 @@ def test_plugin_dir_override_must_hold_the_plugin(tmp_path, child_env):
                          capture_output=True, text=True, timeout=120)
     assert out.returncode != 0
     assert f"FLOC_PLUGIN_DIR={tmp_path} holds no flocplugin.so" in out.stderr
+
+
+@pytest.mark.parametrize("modify, message", [
+    ("reneighbor -1", "N must be >= 0"),
+    ("reneighbor", "expected a step interval"),
+    ("setup maybe", "setup maybe: expected keep or solve"),
+    ("setup", "expected keep or solve"),
+    ("bogus 1", "Unknown pair_modify keyword: bogus"),   # others go to LAMMPS
+])
+def test_bad_pair_modify_keywords(modify, message):
+    assert message in error_of(["pair_style floc mu 0.1 tc 0.1", f"pair_modify {modify}"])
