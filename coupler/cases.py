@@ -185,6 +185,12 @@ def load_case(path: str, *, n_ranks: int = 1, require: tuple[str, ...] = (),
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise CaseError(f"case file {path!r} not found") from None
+    except IsADirectoryError:
+        raise CaseError(f"case file {path!r} is a directory, not a TOML file") from None
+    except OSError as exc:
+        raise CaseError(f"case file {path!r} cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise CaseError(f"{path}: not a text (UTF-8 TOML) file") from None
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{path}: not valid TOML: {exc}") from None
     for table, kv in (overrides or {}).items():

@@ -21,7 +21,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    import shutil
     import tempfile
 
     from mpi4py import MPI
@@ -41,10 +40,7 @@ def run(args) -> int:
                     dst.write(f"duration = {args.duration!r}\n" if line.startswith("duration")
                               else line)
         comm.Barrier()
-    if comm.rank == 0 and os.path.isdir(args.out):
-        shutil.rmtree(args.out)      # the demo always starts afresh
-    comm.Barrier()
-    rc = coupler_main(["run", case, "--out", args.out])
+    rc = coupler_main(["run", case, "--out", args.out, "--overwrite"])   # always afresh
     if rc:
         return rc
     if comm.rank == 0:

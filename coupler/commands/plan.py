@@ -26,6 +26,7 @@ def run(args) -> int:
 
     try:
         case = load_case(args.case, require=("particles", "coupling"))
+        preflight.initial_positions(case)
     except CaseError as exc:
         print(f"coupler plan: {exc}")
         return 2

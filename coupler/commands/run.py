@@ -15,8 +15,17 @@ def register(sub) -> None:
                     "(the grid must be a multiple of P). Outputs: see docs/coupled_runs.md.")
     p.add_argument("case", help="case file (TOML) with [particles] and [coupling] tables")
     p.add_argument("--out", default=None, help="run directory (default: runs/<case name>)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue from the newest checkpoint in the run directory")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--resume", action="store_true",
+                      help="continue the run in the run directory from its newest complete "
+                           "checkpoint; refused if the case changes its physics (only "
+                           "duration, output intervals, progress and threads may change); "
+                           "starts afresh where there is no checkpoint yet")
+    mode.add_argument("--extend", type=float, default=None, metavar="T",
+                      help="run a (finished) run on to particle time T")
+    mode.add_argument("--overwrite", action="store_true",
+                      help="delete the outputs of the run in the run directory, then start "
+                           "afresh")
     p.add_argument("--quiet", action="store_true", help="no progress lines on screen")
     p.add_argument("--max-steps", type=int, default=None, metavar="N",
                    help="stop after N fluid steps (profiling, smoke tests); resumable")
@@ -29,14 +38,14 @@ def run(args) -> int:
     from ..cases import CaseError
     from ..coupling.preflight import PreflightError
     from ..coupling.run import ParticleBlowUp, run_case
-    from ..fluid import FluidBlowUp
+    from ..fluid import CheckpointError, FluidBlowUp
 
     comm = MPI.COMM_WORLD
     out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
         run_case(args.case, out, comm, resume=args.resume, quiet=args.quiet,
-                 max_steps=args.max_steps)
-    except (CaseError, PreflightError, FileNotFoundError) as exc:
+                 max_steps=args.max_steps, overwrite=args.overwrite, extend=args.extend)
+    except (CaseError, PreflightError, CheckpointError, FileNotFoundError) as exc:
         if comm.rank == 0:
             print(f"coupler run: {exc}", flush=True)
         return 2

@@ -15,6 +15,8 @@ import os
 import sys
 import time
 
+from coupler.runs.schedule import next_after, reached
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -77,8 +79,6 @@ class _Progress:
             print()
 
 
-def _next_multiple(t: float, every: float) -> float:
-    return (math.floor(t / every + 1e-9) + 1) * every if every > 0 else math.inf
 
 
 def run(args) -> int:
@@ -163,8 +163,8 @@ def run(args) -> int:
     stats = StatsWriter(os.path.join(out, "stats.h5"), STAT_KEYS, comm,
                         resume_time=solver.time if resume else None)
     progress = _Progress(solver.time, t_end, root and not args.quiet)
-    next_ckpt = _next_multiple(solver.time, rc["checkpoint_every"])
-    next_snap = _next_multiple(solver.time, rc["snapshot_every"])
+    next_ckpt = next_after(solver.time, rc["checkpoint_every"])
+    next_snap = next_after(solver.time, rc["snapshot_every"])
     n_snap = sum(1 for f in os.listdir(out) if f.startswith("snapshot_")
                  and f.endswith(".h5")) if root else 0
     n_snap = comm.bcast(n_snap)
@@ -180,21 +180,21 @@ def run(args) -> int:
 
     st = sample() if not resume else None
     try:
-        while solver.time < t_end - 1e-12:
+        while not reached(solver.time, t_end):
             limit = min(t_end, next_ckpt, next_snap) - solver.time
             dt = solver.step(max_dt=limit)
             if means:
                 means.add(solver, dt)
             if solver.step_count % rc["stats_every"] == 0:
                 st = sample()
-            if solver.time >= next_snap - 1e-12:
+            if reached(solver.time, next_snap):
                 write_snapshot(solver, out, n_snap)
                 n_snap += 1
                 last_snap = solver.time
-                next_snap = _next_multiple(solver.time, rc["snapshot_every"])
-            if solver.time >= next_ckpt - 1e-12:
+                next_snap = next_after(solver.time, rc["snapshot_every"])
+            if reached(solver.time, next_ckpt):
                 solver.save_checkpoint(ckpt, extra())
-                next_ckpt = _next_multiple(solver.time, rc["checkpoint_every"])
+                next_ckpt = next_after(solver.time, rc["checkpoint_every"])
             progress.update(solver.time, solver.step_count, st)
     except FluidBlowUp as exc:
         progress.done()

@@ -28,6 +28,16 @@ def _check_fluid_present(case: Case, n_ranks: int) -> None:
                         f"[fluid] table")
 
 
+def _check_fluid_checkpoint(case: Case, n_ranks: int) -> None:
+    """`[coupling] fluid_checkpoint` names a readable file (relative to the working
+    directory), checked before anything runs."""
+    import os
+    path = case["coupling"]["fluid_checkpoint"]
+    if path is not None and not os.path.isfile(path):
+        raise CaseError(f"{case.path or 'case'}: [coupling] fluid_checkpoint = {path!r}: "
+                        f"{'is a directory' if os.path.isdir(path) else 'no such file'}")
+
+
 register_section("particles", Section(
     doc="Primary particles and their interactions (pair_style floc, docs/pair_floc.md; "
         "paper eqs. particle motion/rotation, F_coh). Placed at random at rest, no two "
@@ -104,9 +114,11 @@ register_section("coupling", Section(
                                            "(needs D_p >= h), trilinear, nearest; auto = "
                                            "volume where D_p >= h, else trilinear",
                         choices=("auto", "volume", "trilinear", "nearest")),
-        "time_interpolation": Key(str, "held", "-", "fluid velocity over a fluid step: held "
-                                                    "at its end-of-step value, or linear "
-                                                    "between the start and end values",
+        "time_interpolation": Key(str, "linear", "-", "fluid velocity over a fluid step: "
+                                                      "linear along the particle's path from "
+                                                      "its start to its end value, or held "
+                                                      "at the end value at the start position "
+                                                      "(cheaper, first order)",
                                   choices=("held", "linear")),
         "drag": Key(str, "exact", "-", "drag integration: exact exponential relaxation per "
                                        "substep with every other force (pair floc's "
@@ -121,4 +133,4 @@ register_section("coupling", Section(
         "progress_every": Key(int, 50, "fluid steps", "progress line interval", low=1),
         "threads": Key(int, 1, "-", "FFTW threads per rank", low=0),
     },
-    checks=[_check_fluid_present]))
+    checks=[_check_fluid_present, _check_fluid_checkpoint]))

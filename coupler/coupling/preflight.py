@@ -28,6 +28,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..particles import contact_model
 
 # Forward Euler on the squeeze force: an isolated pair is stable for gamma dt/m_eff <= 2; a
@@ -214,3 +216,18 @@ def check(numbers: list[Number]) -> None:
     if bad:
         raise PreflightError("refusing to run: " + "; ".join(
             f"{n.name} = {n.value:.4g} violates {n.limit} ({n.note})" for n in bad))
+
+
+def initial_positions(case) -> np.ndarray:
+    """The random placement of the case's particles (L0, (N, 3)): no two surfaces closer than
+    ``min_gap`` (default ``hco``) D_p. Done before anything else runs, so that a packing
+    too dense for random placement is a case error, not a failure after the spin-up."""
+    from ..cases import CaseError
+    from ..particles.placement import place_particles
+    p = case["particles"]
+    gap = (p["min_gap"] if p["min_gap"] is not None else p["hco"]) * p["D_p"]
+    try:
+        return place_particles(np.full(p["N"], p["D_p"]), min_gap=gap, seed=p["seed"])
+    except (ValueError, RuntimeError) as exc:
+        raise CaseError(f"{case.path or 'case'}: [particles] N = {p['N']}, D_p = {p['D_p']:g}: "
+                        f"{exc}") from None

@@ -7,8 +7,9 @@ inject it into LAMMPS (:class:`coupler.particles.drag_system.DragParticles`), ru
 LAMMPS: ``processors P 1 1`` over the same ranks, so each rank samples next to its own
 particles.
 
-Run directory layout::
+Run directory layout (owned by one run: :mod:`coupler.runs.directory`)::
 
+    run.json               the run's identity: its physics, their hash, the start time
     case.toml              the validated case, defaults filled in
     coupler.log            everything printed (stability numbers, progress)
     log.lammps             LAMMPS' own log
@@ -19,12 +20,14 @@ Run directory layout::
                                        snapshots.xmf opens the series in ParaView)
     checkpoints/ckpt_NNNNNNNNNN/      lammps.restart + fluid.h5 + state.json
     checkpoints/latest     name of the newest complete checkpoint
-    summary.json           wall-time breakdown, final floc count
+    summary.json           wall-time breakdown of the whole run (all segments), floc count
 
 Checkpoints are written to a temporary directory and renamed; ``latest`` is replaced
-atomically after the rename, so a run killed at any moment resumes (``--resume``) from a
-complete checkpoint. After a checkpoint the next LAMMPS run does a full setup, exactly as a
-resumed run does, so the resumed and the uninterrupted runs take identical steps.
+atomically after the rename, and state.json records the size of every file of the
+checkpoint, so a run killed at any moment resumes (``--resume``) from a complete
+checkpoint, and a damaged newest one falls back to the previous one. Checkpoints do not
+change the trajectory: a resumed run takes exactly the steps of the uninterrupted one
+(:class:`coupler.particles.drag_system.DragParticles`, docs/coupled_runs.md).
 """
 from __future__ import annotations
 
@@ -39,6 +42,8 @@ import numpy as np
 
 from .. import cases
 from ..atomic_files import write_text_atomic
+from ..runs import RunDirectory, RunDirError, on_root
+from ..runs.schedule import next_after, reached
 from . import preflight
 from .frozen_source import FrozenFlowSource
 from .sampling import SlabSampler
@@ -75,6 +80,7 @@ class CoupledRun:
         self.case, self.out, self.comm = case, out_dir, comm
         self.rank = comm.rank
         self.resume, self.quiet = resume, quiet
+        self.directory = RunDirectory(out_dir)
         self.p, self.c = case["particles"], case["coupling"]
         # wall time of the particle phase by part; the fluid-only spin-up is kept apart
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
@@ -111,7 +117,8 @@ class CoupledRun:
                              lubrication=p["lubrication"], lubtangential=p["lubtangential"],
                              overlap=p["overlap"] if rigid else 0.0,
                              fref=f_ref if rigid else None, co=p["Co"])
-        lmp = new_lammps(["-log", os.path.join(self.out, "log.lammps")], comm=self.comm)
+        lmp = new_lammps(comm=self.comm)          # its log appended: one log for all segments
+        lmp.command(f"log {os.path.join(self.out, 'log.lammps')} append")
         return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
                              drag=self.c["drag"])
 
@@ -156,21 +163,19 @@ class CoupledRun:
         return plan
 
     def _fresh_start(self) -> None:
-        from ..particles.placement import place_particles
+        positions = preflight.initial_positions(self.case)     # before the spin-up
         self._spin_up()
         dt = self._insertion_dt()
         t_c = self.c["T_c"] if self.c["T_c"] is not None else 10.0 * dt
         plan = self._preflight(dt, t_c)
         self.state = {"insert_time": self.fluid.time, "T_c": t_c, "n_sub": plan.n_sub,
                       "f_ref": plan.f_ref, "t": 0.0,
-                      "fluid_steps": 0, "next_dump": 0.0, "dump_index": 0,
+                      "fluid_steps": 0, "dump_index": 0,
+                      "next_dump": 0.0 if self.c["dump_every"] > 0 else math.inf,
                       "next_snapshot": self.c["snapshot_every"] or math.inf, "snapshot_index": 0,
                       "next_checkpoint": self.c["checkpoint_every"] or math.inf}
-        d = np.full(self.p["N"], self.p["D_p"])
-        gap = (self.p["min_gap"] if self.p["min_gap"] is not None else self.p["hco"]) * self.p["D_p"]
-        positions = place_particles(d, min_gap=gap, seed=self.p["seed"])
         self.particles = self._make_particles(t_c, plan.f_ref)
-        self.particles.create(positions, dt / plan.n_sub)
+        self.particles.create(positions, dt / plan.n_sub, plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
 
     def _insertion_dt(self) -> float:
@@ -182,19 +187,36 @@ class CoupledRun:
         return cfl_step(f, self.comm)
 
     def _resume(self) -> None:
-        ckdir = os.path.join(self.out, "checkpoints")
-        latest = os.path.join(ckdir, "latest")
-        if not os.path.exists(latest):
-            raise FileNotFoundError(f"--resume: no checkpoint in {ckdir} (file 'latest' missing)")
-        with open(latest) as fh:
-            name = fh.read().strip()
-        path = os.path.join(ckdir, name)
-        with open(os.path.join(path, "state.json")) as fh:
-            self.state = json.load(fh)
-        self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
-        self.particles = self._make_particles(self.state["T_c"], self.state["f_ref"])
-        self.particles.from_restart(os.path.join(path, "lammps.restart"), self.state["dt_p"])
-        self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
+        """Continue from the newest usable checkpoint (the first of ``usable_checkpoints``
+        whose files LAMMPS and the fluid solver accept); warn for each one skipped."""
+        candidates = self.usable
+        for i, path in enumerate(candidates):
+            with open(os.path.join(path, "state.json")) as fh:
+                state = json.load(fh)
+            try:
+                self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
+                self.particles = self._make_particles(state["T_c"], state["f_ref"])
+                self.particles.from_restart(os.path.join(path, "lammps.restart"), state["dt_p"],
+                                            state["n_sub"], state.get("forces_saved", False))
+            except Exception as exc:    # CheckpointError; LAMMPS raises plain Exception
+                if getattr(self, "particles", None) is not None:
+                    self.particles.lmp.close()
+                    self.particles = None
+                if i + 1 == len(candidates):
+                    raise RunDirError(f"--resume: no checkpoint in {self.directory.checkpoint_dir} "
+                                      f"can be read (last tried {path}: {exc})") from None
+                self.log(f"WARNING: checkpoint {path} cannot be read ({exc}); "
+                         f"falling back to {candidates[i + 1]}")
+                continue
+            self.state = state
+            c = self.c           # output intervals may have changed (run-control keys)
+            for key, every in (("next_dump", c["dump_every"]), ("next_snapshot", c["snapshot_every"]),
+                               ("next_checkpoint", c["checkpoint_every"])):
+                state[key] = next_after(state["t"], every)
+            self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
+            on_root(self.comm, self.directory.discard_outputs_after, state["dump_index"],
+                    state["snapshot_index"])
+            return
 
     # ------------------------------------------------------------------ output
     def _dump(self) -> None:
@@ -202,7 +224,7 @@ class CoupledRun:
         path = os.path.join(self.out, "dumps", f"dump.{st['dump_index']:010d}.lammpstrj")
         self.particles.write_dump(path)
         st["dump_index"] += 1
-        st["next_dump"] += self.c["dump_every"]
+        st["next_dump"] = next_after(st["t"], self.c["dump_every"])
 
     def _snapshot(self) -> None:
         from ..fluid import write_snapshot
@@ -216,25 +238,43 @@ class CoupledRun:
 
     def _checkpoint(self) -> None:
         st = self.state
-        ckdir = os.path.join(self.out, "checkpoints")
+        ckdir = self.directory.checkpoint_dir
         name = f"ckpt_{st['fluid_steps']:010d}"
         tmp = os.path.join(ckdir, "." + name + ".tmp")
-        if self.rank == 0:
+
+        def make_tmp():
             shutil.rmtree(tmp, ignore_errors=True)
             os.makedirs(tmp)
-        self.comm.Barrier()
+        on_root(self.comm, make_tmp)
         self.fluid.save_checkpoint(os.path.join(tmp, "fluid.h5"))
         self.particles.write_restart(os.path.join(tmp, "lammps.restart"))
         st["dt_p"] = self.particles.dt_p
-        if self.rank == 0:
+        st["forces_saved"] = True
+        st["totals"] = self._totals()
+
+        def publish():
+            st["files"] = {f: os.path.getsize(os.path.join(tmp, f))
+                           for f in ("fluid.h5", "lammps.restart")}
             write_text_atomic(os.path.join(tmp, "state.json"), json.dumps(st, indent=1))
             final = os.path.join(ckdir, name)
             shutil.rmtree(final, ignore_errors=True)
             os.replace(tmp, final)
             write_text_atomic(os.path.join(ckdir, "latest"), name + "\n")
-            for old in sorted(d for d in os.listdir(ckdir) if d.startswith("ckpt_"))[:-2]:
-                shutil.rmtree(os.path.join(ckdir, old), ignore_errors=True)
-        self.comm.Barrier()
+            self.directory.prune_checkpoints(keep=2)
+        on_root(self.comm, publish)
+        if self.stats is not None:         # a run that dies keeps its statistics table
+            on_root(self.comm, lambda: self._write_stats_csv(self.stats.read()))
+
+    def _totals(self) -> dict:
+        """Wall time and timers of the whole run: the segments before this one (from the
+        checkpoint resumed) plus this one so far (seconds)."""
+        base = self.base_totals
+        now = {"wall_s": base.get("wall_s", 0.0) + time.perf_counter() - self.wall0,
+               "spinup_s": base.get("spinup_s", 0.0) + self.spinup_s,
+               "segments": base.get("segments", 0) + 1}
+        now["timers_s"] = {k: base.get("timers_s", {}).get(k, 0.0) +
+                           self.comm.allreduce(v) / self.comm.size for k, v in self.timers.items()}
+        return now
 
     def _frame_numbers(self) -> dict:
         """Floc count N_f and the contact overlaps of the current particles (every rank)."""
@@ -254,40 +294,44 @@ class CoupledRun:
         """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
         returns the summary (also written to summary.json)."""
         c, comm = self.c, self.comm
-        if self.rank == 0:
-            os.makedirs(os.path.join(self.out, "dumps"), exist_ok=True)
-            os.makedirs(os.path.join(self.out, "checkpoints"), exist_ok=True)
-            with open(os.path.join(self.out, "case.toml"), "w") as fh:
-                fh.write(cases.dump_case(self.case))
-        comm.Barrier()
+        self.wall0 = time.perf_counter()
+        on_root(comm, write_text_atomic, os.path.join(self.out, "case.toml"),
+                cases.dump_case(self.case))
         self.fluid = self._make_fluid()
         if self.resume:
             self._resume()
         else:
             self._fresh_start()
-        stats = None
+        self.base_totals = self.state.pop("totals", {})
+        stats = self.stats = None
         if c["flow"] == "turbulence":
             from ..fluid import STAT_KEYS, statistics
             from ..fluid.io import StatsWriter
-            stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS, comm,
-                                resume_time=self.fluid.time if self.resume else None)
+            stats = self.stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS,
+                                             comm, resume_time=self.fluid.time if self.resume else None)
         st = self.state
         n_sub = st["n_sub"]
         duration = c["duration"]
         wall0 = time.perf_counter()
         t_start = st["t"]
-        if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
+        if st["t"] == 0.0 and st["dump_index"] == 0 and reached(0.0, st["next_dump"]):
             self._dump()
         steps_left = math.inf if max_steps is None else max_steps
-        while st["t"] < duration - 1e-12 and steps_left > 0:
+        while not reached(st["t"], duration) and steps_left > 0:
             steps_left -= 1
             t0 = time.perf_counter()
             linear = c["time_interpolation"] == "linear"
-            if linear:        # u_f(t) at x(t), before the fluid step (no extra transform)
-                x, d = self._particle_positions(st)
-                sampler = self._sampler()
-                sampler.prepare(x, d)
-                u_start = sampler.sample(self.fluid.velocity())
+            x, d = self._particle_positions(st)
+            if linear:
+                # u_f along each particle's path: from u(x_n, t_n) (the end value of the last
+                # step, carried by the atoms; sampled afresh on the first step) to
+                # u(x_n + v_n dt, t_n + dt), so the seen velocity changes with both the flow's
+                # time derivative and the particle's motion through it (second order in dt)
+                u_start = self.particles.fluid_velocity_at_step_start()
+                if u_start is None:
+                    sampler = self._sampler()
+                    sampler.prepare(x, d)
+                    u_start = sampler.sample(self.fluid.velocity())
                 t0b = time.perf_counter()
                 self.timers["sampling"] += t0b - t0
                 t0 = t0b
@@ -298,10 +342,8 @@ class CoupledRun:
                 self.log(f"WARNING: the adaptive fluid step grew to dt = {dt:.4g}: T_c/dt_p = "
                          f"{st['T_c'] / (dt / n_sub):.3g} < {preflight.MIN_CONTACT_STEPS:g}, "
                          f"contacts are under-resolved (set [coupling] T_c or [fluid] dt_max)")
-            if not linear:
-                x, d = self._particle_positions(st)
-                sampler = self._sampler()
-                sampler.prepare(x, d)
+            sampler = self._sampler()
+            sampler.prepare(x + dt * self.particles.local_velocities() if linear else x, d)
             u_f = sampler.sample(self.fluid.velocity())
             t2 = time.perf_counter()
             self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
@@ -315,13 +357,13 @@ class CoupledRun:
                 self.timers[k] += b - a
             if stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
                 stats.append(statistics(self.fluid))
-            if c["dump_every"] > 0 and st["t"] >= st["next_dump"] - 1e-9:
+            if reached(st["t"], st["next_dump"]):
                 self._dump()
-            if stats is not None and st["t"] >= st["next_snapshot"] - 1e-9:
-                st["next_snapshot"] += c["snapshot_every"]
+            if stats is not None and reached(st["t"], st["next_snapshot"]):
+                st["next_snapshot"] = next_after(st["t"], c["snapshot_every"])
                 self._snapshot()
-            if st["t"] >= st["next_checkpoint"] - 1e-9:
-                st["next_checkpoint"] += c["checkpoint_every"]     # saved with the state
+            if reached(st["t"], st["next_checkpoint"]):
+                st["next_checkpoint"] = next_after(st["t"], c["checkpoint_every"])  # in the state
                 self._checkpoint()
             if st["fluid_steps"] % c["progress_every"] == 0:
                 fr = self._frame_numbers()
@@ -335,11 +377,10 @@ class CoupledRun:
                          f"wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
             self.timers["output"] += time.perf_counter() - t4
         if stats is not None:
-            if self.rank == 0:
-                self._write_stats_csv(stats.read())
-            stats.close()
             self._snapshot()
         self._checkpoint()
+        if stats is not None:
+            stats.close()
         fr = self._frame_numbers()
         self._overlap_history(fr)
         n_f = fr["N_f"]
@@ -349,14 +390,12 @@ class CoupledRun:
                    "overlap_p99_largest": st["overlap_p99_largest"],
                    "overlap_max_largest": st["overlap_max_largest"],
                    "contacts": self.particles.contact_diagnostics(),
-                   "wall_s": time.perf_counter() - wall0, "spinup_s": self.spinup_s,
-                   "timers_s": {k: comm.allreduce(v) / comm.size for k, v in self.timers.items()},
+                   **self._totals(),
                    "sampling_rank0": {k: (v if not isinstance(v, dict) else
                                           {" ".join(map(str, kk)): vv for kk, vv in v.items()})
                                       for k, v in self._sampler().summary.items()}}
-        if self.rank == 0:
-            with open(os.path.join(self.out, "summary.json"), "w") as fh:
-                json.dump(summary, fh, indent=1, default=str)
+        on_root(comm, write_text_atomic, os.path.join(self.out, "summary.json"),
+                json.dumps(summary, indent=1, default=str) + "\n")
         self.log(f"done: t = {st['t']:.6g}, N_f = {n_f}, wall {summary['wall_s']:.1f} s "
                  f"(fluid {summary['timers_s']['fluid']:.1f}, sampling "
                  f"{summary['timers_s']['sampling']:.1f}, injection "
@@ -401,16 +440,88 @@ class CoupledRun:
             self._log_fh.close()
 
 
+def usable_checkpoints(directory: RunDirectory) -> tuple[list[str], list[str]]:
+    """(checkpoints whose state.json parses and whose files have the recorded sizes, newest
+    first; one warning per damaged checkpoint skipped). Rank 0."""
+    usable, warnings = [], []
+    for path in directory.checkpoints():
+        try:
+            with open(os.path.join(path, "state.json")) as fh:
+                state = json.load(fh)
+            for key in ("t", "fluid_steps", "T_c", "f_ref", "dt_p", "n_sub", "dump_index"):
+                state[key]
+            for name, size in state.get("files", {}).items():
+                actual = os.path.getsize(os.path.join(path, name))
+                if actual != size:
+                    raise ValueError(f"{name} has {actual} bytes, {size} were written")
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            warnings.append(f"WARNING: checkpoint {path} is damaged ({exc}); skipped")
+            continue
+        usable.append(path)
+    return usable, warnings
+
+
+def _newest_time(path: str) -> float:
+    with open(os.path.join(path, "state.json")) as fh:
+        return float(json.load(fh)["t"])
+
+
 def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False,
-             max_steps: int | None = None) -> dict:
-    """Validate the case file at ``path`` and run it (the ``coupler run`` command)."""
-    case = cases.load_case(path, n_ranks=comm.size, require=("particles", "coupling"))
-    if comm.rank == 0:
-        os.makedirs(out_dir, exist_ok=True)
-    comm.Barrier()
-    run = CoupledRun(case, out_dir, comm, resume=resume, quiet=quiet)
+             max_steps: int | None = None, overwrite: bool = False,
+             extend: float | None = None) -> dict:
+    """Validate the case file at ``path`` and run it in ``out_dir`` (the ``coupler run``
+    command). A fresh run needs an empty (or new) directory, or ``overwrite``; ``resume``
+    continues the run there if its physics equal the case's (a directory without a
+    checkpoint starts afresh, as a requeued job expects); ``extend`` (T0) resumes a run and
+    runs it on to that particle time. Returns the summary (also in summary.json)."""
+    if max_steps is not None and max_steps < 1:
+        raise RunDirError(f"--max-steps {max_steps}: must be at least 1")
+    overrides = {"coupling": {"duration": extend}} if extend is not None else None
+    case = cases.load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
+                           overrides=overrides)
+    directory = RunDirectory(out_dir)
+    usable, warnings, has_run = [], [], False
+    if resume or extend is not None:
+        has_run = on_root(comm, directory.identity) is not None
+        if has_run:
+            on_root(comm, directory.check_resume, case)
+            usable, warnings = on_root(comm, usable_checkpoints, directory)
+            if not usable and extend is not None:
+                raise RunDirError(f"--extend: {out_dir} holds no complete checkpoint to extend")
+        elif extend is not None:
+            raise RunDirError(f"--extend: {out_dir} holds no run")
+        if usable:
+            on_root(comm, directory.prepare_resume)
+            t_done = on_root(comm, _newest_time, usable[0])
+            duration = case["coupling"]["duration"]
+            if extend is not None and extend <= t_done:
+                raise RunDirError(f"--extend {extend:g}: the run in {out_dir} is already at "
+                                  f"t = {t_done:.6g}; give a later end time")
+            if t_done >= duration * (1 - 1e-12):
+                if comm.rank == 0 and not quiet:
+                    print(f"the run in {out_dir} is finished: it is at t = {t_done:.6g}, the "
+                          f"case's duration is {duration:g}; nothing to do (--extend T runs "
+                          f"it on to time T)",
+                          flush=True)
+                return on_root(comm, _read_summary, out_dir)
+        elif comm.rank == 0 and not quiet:
+            print(f"--resume: no checkpoint in {out_dir}; starting the run afresh", flush=True)
+    if not usable:
+        on_root(comm, directory.claim_fresh, case, overwrite or has_run)
+    run = CoupledRun(case, out_dir, comm, resume=bool(usable), quiet=quiet)
+    run.usable = usable
     try:
+        for w in warnings:
+            run.log(w)
         return run.run(max_steps)
     finally:
         run.close()
         sys.stdout.flush()
+
+
+def _read_summary(out_dir: str) -> dict:
+    try:
+        with open(os.path.join(out_dir, "summary.json")) as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return {}

@@ -81,7 +81,7 @@ def test_checkpoints_and_interruptions_leave_the_trajectory_bit_for_bit(tmp_path
     assert summary["segments"] == 2 and summary["fluid_steps"] == json.loads(
         (tmp_path / "ref" / "summary.json").read_text())["fluid_steps"]
     log = (tmp_path / "cut" / "log.lammps").read_text()
-    assert log.count("read_restart") == 1 and log.count("create_atoms") == 1  # both segments
+    assert log.count("Created orthogonal box") == 1 and log.count("Reading restart file") == 1
 
 
 # ---- ownership -------------------------------------------------------------------------------
