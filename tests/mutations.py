@@ -91,6 +91,12 @@ MUTATIONS = (
              "end-of-step value back to the start one", "coupler/particles/drag_system.py",
              "self.gamma * (uf - (1.0 - s) * du)", "self.gamma * (uf - s * du)",
              ("tests/coupling/test_coupled_run.py::test_stokes_particles_in_an_oscillating_uniform_flow",)),
+    Mutation("time_interpolation_without_path", "linear u_f ends at the start position "
+             "instead of following the particle", "coupler/coupling/run.py",
+             "sampler.prepare(x + dt * self.particles.local_velocities() if linear else x, d)",
+             "sampler.prepare(x, d)",
+             ("tests/coupling/test_coupled_turbulence_physics.py::"
+              "test_small_stokes_number_particles_lag_by_tau_p_du_dt",)),
     Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
              "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
              ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),

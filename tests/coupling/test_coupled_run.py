@@ -173,7 +173,7 @@ def test_linear_time_interpolation_and_explicit_drag_rungs(tmp_path):
     base = {"flow": "uniform", "flow_amplitude": U, "flow_dt": 0.045, "flow_Re": re,
             "flow_grid": 16, "duration": 0.27, "dump_every": 0.27, "checkpoint_every": 0.0}
     out = {}
-    for name, extra in (("held", {}), ("linear", {"time_interpolation": "linear"}),
+    for name, extra in (("held", {"time_interpolation": "held"}), ("linear", {}),
                         ("explicit", {"drag": "explicit"})):
         case = write_case(tmp_path / f"{name}.toml", {"N": 10, "rho_s": rho, "Co": 0.0},
                           {**base, **extra})

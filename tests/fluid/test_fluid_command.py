@@ -46,9 +46,29 @@ def test_outputs_summary_and_pngs(tmp_path):
     assert run([case_file(tmp_path), "--out", out, "--summary-json",
                 tmp_path / "s.json"]) == 0
     s = json.loads((tmp_path / "s.json").read_text())
-    for key in ("eta", "u_rms", "Re_lambda", "G", "epsilon", "k"):
-        assert np.isfinite(s[key]) and np.isfinite(s[key + "_se"]) and s[key] > 0
     assert (s["t_start"], s["t_end"], s["grid"]) == (1.0, 2.0, 16)
+    with h5py.File(out / "stats.h5", "r") as f:
+        series = {k: f["series/" + k][...] for k in ("t", "k", "epsilon", "power", "eta",
+                                                       "u_rms", "Re_lambda", "G")}
+    t = series["t"]
+    window = (t >= 1.0) & (t <= 2.0)
+    for key in ("eta", "u_rms", "Re_lambda", "G", "epsilon", "k"):
+        # the summary is the time average of the stored series over the window
+        y = series[key][window]
+        expected = np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t[window])) / np.ptp(t[window])
+        assert s[key] == pytest.approx(expected, rel=1e-12), key
+        assert 0 < s[key + "_se"] < 0.5 * abs(s[key]), key
+    # the stored series close the energy budget dk/dt = P - epsilon (trapezoid rule; the
+    # budget itself is exact in the solver, test_fluid_solver.py); sampled every 5 steps the
+    # quadrature leaves 1.6% of the injected energy, a mislabelled series ~100%
+    gain = np.cumsum(0.5 * np.diff(t) * ((series["power"] - series["epsilon"])[1:]
+                                          + (series["power"] - series["epsilon"])[:-1]))
+    scale = np.abs(series["power"]).max() * np.ptp(t)
+    assert np.abs(series["k"][1:] - series["k"][0] - gain).max() < 0.05 * scale
+    # and the Kolmogorov scales follow from epsilon and nu = 1/Re (paper section 3)
+    nu = 1.0 / 2000.0
+    np.testing.assert_allclose(series["eta"], (nu**3 / series["epsilon"]) ** 0.25, rtol=1e-12)
+    np.testing.assert_allclose(series["G"], np.sqrt(series["epsilon"] / nu), rtol=1e-12)
     for png in ("stats_timeseries.png", "spectra.png", "vorticity_slice.png"):
         assert (out / png).stat().st_size > 10_000
     with h5py.File(out / "stats.h5", "r") as f:
