@@ -33,7 +33,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from mpi4py import MPI
 
-from coupler import cases
+from coupler.config import load_case, validate
 from coupler.cli import main as coupler_main
 from coupler.coupling.preflight import PreflightError
 from coupler.coupling.run import cfl_step, run_case
@@ -138,7 +138,7 @@ def main():
     os.makedirs(args.work, exist_ok=True)
     rows = []
     for scene in args.scenes:
-        base = cases.load_case(os.path.join(REPO, "cases", f"{scene}.toml"))
+        base = load_case(os.path.join(REPO, "cases", f"{scene}.toml"))
         data = {t: {k: x for k, x in v.items() if x is not None} for t, v in base.items()}
         data["fluid"]["grid"] = args.faithful_grid
         data["particles"]["N"] = args.N
@@ -146,7 +146,7 @@ def main():
             FAITHFUL["coupling"]["sampling"] = "trilinear"
         ckpt = os.path.abspath(os.path.join(args.work, f"{scene}_fluid.h5"))
         print(f"{scene}: spin-up", flush=True)
-        spin_case = cases.validate(data)
+        spin_case = validate(data)
         dt_spin = spin_up(spin_case, args.spinup, ckpt)
         ref = None
         for name, over in RUNGS:

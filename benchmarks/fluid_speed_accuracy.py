@@ -22,7 +22,7 @@ import time
 import numpy as np
 from mpi4py import MPI
 
-from coupler.cases import load_case
+from coupler.config import load_case
 from coupler.fluid import TurbulenceSolver, statistics
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

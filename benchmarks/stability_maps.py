@@ -48,7 +48,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from coupler.cases import load_case
+from coupler.config import load_case
 from coupler.coupling.preflight import (EXPLICIT_DRAG_LIMIT, EXPLICIT_LUBRICATION_PAIR_LIMIT,
                                         MIN_CONTACT_STEPS, particle_numbers, plan_contacts,
                                         shear_rate, stability_numbers)

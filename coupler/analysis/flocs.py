@@ -19,8 +19,10 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from ..config import constants
+
 #: Default cohesive range as a fraction of the pair's mean diameter (paper eq. cohesive force).
-HCO_DEFAULT = 0.05
+HCO_DEFAULT = constants.H_CO
 
 
 @dataclass

@@ -21,7 +21,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..cases import CaseError, load_case
+    from ..config import CaseError, load_case
     from ..coupling import planner, preflight
 
     try:

@@ -35,7 +35,7 @@ def register(sub) -> None:
 def run(args) -> int:
     from mpi4py import MPI
 
-    from ..cases import CaseError
+    from ..config import CaseError
     from ..coupling.preflight import PreflightError
     from ..coupling.run import ParticleBlowUp, run_case
     from ..fluid import CheckpointError, FluidBlowUp

@@ -222,7 +222,7 @@ def initial_positions(case) -> np.ndarray:
     """The random placement of the case's particles (L0, (N, 3)): no two surfaces closer than
     ``min_gap`` (default ``hco``) D_p. Done before anything else runs, so that a packing
     too dense for random placement is a case error, not a failure after the spin-up."""
-    from ..cases import CaseError
+    from ..config import CaseError
     from ..particles.placement import place_particles
     p = case["particles"]
     gap = (p["min_gap"] if p["min_gap"] is not None else p["hco"]) * p["D_p"]

@@ -9,7 +9,7 @@ Modules: :mod:`~coupler.fluid.fft` (slab FFT plans), :mod:`~coupler.fluid.wavenu
 API for a driver (e.g. the coupled run), the same with any number of MPI ranks::
 
     from mpi4py import MPI
-    from coupler.cases import load_case
+    from coupler.config import load_case
     from coupler.fluid import TurbulenceSolver, statistics
 
     case = load_case("cases/Tur5.toml", n_ranks=MPI.COMM_WORLD.size, require=("fluid",))

@@ -105,7 +105,7 @@ class TurbulenceSolver:
 
     @classmethod
     def from_case(cls, case, comm=None, **kw) -> "TurbulenceSolver":
-        """Build from a validated case (:func:`coupler.cases.load_case`), table [fluid]."""
+        """Build from a validated case (:func:`coupler.config.load_case`), table [fluid]."""
         fl = case["fluid"]
         threads = case.get("run", {}).get("threads", 1)
         kw.setdefault("threads", threads)

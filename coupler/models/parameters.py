@@ -10,8 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ..config import constants
+
 # eq:Co_definition: the cohesive range and the characteristic distance, both in units of D_p.
-H_CO_OVER_DP = 0.05
+H_CO_OVER_DP = constants.H_CO
 ZETA0_OVER_DP = 0.00025
 
 

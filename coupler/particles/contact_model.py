@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..config import constants
+
 MIN_CONTACT_STEPS = 10.0
 """Particle time steps per resolved collision (the pair style's MIN_CONTACT_STEPS)."""
 
@@ -69,7 +71,7 @@ class Contact:
 
 
 def calibrate(m_eff: float, u_in: float, d_mean: float, t_c: float, dt: float, mu: float,
-              rho_p: float, e_dry: float = 0.97, overlap: float = 0.01,
+              rho_p: float, e_dry: float = constants.E_DRY, overlap: float = constants.OVERLAP,
               f_ref: float = 0.0) -> Contact:
     """The stiffness the pair style gives a collision at impact speed ``u_in`` (pair floc's
     rule, docs/pair_floc.md): Biegert et al.'s calibration at max(u_in, u_crit) and ``t_c``;

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import constants
+
 
 @dataclass
 class FlocPairStyle:
@@ -33,17 +35,17 @@ class FlocPairStyle:
 
     mu: float
     tc: float
-    edry: float = 0.97
-    friction: float = 0.15
-    zmin: float = 0.0015
-    hco: float = 0.05
-    hlub: float = 0.1
+    edry: float = constants.E_DRY
+    friction: float = constants.FRICTION
+    zmin: float = constants.ZETA_MIN
+    hco: float = constants.H_CO
+    hlub: float = constants.H_LUB
     lubrication: str = "stable"
     lubtangential: bool = True
-    overlap: float = 0.01
+    overlap: float = constants.OVERLAP
     fref: float | None = None
     drag: bool = False
-    tolerance: float = 1e-3
+    tolerance: float = constants.RESISTANCE_TOLERANCE
     co: float = 0.0
 
     def commands(self) -> list[str]:

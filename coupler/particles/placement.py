@@ -21,9 +21,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..atomic_files import write_text_atomic
+from ..config import constants
 
 RSA_JAMMING_FRACTION = 0.3841  # equal spheres in 3-D (Torquato et al. 2006)
-H_CO_OVER_DP = 0.05            # cohesion range h_co / D_p (paper, below eq:cohesive force)
+H_CO_OVER_DP = constants.H_CO  # cohesion range h_co / D_p (paper, below eq:cohesive force)
 
 
 def check_diameters(diameters) -> np.ndarray:

@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from coupler.cases import load_case
+from coupler.config import load_case
 from coupler.coupling.preflight import stability_numbers
 from coupler.models.paper_cases import TURBULENCE
 

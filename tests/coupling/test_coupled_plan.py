@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from coupler.cases import load_case
+from coupler.config import load_case
 from coupler.cli import main
 from coupler.coupling import planner
 

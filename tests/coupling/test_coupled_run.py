@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from coupler.cases import CaseError
+from coupler.config import CaseError
 from coupler.coupling.frozen_flows import CellularFlow
 from coupler.coupling.preflight import PreflightError
 from coupler.coupling.run import run_case

@@ -292,14 +292,14 @@ def test_preflight_plans_substeps_for_the_shortest_collision(tmp_path):
     design impact speed (here the frozen Taylor-Green flow's G D_p = A k D_p) and picks the
     smallest n_sub >= 15 whose step resolves that collision by 10 steps; an explicit n_sub
     below it is refused with the number it needs."""
-    from coupler import cases
+    from coupler.config import load_case
     from coupler.coupling import preflight
     from coupler.particles import contact_model
 
     amplitude, dt = 1.0, 0.05
     path = frozen_case(tmp_path / "tg.toml", {"Co": CO_FLO9},
                        {"flow": "taylor_green", "flow_amplitude": amplitude, "flow_dt": dt})
-    case = cases.load_case(path, require=("particles", "coupling"))
+    case = load_case(path, require=("particles", "coupling"))
     g = amplitude * 2 * math.pi
     plan = preflight.plan_contacts(case, dt, RE, g, None)
     u = g * D_P
@@ -325,13 +325,13 @@ def test_preflight_static_overlap_at_co(tmp_path):
     T_c = 10 dt = 0.44: the Hertz law far outside its range; the loads of a flocculating run
     sink such contacts by 0.4-0.9 D_p), below the 1% bound with rigid contacts (k_n >=
     F_ref / (0.01 D_p)^1.5, F_ref >= Co)."""
-    from coupler import cases
+    from coupler.config import load_case
     from coupler.coupling import preflight
 
     dt = 0.044                                 # Flo9's fluid step at 128^3
     for contact, low, high in (("paper", 1.5, 1.8), ("rigid", 0.005, 0.01)):
         path = frozen_case(tmp_path / f"{contact}.toml", {"Co": CO_FLO9, "contact": contact},
                            {"flow_dt": dt})
-        case = cases.load_case(path, require=("particles", "coupling"))
+        case = load_case(path, require=("particles", "coupling"))
         plan = preflight.plan_contacts(case, dt, RE, 0.62, 0.018)
         assert low <= plan.overlap_at_co <= high

@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from coupler.cases import CaseError, dump_case, load_case, schema_markdown
+from coupler.config import CaseError, dump_case, load_case, schema_markdown
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TABLE2 = {"Tur1": (5.0e3, 1.0e4), "Tur2": (2.0e3, 5.5e4), "Tur3": (3.0e3, 5.1e4),
@@ -79,4 +79,4 @@ def test_missing_required_table(tmp_path):
 def test_docs_case_format_is_generated_from_the_schema():
     with open(os.path.join(REPO, "docs", "case_format.md")) as fh:
         assert fh.read() == schema_markdown(), \
-            "regenerate: python -m coupler.cases > docs/case_format.md"
+            "regenerate: python -m coupler.config > docs/case_format.md"

@@ -1,11 +1,12 @@
-"""Case files: the one place where every key, its type, bounds, default and unit live.
+"""The case-file machinery: keys, tables, validation, TOML reading and writing.
 
 A case is a TOML file with one table per physical part of a run. Each table is described
 declaratively by a :class:`Section` holding :class:`Key` entries; validation, defaults and
 the reference documentation (``docs/case_format.md``) are all derived from these tables.
 
-Adding a part of the model (e.g. ``[particles]`` or ``[coupling]``) means adding one
-``Section`` with :func:`register_section`; relations between keys that bounds cannot
+The tables themselves are in :mod:`coupler.config.tables` (registered when
+:mod:`coupler.config` is imported). Adding a part of the model means adding one
+``Section`` there with :func:`register_section`; relations between keys that bounds cannot
 express (``grid`` a multiple of the MPI rank count, a window inside the run) go into the
 section's ``checks``, functions ``check(case, n_ranks)`` that raise :class:`CaseError`.
 
@@ -14,14 +15,13 @@ Usage::
     case = load_case("cases/Tur5.toml", n_ranks=comm.size, require=("fluid",))
     case["fluid"]["Re"]          # 5000.0, validated, defaults filled in
 
-Regenerate the documentation with ``python -m coupler.cases > docs/case_format.md``.
+Regenerate the documentation with ``python -m coupler.config > docs/case_format.md``.
 """
 from __future__ import annotations
 
 import json
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -220,7 +220,7 @@ def dump_case(case: Case) -> str:
 def schema_markdown() -> str:
     """Reference documentation of every table and key, generated from :data:`SCHEMA`."""
     out = ["# Case file format", "",
-           "Generated from `coupler/cases.py` by `python -m coupler.cases > "
+           "Generated from `coupler/config/tables.py` by `python -m coupler.config > "
            "docs/case_format.md`; do not edit by hand.", "",
            "A case is a TOML file. Unknown tables or keys, values of the wrong type or "
            "outside the range below, and impossible combinations are refused before "
@@ -241,110 +241,3 @@ def schema_markdown() -> str:
             out += [f"- {check.__doc__.strip()}" for check in section.checks]
         out.append("")
     return "\n".join(out)
-
-
-# ---------------------------------------------------------------------------------------
-# Tables of the fluid solver (paper section 3 and table tab:single-phase turbulence
-# simulations). Other parts of the model register theirs in their own modules or below.
-# ---------------------------------------------------------------------------------------
-
-def _check_grid_ranks(case: Case, n_ranks: int) -> None:
-    """`[fluid] grid` must be a multiple of the MPI rank count (x-slab decomposition)."""
-    n = case["fluid"]["grid"]
-    if n % n_ranks:
-        raise CaseError(f"{case.path or 'case'}: [fluid] grid = {n}: must be a multiple "
-                        f"of the number of MPI ranks ({n_ranks})")
-
-
-def _check_grid_even(case: Case, n_ranks: int) -> None:
-    """`[fluid] grid` must be even (real-to-complex FFT with a Nyquist plane)."""
-    n = case["fluid"]["grid"]
-    if n % 2:
-        raise CaseError(f"{case.path or 'case'}: [fluid] grid = {n}: must be even")
-
-
-def _check_window(case: Case, n_ranks: int) -> None:
-    """`[run] t_average_start` must lie before `[run] t_end`."""
-    run = case.get("run")
-    if run and run["t_average_start"] >= run["t_end"]:
-        raise CaseError(f"{case.path or 'case'}: [run] t_average_start = "
-                        f"{run['t_average_start']}: must be < t_end = {run['t_end']}")
-
-
-register_section("case", Section(
-    doc="Identification of the case (free text, copied into outputs).",
-    keys={
-        "name": Key(str, None, "-", "case name used in output files and plots "
-                                    "(default: the file name)"),
-        "description": Key(str, "", "-", "one-line description"),
-        "reference": Key(str, "", "-", "where the parameters come from (paper table ...)"),
-    }))
-
-register_section("fluid", Section(
-    doc="Forced homogeneous isotropic turbulence in the periodic unit box, "
-        "pseudo-spectral (paper eq. fluid momentum conservation). "
-        "Eswaran-Pope forcing of the modes 0 < |k| <= k_f k_0, k_0 = 2 pi.",
-    keys={
-        "Re": Key(float, REQUIRED, "-", "Reynolds number Re = U0 L0 / nu; nu = 1/Re",
-                  low=0.0, low_inclusive=False),
-        "D_s": Key(float, REQUIRED, "-", "forcing parameter D_s = sigma^2 T_L L0^4 / nu^3 "
-                                         "(paper table 2)", low=0.0),
-        "T_L": Key(float, 1.0, "T0", "time scale of the Ornstein-Uhlenbeck forcing",
-                   low=0.0, low_inclusive=False),
-        "k_f": Key(float, 2.3, "k_0", "forcing cut-off: modes with |n| <= k_f are forced "
-                                      "(paper: 2.3)", low=1.0, high=8.0),
-        "grid": Key(int, 128, "nodes per edge", "N: N^3 grid, h = 1/N (paper: 128)",
-                    low=8, high=2048),
-        "cfl": Key(float, 0.5, "-", "CFL number dt * max(|u|+|v|+|w|) / h of the "
-                                    "adaptive step (paper: <= 0.5)",
-                   low=0.0, high=0.5, low_inclusive=False),
-        "dt_max": Key(float, 0.05, "T0", "upper bound of the adaptive step (resolves the "
-                                         "forcing time scale T_L)",
-                      low=0.0, low_inclusive=False),
-        "dt_fixed": Key(float, None, "T0", "fixed step instead of the CFL rule (tests, "
-                                           "studies); instability is detected and stops "
-                                           "the run", low=0.0, low_inclusive=False),
-        "seed": Key(int, 12345, "-", "seed of the forcing (and initial field) random "
-                                     "numbers; identical for any rank count", low=0),
-        "init": Key(str, "rest", "-", "initial velocity: fluid at rest, or a random "
-                                      "solenoidal field of rms init_urms",
-                    choices=("rest", "random")),
-        "init_urms": Key(float, 0.01, "U0", "rms velocity of the random initial field",
-                         low=0.0, low_inclusive=False),
-    },
-    checks=[_check_grid_even, _check_grid_ranks]))
-
-register_section("run", Section(
-    doc="Run control of `coupler turbulence`: duration, averaging window, output cadence.",
-    keys={
-        "t_end": Key(float, 100.0, "T0", "simulated end time", low=0.0,
-                     low_inclusive=False),
-        "t_average_start": Key(float, 50.0, "T0", "start of the stationary window over "
-                                                  "which the summary is averaged", low=0.0),
-        "stats_every": Key(int, 10, "steps", "statistics (and spectra) sampling interval",
-                           low=1),
-        "checkpoint_every": Key(float, 10.0, "T0", "checkpoint interval (0: only at the "
-                                                   "end)", low=0.0),
-        "snapshot_every": Key(float, 0.0, "T0", "velocity snapshot interval (0: only at "
-                                                "the end)", low=0.0),
-        "threads": Key(int, 1, "-", "FFTW threads per rank (0: cores / ranks); more than 1 "
-                                    "only pays on an otherwise idle machine", low=0),
-        "mean_window": Key(float, 0.0, "T0", "also report statistics of the fluctuations "
-                                             "about the point-wise time mean over "
-                                             "consecutive windows of this length from "
-                                             "t_average_start (keys *_fluct of the "
-                                             "summary; 0: off); see docs/table2.md",
-                           low=0.0),
-    },
-    checks=[_check_window]))
-
-
-# Tables of the other parts of the model, registered by their owners' modules.
-from .coupling import case_schema  # noqa: E402,F401  ([particles], [coupling])
-
-
-if __name__ == "__main__":
-    # `python -m coupler.cases`: run as __main__, so document the imported module's schema
-    # (which holds every registered table)
-    from coupler import cases as _registered
-    sys.stdout.write(_registered.schema_markdown())

@@ -1,15 +1,115 @@
-"""Case-file tables of coupled runs: ``[particles]`` and ``[coupling]``.
-
-Registered into :mod:`coupler.cases` (the one place of every key and limit) when this
-module is imported; :mod:`coupler.cases` imports it at its end. Defaults are the paper's
-(Zhao et al.: N = 10,000, D_p = 0.008, e_dry = 0.97, mu_c = 0.15, zeta_min = 0.0015 D_p,
-h_co = 0.05 D_p, dt_p = dt/15, T_c = 10 dt).
+"""Every table of the case format, in one place: [case], [fluid], [run] (``coupler
+turbulence``), [particles] and [coupling] (``coupler run``). Defaults of the paper's
+particles come from :mod:`coupler.config.constants`, as they do for the pair style and the
+analysis.
 """
 from __future__ import annotations
 
-from ..cases import REQUIRED, Case, CaseError, Key, Section, register_section
+import os
+
+from . import constants
+from .schema import REQUIRED, Case, CaseError, Key, Section, register_section
+
+# keys that [run] (coupler turbulence) and [coupling] (coupler run) share
+STATS_EVERY = Key(int, 10, "fluid steps", "fluid statistics (and spectra) sampling interval",
+                  low=1)
+THREADS = Key(int, 1, "-", "FFTW threads per rank (0: cores / ranks); more than 1 only pays "
+                           "on an otherwise idle machine", low=0)
 
 
+# ---- the fluid solver (paper section 3 and its table of single-phase runs) ---------------
+
+def _check_grid_ranks(case: Case, n_ranks: int) -> None:
+    """`[fluid] grid` must be a multiple of the MPI rank count (x-slab decomposition)."""
+    n = case["fluid"]["grid"]
+    if n % n_ranks:
+        raise CaseError(f"{case.path or 'case'}: [fluid] grid = {n}: must be a multiple "
+                        f"of the number of MPI ranks ({n_ranks})")
+
+
+def _check_grid_even(case: Case, n_ranks: int) -> None:
+    """`[fluid] grid` must be even (real-to-complex FFT with a Nyquist plane)."""
+    n = case["fluid"]["grid"]
+    if n % 2:
+        raise CaseError(f"{case.path or 'case'}: [fluid] grid = {n}: must be even")
+
+
+def _check_window(case: Case, n_ranks: int) -> None:
+    """`[run] t_average_start` must lie before `[run] t_end`."""
+    run = case.get("run")
+    if run and run["t_average_start"] >= run["t_end"]:
+        raise CaseError(f"{case.path or 'case'}: [run] t_average_start = "
+                        f"{run['t_average_start']}: must be < t_end = {run['t_end']}")
+
+
+register_section("case", Section(
+    doc="Identification of the case (free text, copied into outputs).",
+    keys={
+        "name": Key(str, None, "-", "case name used in output files and plots "
+                                    "(default: the file name)"),
+        "description": Key(str, "", "-", "one-line description"),
+        "reference": Key(str, "", "-", "where the parameters come from (paper table ...)"),
+    }))
+
+register_section("fluid", Section(
+    doc="Forced homogeneous isotropic turbulence in the periodic unit box, "
+        "pseudo-spectral (paper eq. fluid momentum conservation). "
+        "Eswaran-Pope forcing of the modes 0 < |k| <= k_f k_0, k_0 = 2 pi.",
+    keys={
+        "Re": Key(float, REQUIRED, "-", "Reynolds number Re = U0 L0 / nu; nu = 1/Re",
+                  low=0.0, low_inclusive=False),
+        "D_s": Key(float, REQUIRED, "-", "forcing parameter D_s = sigma^2 T_L L0^4 / nu^3 "
+                                         "(paper table 2)", low=0.0),
+        "T_L": Key(float, 1.0, "T0", "time scale of the Ornstein-Uhlenbeck forcing",
+                   low=0.0, low_inclusive=False),
+        "k_f": Key(float, 2.3, "k_0", "forcing cut-off: modes with |n| <= k_f are forced "
+                                      "(paper: 2.3)", low=1.0, high=8.0),
+        "grid": Key(int, 128, "nodes per edge", "N: N^3 grid, h = 1/N (paper: 128)",
+                    low=8, high=2048),
+        "cfl": Key(float, 0.5, "-", "CFL number dt * max(|u|+|v|+|w|) / h of the "
+                                    "adaptive step (paper: <= 0.5)",
+                   low=0.0, high=0.5, low_inclusive=False),
+        "dt_max": Key(float, 0.05, "T0", "upper bound of the adaptive step (resolves the "
+                                         "forcing time scale T_L)",
+                      low=0.0, low_inclusive=False),
+        "dt_fixed": Key(float, None, "T0", "fixed step instead of the CFL rule (tests, "
+                                           "studies); instability is detected and stops "
+                                           "the run", low=0.0, low_inclusive=False),
+        "seed": Key(int, 12345, "-", "seed of the forcing (and initial field) random "
+                                     "numbers; identical for any rank count", low=0),
+        "init": Key(str, "rest", "-", "initial velocity: fluid at rest, or a random "
+                                      "solenoidal field of rms init_urms",
+                    choices=("rest", "random")),
+        "init_urms": Key(float, 0.01, "U0", "rms velocity of the random initial field",
+                         low=0.0, low_inclusive=False),
+    },
+    checks=[_check_grid_even, _check_grid_ranks]))
+
+register_section("run", Section(
+    doc="Run control of `coupler turbulence`: duration, averaging window, output cadence.",
+    keys={
+        "t_end": Key(float, 100.0, "T0", "simulated end time", low=0.0,
+                     low_inclusive=False),
+        "t_average_start": Key(float, 50.0, "T0", "start of the stationary window over "
+                                                  "which the summary is averaged", low=0.0),
+        "stats_every": STATS_EVERY,
+        "checkpoint_every": Key(float, 10.0, "T0", "checkpoint interval (0: only at the "
+                                                   "end)", low=0.0),
+        "snapshot_every": Key(float, 0.0, "T0", "velocity snapshot interval (0: only at "
+                                                "the end)", low=0.0),
+        "threads": THREADS,
+        "mean_window": Key(float, 0.0, "T0", "also report statistics of the fluctuations "
+                                             "about the point-wise time mean over "
+                                             "consecutive windows of this length from "
+                                             "t_average_start (keys *_fluct of the "
+                                             "summary; 0: off); see docs/table2.md",
+                           low=0.0),
+    },
+    checks=[_check_window]))
+
+
+
+# ---- coupled runs: primary particles and coupling (paper section 2) --------------------
 def _check_gaps(case: Case, n_ranks: int) -> None:
     """`[particles] zmin < hco` and `zmin < hlub < 0.5` (pair_style floc's limits)."""
     p = case["particles"]
@@ -31,7 +131,6 @@ def _check_fluid_present(case: Case, n_ranks: int) -> None:
 def _check_fluid_checkpoint(case: Case, n_ranks: int) -> None:
     """`[coupling] fluid_checkpoint` names a readable file (relative to the working
     directory), checked before anything runs."""
-    import os
     path = case["coupling"]["fluid_checkpoint"]
     if path is not None and not os.path.isfile(path):
         raise CaseError(f"{case.path or 'case'}: [coupling] fluid_checkpoint = {path!r}: "
@@ -43,8 +142,8 @@ register_section("particles", Section(
         "paper eqs. particle motion/rotation, F_coh). Placed at random at rest, no two "
         "surfaces closer than `min_gap`.",
     keys={
-        "N": Key(int, 10000, "-", "number of particles (paper: 10,000)", low=1),
-        "D_p": Key(float, 0.008, "L0", "particle diameter (paper: 0.008)", low=0.0,
+        "N": Key(int, constants.N_PARTICLES, "-", "number of particles (paper: 10,000)", low=1),
+        "D_p": Key(float, constants.D_P, "L0", "particle diameter (paper: 0.008)", low=0.0,
                    high=0.25, low_inclusive=False),
         "rho_s": Key(float, REQUIRED, "rho_f", "density ratio rho_p/rho_f", low=0.0,
                      low_inclusive=False),
@@ -53,12 +152,12 @@ register_section("particles", Section(
         "seed": Key(int, 1, "-", "seed of the random placement", low=0),
         "min_gap": Key(float, None, "D_p", "smallest initial surface gap (default: hco)",
                        low=0.0),
-        "edry": Key(float, 0.97, "-", "dry restitution coefficient", low=0.0, high=1.0,
+        "edry": Key(float, constants.E_DRY, "-", "dry restitution coefficient", low=0.0, high=1.0,
                     low_inclusive=False),
-        "friction": Key(float, 0.15, "-", "Coulomb friction coefficient", low=0.0),
-        "zmin": Key(float, 0.0015, "D_p", "roughness zeta_min", low=0.0, low_inclusive=False),
-        "hco": Key(float, 0.05, "D_p", "cohesion range h_co", low=0.0, low_inclusive=False),
-        "hlub": Key(float, 0.1, "D_p", "lubrication range h_lub", low=0.0, low_inclusive=False),
+        "friction": Key(float, constants.FRICTION, "-", "Coulomb friction coefficient", low=0.0),
+        "zmin": Key(float, constants.ZETA_MIN, "D_p", "roughness zeta_min", low=0.0, low_inclusive=False),
+        "hco": Key(float, constants.H_CO, "D_p", "cohesion range h_co", low=0.0, low_inclusive=False),
+        "hlub": Key(float, constants.H_LUB, "D_p", "lubrication range h_lub", low=0.0, low_inclusive=False),
         "lubrication": Key(str, "stable", "-", "lubrication integration (docs/pair_floc.md)",
                            choices=("stable", "explicit", "off")),
         "lubtangential": Key(bool, True, "-", "tangential (logarithmic) lubrication"),
@@ -68,7 +167,7 @@ register_section("particles", Section(
                                            "overlaps of tens of % of D_p under sustained "
                                            "loads), docs/pair_floc.md",
                        choices=("rigid", "paper")),
-        "overlap": Key(float, 0.01, "D_p", "largest overlap of rigid contacts under the "
+        "overlap": Key(float, constants.OVERLAP, "D_p", "largest overlap of rigid contacts under the "
                                            "reference load and at the impact speed",
                        low=0.0, high=0.5, low_inclusive=False, high_inclusive=False),
         "contact_load": Key(float, None, "rho_f U0^2 L0^2", "reference load of rigid "
@@ -125,12 +224,12 @@ register_section("coupling", Section(
                                        "implicit step), or explicit (forward Euler, unstable "
                                        "for dt_p > 2 tau_p)", choices=("exact", "explicit")),
         "dump_every": Key(float, 1.0, "T0", "particle dump interval (0: none)", low=0.0),
-        "stats_every": Key(int, 10, "fluid steps", "fluid statistics interval", low=1),
+        "stats_every": STATS_EVERY,
         "snapshot_every": Key(float, 0.0, "T0", "fluid velocity snapshot (HDF5 + XDMF) "
                                                 "interval (0: only at the end)", low=0.0),
         "checkpoint_every": Key(float, 20.0, "T0", "checkpoint interval (0: end only)",
                                 low=0.0),
         "progress_every": Key(int, 50, "fluid steps", "progress line interval", low=1),
-        "threads": Key(int, 1, "-", "FFTW threads per rank", low=0),
+        "threads": THREADS,
     },
     checks=[_check_fluid_present, _check_fluid_checkpoint]))
