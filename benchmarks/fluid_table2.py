@@ -38,7 +38,7 @@ def run_case(name, grid, until, avg_from, out_root):
             return s
     cmd = ["nice", "-n", "10", sys.executable, "-m", "coupler", "turbulence",
            os.path.join(REPO, "cases", f"{name}.toml"), "--grid", str(grid), "--out", out,
-           "--quiet"]
+           "--quiet", "--resume"]
     if until is not None:
         cmd += ["--until", str(until)]
     if avg_from is not None:

@@ -172,6 +172,9 @@ class FlocDumpReader(ReaderBase):
             raise DumpFormatError(f"{paths[0]}: the number of atoms changes between frames "
                                   f"({sorted(n)}); floc transitions need a fixed set of atoms")
         self._n_atoms = n.pop()
+        if self._n_atoms == 0:
+            raise DumpFormatError(f"{paths[0]}: the frames hold no atoms")
+        self._ids = None           # atom ids of the first frame read: every frame must match
         self._handle = None        # (path, file): one open file (runs dump one file per frame)
         self._dt = self._get_dt()
         self.ts = self._Timestep(self._n_atoms, **self._ts_kwargs)
@@ -233,6 +236,17 @@ class FlocDumpReader(ReaderBase):
         col = {name: j for j, name in enumerate(fr.columns)}
         if "id" in col:
             table = table[np.argsort(table[:, col["id"]], kind="stable")]
+            ids = table[:, col["id"]]
+            if np.any(ids[1:] == ids[:-1]):
+                dup = int(ids[1:][ids[1:] == ids[:-1]][0])
+                raise DumpFormatError(f"{fr.path}: frame at timestep {fr.step}: atom id {dup} "
+                                      f"appears twice")
+            if self._ids is None:
+                self._ids = ids.copy()
+            elif not np.array_equal(ids, self._ids):
+                raise DumpFormatError(f"{fr.path}: frame at timestep {fr.step} holds other atom "
+                                      f"ids than the first frame: dumps of different runs "
+                                      f"mixed? (floc transitions follow atoms by id)")
         ts = self.ts
         ts.frame = frame
         ts.data.clear()

@@ -70,8 +70,9 @@ def eta_from_run_dir(run_dir: str, t_range: tuple[float, float] | None = None):
 
 def _eta_from_series(path: str, t_range):
     """Mean of ``series/eta`` of a coupled run's ``fluid_stats.h5`` (a run still going or
-    one that died, which has no csv yet) over its last stretch of the dumps' time span: the
-    series counts time from the start of the spin-up, the dumps from insertion."""
+    one that died before its first checkpoint, which has no csv yet) over the dumps' time
+    span: the series counts the fluid clock, the dumps time from insertion (the file's
+    ``insert_time``; files without it: the series' last stretch of that span)."""
     if not os.path.isfile(path):
         return None
     import h5py
@@ -79,12 +80,17 @@ def _eta_from_series(path: str, t_range):
     try:
         with h5py.File(path, "r") as f:
             t, eta = f["series/t"][...], f["series/eta"][...]
+            insert_time = f.attrs.get("insert_time")
     except (OSError, KeyError):
         return None
     if eta.size == 0:
         return None
     if t_range is not None and t.size == eta.size:
-        keep = t >= t[-1] - (t_range[1] - t_range[0])
+        if insert_time is not None:
+            run_t = t - insert_time
+            keep = (run_t >= t_range[0]) & (run_t <= t_range[1])
+        else:
+            keep = t >= t[-1] - (t_range[1] - t_range[0])
         eta = eta[keep] if keep.any() else eta
     return float(np.mean(eta)), path
 

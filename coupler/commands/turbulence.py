@@ -1,8 +1,9 @@
 """``coupler turbulence CASE.toml``: forced single-phase turbulence to a stationary state
 (paper section 3, table tab:single-phase turbulence simulations).
 
-Writes into the run directory: ``case.toml`` (the case as run), ``stats.h5`` (time
-series and spectra), ``checkpoint.h5`` (resumed from automatically unless ``--fresh``),
+Writes into the run directory (owned by the run, :mod:`coupler.runs.directory`):
+``run.json`` (its identity), ``case.toml`` (the case as run), ``stats.h5`` (time series
+and spectra), ``checkpoint.h5`` (continued with ``--resume``),
 ``snapshot_NNNN.h5/.xmf`` + ``snapshots.xmf``, ``summary.json`` (window averages with
 standard errors) and the PNGs ``stats_timeseries.png``, ``spectra.png``,
 ``vorticity_slice.png``.
@@ -15,6 +16,8 @@ import os
 import sys
 import time
 
+from coupler.atomic_files import write_text_atomic
+from coupler.runs import RunDirectory, on_root
 from coupler.runs.schedule import next_after, reached
 
 
@@ -24,8 +27,8 @@ def register(sub) -> None:
         description="Advance the pseudo-spectral forced turbulence of CASE.toml (table "
                     "[fluid], run control [run]) and write statistics, spectra, "
                     "snapshots, checkpoints, a summary JSON and PNGs. Run under mpirun "
-                    "for x-slab MPI parallelism. A run directory holding a checkpoint "
-                    "is resumed from it.")
+                    "for x-slab MPI parallelism. A run owns its directory: a fresh run "
+                    "needs an empty one; --resume continues the run there.")
     p.add_argument("case", help="TOML case file (see docs/case_format.md)")
     p.add_argument("--grid", type=int, help="override [fluid] grid (N for N^3)")
     p.add_argument("--until", type=float, help="override [run] t_end")
@@ -34,8 +37,14 @@ def register(sub) -> None:
     p.add_argument("--out", help="run directory (default runs/<case name>)")
     p.add_argument("--summary-json", dest="summary_json",
                    help="also write the summary to this path")
-    p.add_argument("--fresh", action="store_true",
-                   help="ignore an existing checkpoint in the run directory")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--resume", action="store_true",
+                      help="continue the run in the run directory from its checkpoint "
+                           "(refused if the case changes its physics; [run] keys may "
+                           "change, e.g. a later --until); starts afresh without one")
+    mode.add_argument("--overwrite", action="store_true",
+                      help="delete the outputs of the run in the run directory, then start "
+                           "afresh")
     p.add_argument("--init-from", dest="init_from", metavar="CHECKPOINT",
                    help="start (when not resuming) from the state, time and forcing of "
                         "another run's checkpoint, of any grid (spectrally regridded)")
@@ -84,7 +93,7 @@ class _Progress:
 def run(args) -> int:
     from mpi4py import MPI
 
-    from coupler.cases import CaseError, dump_case, load_case
+    from coupler.config import CaseError, dump_case, load_case
     from coupler.fluid import (STAT_KEYS, CheckpointError, FluidBlowUp, TurbulenceSolver,
                                eswaran_pope_epsilon, spectra, statistics, write_snapshot)
     import numpy as np
@@ -111,11 +120,24 @@ def run(args) -> int:
     fl, rc = case["fluid"], case["run"]
     name = case.label()
     out = args.out or os.path.join("runs", name)
-    if root:
-        os.makedirs(out, exist_ok=True)
-        with open(os.path.join(out, "case.toml"), "w") as fh:
-            fh.write(dump_case(case))
-    comm.Barrier()
+    ckpt = os.path.join(out, "checkpoint.h5")
+    directory = RunDirectory(out)
+    try:
+        resume = False
+        has_run = args.resume and on_root(comm, directory.identity) is not None
+        if has_run:
+            on_root(comm, directory.check_resume, case)
+            resume = on_root(comm, os.path.exists, ckpt)
+        if not resume:
+            if args.resume:
+                say(f"--resume: no checkpoint in {out}; starting the run afresh")
+            on_root(comm, directory.claim_fresh, case, args.overwrite or has_run)
+        else:
+            on_root(comm, directory.prepare_resume)
+        on_root(comm, write_text_atomic, os.path.join(out, "case.toml"), dump_case(case))
+    except CaseError as exc:
+        say(f"error: {exc}", err=True)
+        return 2
 
     # guard: Eswaran-Pope estimate of epsilon -> expected k_max eta (Eswaran and Pope 1988)
     solver = TurbulenceSolver.from_case(case, comm=comm)
@@ -128,14 +150,12 @@ def run(args) -> int:
             say(f"warning: [fluid] grid = {fl['grid']} under-resolves this flow "
                 f"(k_max eta ~ {kmax_eta:.2f} < 1); statistics will be biased", err=True)
 
-    ckpt = os.path.join(out, "checkpoint.h5")
-    resume = os.path.exists(ckpt) and not args.fresh
     extras = {}
     if resume:
         try:
             extras = solver.load_checkpoint(ckpt)
         except CheckpointError as exc:
-            say(f"error: {exc} (use --fresh to start over)", err=True)
+            say(f"error: {exc} (use --overwrite to start over)", err=True)
             return 2
         say(f"resumed from {ckpt} at t = {solver.time:.4f} (step {solver.step_count})")
     elif args.init_from:
@@ -153,7 +173,7 @@ def run(args) -> int:
             try:
                 means.restore(*extras["window_mean"])
             except ValueError as exc:
-                say(f"error: {ckpt}: {exc} (use --fresh to start over)", err=True)
+                say(f"error: {ckpt}: {exc} (use --overwrite to start over)", err=True)
                 return 2
         elif resume and solver.time > t_avg:
             means.t_start = solver.time

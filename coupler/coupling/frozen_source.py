@@ -1,10 +1,9 @@
-"""A frozen analytic flow behind the fluid-solver interface the coupled run drives.
+"""A frozen analytic flow behind the interface the coupled run drives
+(:class:`coupler.coupling.fluid_source.FluidSource`).
 
 Scenes such as Stokes relaxation (uniform flow) or tracers in a Taylor--Green or cellular
-flow need no Navier--Stokes solver: :class:`FrozenFlowSource` offers the members of
-:class:`coupler.fluid.TurbulenceSolver` that :mod:`coupler.coupling.run` uses (``step``,
-``velocity``, ``time``, ``dt``, ``cfl``, ``n``, ``x_slab``, ``nu``, checkpoints) for a
-time-independent field sampled on the same slab-decomposed grid.
+flow need no Navier--Stokes solver: :class:`FrozenFlowSource` is a time-independent (or
+time-harmonic) field sampled on the same slab-decomposed grid as the turbulence.
 """
 from __future__ import annotations
 

@@ -40,13 +40,17 @@ import time
 
 import numpy as np
 
-from .. import cases
+from ..config import dump_case, load_case
 from ..atomic_files import write_text_atomic
 from ..runs import RunDirectory, RunDirError, on_root
 from ..runs.schedule import next_after, reached
 from . import preflight
+from .fluid_source import FluidSource
 from .frozen_source import FrozenFlowSource
 from .sampling import SlabSampler
+
+
+RUN_SUBDIRS = ("dumps", "checkpoints")
 
 
 class ParticleBlowUp(RuntimeError):
@@ -100,7 +104,7 @@ class CoupledRun:
             print(msg, flush=True)
 
     # ------------------------------------------------------------------ set-up
-    def _make_fluid(self):
+    def _make_fluid(self) -> FluidSource:
         if self.c["flow"] == "turbulence":
             from ..fluid import TurbulenceSolver
             return TurbulenceSolver.from_case(self.case, comm=self.comm, threads=self.c["threads"])
@@ -132,10 +136,16 @@ class CoupledRun:
             return
         self.log(f"spinning up the fluid to t = {c['spinup']:g}")
         t0 = time.perf_counter()
-        while self.fluid.time < c["spinup"] - 1e-12:
+        from ..fluid import statistics
+        while not reached(self.fluid.time, c["spinup"]):
             self.fluid.step()        # full CFL steps: the spin-up may end a little late
+            if self.stats is not None and self.fluid.step_count % c["stats_every"] == 0:
+                self.stats.append(statistics(self.fluid))     # kept: negative run time
             if self.fluid.step_count % (10 * c["progress_every"]) == 0:
-                self.log(f"  spin-up t = {self.fluid.time:9.4f}  dt = {self.fluid.dt:.3e}")
+                wall = time.perf_counter() - t0
+                eta = wall * (c["spinup"] - self.fluid.time) / max(self.fluid.time, 1e-300)
+                self.log(f"  spin-up t = {self.fluid.time:9.4f} / {c['spinup']:g}  dt = "
+                         f"{self.fluid.dt:.3e}  wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
         self.spinup_s = time.perf_counter() - t0
 
     def _preflight(self, dt: float, t_c: float) -> preflight.ContactPlan:
@@ -177,6 +187,16 @@ class CoupledRun:
         self.particles = self._make_particles(t_c, plan.f_ref)
         self.particles.create(positions, dt / plan.n_sub, plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
+
+    def _open_stats(self, resume_time) -> None:
+        """fluid_stats.h5 of a turbulent run (None for a frozen flow); a resumed run drops
+        the samples after its checkpoint's fluid time."""
+        self.stats = None
+        if self.c["flow"] == "turbulence":
+            from ..fluid import STAT_KEYS
+            from ..fluid.io import StatsWriter
+            self.stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS,
+                                     self.comm, resume_time=resume_time)
 
     def _insertion_dt(self) -> float:
         """The fluid step at insertion (T0): the fixed step, or the CFL step the current field
@@ -233,8 +253,9 @@ class CoupledRun:
         if self.rank == 0:
             os.makedirs(directory, exist_ok=True)
         self.comm.Barrier()
-        write_snapshot(self.fluid, directory, st["snapshot_index"])
+        write_snapshot(self.fluid, directory, st["snapshot_index"], time_origin=st["insert_time"])
         st["snapshot_index"] += 1
+        st["snapshot_step"] = st["fluid_steps"]
 
     def _checkpoint(self) -> None:
         st = self.state
@@ -296,19 +317,21 @@ class CoupledRun:
         c, comm = self.c, self.comm
         self.wall0 = time.perf_counter()
         on_root(comm, write_text_atomic, os.path.join(self.out, "case.toml"),
-                cases.dump_case(self.case))
+                dump_case(self.case))
         self.fluid = self._make_fluid()
         if self.resume:
             self._resume()
+            self._open_stats(resume_time=self.fluid.time)
         else:
+            self._open_stats(resume_time=None)          # the spin-up's statistics too
             self._fresh_start()
+        stats = self.stats
+        if stats is not None:
+            from ..fluid import statistics
+            stats.set_attrs(insert_time=self.state["insert_time"],
+                            time_origin="t is the fluid clock; the particles were inserted "
+                                        "at insert_time (time 0 of dumps and fluid_stats.csv)")
         self.base_totals = self.state.pop("totals", {})
-        stats = self.stats = None
-        if c["flow"] == "turbulence":
-            from ..fluid import STAT_KEYS, statistics
-            from ..fluid.io import StatsWriter
-            stats = self.stats = StatsWriter(os.path.join(self.out, "fluid_stats.h5"), STAT_KEYS,
-                                             comm, resume_time=self.fluid.time if self.resume else None)
         st = self.state
         n_sub = st["n_sub"]
         duration = c["duration"]
@@ -376,8 +399,8 @@ class CoupledRun:
                          f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}  "
                          f"wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
             self.timers["output"] += time.perf_counter() - t4
-        if stats is not None:
-            self._snapshot()
+        if stats is not None and st.get("snapshot_step") != st["fluid_steps"]:
+            self._snapshot()                      # the end state, unless just written
         self._checkpoint()
         if stats is not None:
             stats.close()
@@ -412,13 +435,16 @@ class CoupledRun:
 
     def _write_stats_csv(self, series: dict) -> None:
         """fluid_stats.csv: the fluid statistics as a table (read by `coupler analyse`
-        for eta), times counted from particle insertion as in the dumps."""
-        keys = [k for k in series if k != "t"]
-        t = np.asarray(series["t"]) - self.state["insert_time"]
-        with open(os.path.join(self.out, "fluid_stats.csv"), "w") as fh:
-            fh.write(",".join(["time"] + keys) + "\n")
-            for i in range(len(t)):
-                fh.write(",".join([repr(float(t[i]))] + [repr(float(series[k][i])) for k in keys]) + "\n")
+        for eta). ``time`` counts from particle insertion as in the dumps (the spin-up has
+        negative times), ``fluid_time`` is the fluid clock and ``fluid_step`` the fluid
+        solver's step count since its start."""
+        keys = [k for k in series if k not in ("t", "step")]
+        t = np.asarray(series["t"])
+        cols = [t - self.state["insert_time"], t, series["step"]] + [series[k] for k in keys]
+        lines = [",".join(["time", "fluid_time", "fluid_step"] + keys)]
+        lines += [",".join(repr(float(c[i])) if j != 2 else str(int(c[i]))
+                           for j, c in enumerate(cols)) for i in range(len(t))]
+        write_text_atomic(os.path.join(self.out, "fluid_stats.csv"), "\n".join(lines) + "\n")
 
     def _particle_positions(self, st):
         x, d = self.particles.local_state()
@@ -477,7 +503,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     if max_steps is not None and max_steps < 1:
         raise RunDirError(f"--max-steps {max_steps}: must be at least 1")
     overrides = {"coupling": {"duration": extend}} if extend is not None else None
-    case = cases.load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
+    case = load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
                            overrides=overrides)
     directory = RunDirectory(out_dir)
     usable, warnings, has_run = [], [], False
@@ -491,7 +517,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
         elif extend is not None:
             raise RunDirError(f"--extend: {out_dir} holds no run")
         if usable:
-            on_root(comm, directory.prepare_resume)
+            on_root(comm, directory.prepare_resume, RUN_SUBDIRS)
             t_done = on_root(comm, _newest_time, usable[0])
             duration = case["coupling"]["duration"]
             if extend is not None and extend <= t_done:
@@ -507,7 +533,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
         elif comm.rank == 0 and not quiet:
             print(f"--resume: no checkpoint in {out_dir}; starting the run afresh", flush=True)
     if not usable:
-        on_root(comm, directory.claim_fresh, case, overwrite or has_run)
+        on_root(comm, directory.claim_fresh, case, overwrite or has_run, RUN_SUBDIRS)
     run = CoupledRun(case, out_dir, comm, resume=bool(usable), quiet=quiet)
     run.usable = usable
     try:

@@ -239,6 +239,13 @@ class StatsWriter:
             d[-1] = val
         self.file.flush()
 
+    def set_attrs(self, **attrs) -> None:
+        """Attributes of the file's root (rank 0; e.g. the time origin of a coupled run)."""
+        if self.rank:
+            return
+        self.file.attrs.update(attrs)
+        self.file.flush()
+
     def read(self) -> dict:
         """All samples of ``series`` as arrays (rank 0)."""
         return {key: self.file["series"][key][...] for key in self.keys}
@@ -297,12 +304,14 @@ def _xdmf(grids: str) -> str:
             + "  </Domain>\n</Xdmf>\n")
 
 
-def write_snapshot(solver, directory: str, index: int) -> str | None:
+def write_snapshot(solver, directory: str, index: int, time_origin: float = 0.0) -> str | None:
     """Write the velocity and vorticity modulus at ``solver.time`` as
     ``snapshot_{index:04d}.h5`` with its XDMF sidecar ``.xmf`` (collective), and
     rewrite ``snapshots.xmf``, the temporal collection of all snapshots of the
-    directory (open that one in ParaView for an animation). Returns the .xmf path on
-    rank 0."""
+    directory (open that one in ParaView for an animation). The h5 holds the fluid clock
+    (attribute ``time``) and ``time - time_origin`` (attribute ``run_time``, the time the
+    XDMF series shows: a coupled run passes its insertion time, so that snapshots and
+    particle dumps share one clock). Returns the .xmf path on rank 0."""
     n = solver.n
     u = gather_physical(solver, solver.velocity())
     w = solver.vorticity()
@@ -319,6 +328,7 @@ def write_snapshot(solver, directory: str, index: int) -> str | None:
         f.create_dataset("velocity", data=u.reshape(3, -1).T)
         f.create_dataset("vorticity_magnitude", data=wmag.reshape(-1))
         f.attrs["time"] = solver.time
+        f.attrs["run_time"] = solver.time - time_origin
         f.attrs["step"] = solver.step_count
     _atomic_h5(os.path.join(directory, stem + ".h5"), fill)
     fmt = dict(ncell=(n - 1) ** 3, npts=n ** 3, grid=grid)
@@ -329,7 +339,7 @@ def write_snapshot(solver, directory: str, index: int) -> str | None:
     for name in sorted(os.listdir(directory)):
         if name.startswith("snapshot_") and name.endswith(".h5"):
             with h5py.File(os.path.join(directory, name), "r") as f:
-                t = float(f.attrs["time"])
+                t = float(f.attrs.get("run_time", f.attrs["time"]))
             grids.append(_GRID_XML.format(time=f'\n      <Time Value="{t!r}"/>',
                                           data=name, **fmt))
     body = ('    <Grid Name="snapshots" GridType="Collection" CollectionType="Temporal">\n'

@@ -1,4 +1,5 @@
-"""The run directory of a coupled run: its identity, its outputs and its checkpoints.
+"""The run directory of a run (``coupler run``, ``coupler turbulence``): its identity, its
+outputs and its checkpoints.
 
 A run records its identity in ``run.json``: the physics of the case (every key that changes
 the trajectory, with defaults filled in), its SHA-256 and the start time. With it:
@@ -17,24 +18,30 @@ Directories written before ``run.json`` existed are adopted from their ``case.to
 from __future__ import annotations
 
 import datetime
+import glob
 import hashlib
 import json
 import os
 import shutil
 
 from ..atomic_files import write_text_atomic
-from ..cases import CaseError
+from ..config import CaseError
 
 #: Keys that do not change a trajectory: a resumed run may change them.
 CONTROL_KEYS = {
     "case": {"name", "description", "reference"},
     "coupling": {"duration", "dump_every", "stats_every", "snapshot_every",
                  "checkpoint_every", "progress_every", "threads"},
+    "run": {"t_end", "t_average_start", "stats_every", "checkpoint_every", "snapshot_every",
+            "threads", "mean_window"},
 }
 
-#: What a run writes into its directory (removed by ``--overwrite``).
+#: What runs write into their directory (names or glob patterns; removed by --overwrite):
+#: coupler run's, then coupler turbulence's.
 OUTPUTS = ("run.json", "case.toml", "coupler.log", "log.lammps", "fluid_stats.h5",
-           "fluid_stats.csv", "summary.json", "dumps", "snapshots", "checkpoints", "analysis")
+           "fluid_stats.csv", "summary.json", "dumps", "snapshots", "checkpoints", "analysis",
+           "stats.h5", "checkpoint.h5", "snapshot_*.h5", "snapshot_*.xmf", "snapshots.xmf",
+           "grid_*.h5", "stats_timeseries.png", "spectra.png", "vorticity_slice.png")
 
 IDENTITY = "run.json"
 
@@ -91,10 +98,11 @@ class RunDirectory:
                                   f"directory aside or use --overwrite") from None
             return ident
         recorded = os.path.join(self.path, "case.toml")
-        if os.path.exists(recorded) and os.path.isdir(self.checkpoint_dir):
-            from ..cases import load_case
-            case = load_case(recorded, require=("particles", "coupling"))
-            return self._identity_of(case, adopted=True)
+        has_checkpoint = (os.path.isdir(self.checkpoint_dir) or
+                          os.path.exists(os.path.join(self.path, "checkpoint.h5")))
+        if os.path.exists(recorded) and has_checkpoint:
+            from ..config import load_case
+            return self._identity_of(load_case(recorded), adopted=True)
         return None
 
     @staticmethod
@@ -114,10 +122,10 @@ class RunDirectory:
             raise RunDirError(f"run directory {self.path}: is a file or lies below one") from None
 
     # ---- claiming ------------------------------------------------------------------
-    def claim_fresh(self, case, overwrite: bool) -> None:
+    def claim_fresh(self, case, overwrite: bool, subdirs: tuple[str, ...] = ()) -> None:
         """Prepare the directory for a fresh run of ``case``: refuse a directory that holds
-        anything (unless ``overwrite``: remove the outputs of the run there), create it and
-        record the identity."""
+        anything (unless ``overwrite``: remove the outputs of the run there), create it with
+        ``subdirs`` and record the identity."""
         names = self.contents()
         if names and not overwrite:
             ident = self.identity()
@@ -127,13 +135,13 @@ class RunDirectory:
                               f"it, --extend T to run a finished run on to time T, or "
                               f"--overwrite to delete its outputs and start over")
         if names:
-            for name in OUTPUTS:
-                p = os.path.join(self.path, name)
-                if os.path.isdir(p) and not os.path.islink(p):
-                    shutil.rmtree(p)
-                elif os.path.lexists(p):
-                    os.unlink(p)
-        self._makedirs()
+            for pattern in OUTPUTS:
+                for p in glob.glob(os.path.join(glob.escape(self.path), pattern)):
+                    if os.path.isdir(p) and not os.path.islink(p):
+                        shutil.rmtree(p)
+                    else:
+                        os.unlink(p)
+        self._makedirs(subdirs)
         write_text_atomic(os.path.join(self.path, IDENTITY),
                           json.dumps(self._identity_of(case), indent=1) + "\n")
 
@@ -156,9 +164,9 @@ class RunDirectory:
             write_text_atomic(os.path.join(self.path, IDENTITY), json.dumps(ident, indent=1) + "\n")
         return ident
 
-    def _makedirs(self) -> None:
+    def _makedirs(self, subdirs: tuple[str, ...] = ()) -> None:
         try:
-            for d in (self.path, os.path.join(self.path, "dumps"), self.checkpoint_dir):
+            for d in (self.path,) + tuple(os.path.join(self.path, s) for s in subdirs):
                 os.makedirs(d, exist_ok=True)
             probe = os.path.join(self.path, ".write_test")
             with open(probe, "w"):
@@ -168,8 +176,9 @@ class RunDirectory:
             raise RunDirError(f"run directory {self.path}: cannot write there "
                               f"({exc.strerror or exc})") from None
 
-    def prepare_resume(self) -> None:
-        self._makedirs()
+    def prepare_resume(self, subdirs: tuple[str, ...] = ()) -> None:
+        """Check that the directory can still be written (and has ``subdirs``)."""
+        self._makedirs(subdirs)
 
     # ---- checkpoints ---------------------------------------------------------------
     def checkpoints(self) -> list[str]:

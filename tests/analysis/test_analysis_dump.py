@@ -111,6 +111,26 @@ def test_truncated_and_foreign_files_are_refused(tmp_path):
         open_dumps(str(tmp_path / "empty_run"))
 
 
+def test_frames_of_other_atoms_are_refused(tmp_path):
+    """Dumps of two runs in one list, or a frame with a repeated id, would make floc
+    transitions follow the wrong atoms: refused, naming the file."""
+    fr = frames(3)
+    fr[2]["ids"] = np.array([1, 2, 3, 4, 6])
+    write_dump(tmp_path / "mixed.lammpstrj", fr)
+    with pytest.raises(DumpFormatError, match="other atom ids than the first frame"):
+        for _ in open_dumps(str(tmp_path / "mixed.lammpstrj")).trajectory:
+            pass
+    fr = frames(2)
+    fr[1]["ids"] = np.array([1, 2, 3, 3, 5])
+    write_dump(tmp_path / "dup.lammpstrj", fr)
+    with pytest.raises(DumpFormatError, match="atom id 3 appears twice"):
+        for _ in open_dumps(str(tmp_path / "dup.lammpstrj")).trajectory:
+            pass
+    write_dump(tmp_path / "none.lammpstrj", [{"positions": np.zeros((0, 3)), "time": 0.0}])
+    with pytest.raises(DumpFormatError, match="hold no atoms"):
+        open_dumps(str(tmp_path / "none.lammpstrj"))
+
+
 def test_reads_a_dump_written_by_lammps(tmp_path):
     """The layout LAMMPS itself writes with dump_modify time yes (ITEM: TIME first)."""
     from mpi4py import MPI  # noqa: F401  (before lammps, project convention)

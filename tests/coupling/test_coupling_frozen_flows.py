@@ -67,3 +67,17 @@ def test_shear_wave_refuses_compressible_amplitude():
         ShearWave(n=(1, 0, 0), a=(1, 0, 0))
     with pytest.raises(ValueError, match="whole number"):
         TaylorGreen(n=1.5)
+
+
+def test_both_carrier_flows_offer_the_fluid_source_interface():
+    """The coupled run drives a FluidSource; the turbulence solver and the frozen flows
+    both have every member it declares."""
+    from mpi4py import MPI
+
+    from coupler.coupling.fluid_source import FluidSource
+    from coupler.coupling.frozen_source import FrozenFlowSource, frozen_flow
+    from coupler.fluid import TurbulenceSolver
+    frozen = FrozenFlowSource(frozen_flow("uniform", 0.05), 16, 0.05, 100.0, MPI.COMM_WORLD)
+    turbulence = TurbulenceSolver(16, re=100.0, d_s=1.0, comm=MPI.COMM_WORLD)
+    for source in (frozen, turbulence):
+        assert isinstance(source, FluidSource), type(source).__name__

@@ -84,9 +84,9 @@ def test_killed_run_resumes_from_last_checkpoint(tmp_path):
     assert run([path, "--out", ref]) == 0
     assert run([path, "--out", cut, "--until", "1.0", "--average-from", "0.5"]) == 0
     shutil.copy(cut / "checkpoint.h5", tmp_path / "at_1.h5")
-    assert run([path, "--out", cut, "--until", "1.5"]) == 0       # ... runs on, then
+    assert run([path, "--out", cut, "--until", "1.5", "--resume"]) == 0   # runs on, then
     shutil.copy(tmp_path / "at_1.h5", cut / "checkpoint.h5")       # "killed" after t = 1
-    assert run([path, "--out", cut]) == 0                          # resumes at t = 1
+    assert run([path, "--out", cut, "--resume"]) == 0              # resumes at t = 1
     a, ta = u_hat(ref / "checkpoint.h5")
     b, tb = u_hat(cut / "checkpoint.h5")
     assert ta == tb and np.array_equal(a, b)
@@ -96,18 +96,32 @@ def test_killed_run_resumes_from_last_checkpoint(tmp_path):
 
 
 def test_blow_up_names_cfl_and_keeps_last_checkpoint(tmp_path, capsys):
+    """dt_fixed = 0.5 (CFL ~ 3 at first, growing): the field grows for 17 steps, with
+    checkpoints every 0.5, and explodes at t = 8.5; the checkpoint of t = 8 stays."""
     out = tmp_path / "run"
-    assert run([case_file(tmp_path), "--out", out, "--until", "1.0",
-                "--average-from", "0.5"]) == 0
-    before = (out / "checkpoint.h5").read_bytes()
-    bad = tmp_path / "bad.toml"  # CFL ~ 5; no checkpoint falls due before the blow-up
-    bad.write_text(CASE.format(extra="dt_fixed = 1.0").replace("checkpoint_every = 0.5",
-                                                               "checkpoint_every = 100.0"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(CASE.format(extra="dt_fixed = 0.5"))
     capsys.readouterr()
     assert run([bad, "--out", out, "--until", "30.0"]) == 3
     err = capsys.readouterr().err
-    assert "CFL" in err and "untouched" in err
-    assert (out / "checkpoint.h5").read_bytes() == before
+    assert "CFL" in err and "untouched" in err and "t = 8.5" in err
+    a, t = u_hat(out / "checkpoint.h5")
+    assert t == 8.0 and np.all(np.isfinite(a))
+
+
+def test_the_run_directory_is_owned_by_one_run(tmp_path, capsys):
+    path = case_file(tmp_path)
+    out = tmp_path / "run"
+    assert run([path, "--out", out, "--until", "0.5", "--average-from", "0.2"]) == 0
+    capsys.readouterr()
+    assert run([path, "--out", out]) == 2                       # a second fresh run
+    assert "--resume" in capsys.readouterr().err
+    other = case_file(tmp_path, extra="seed = 7", name="other.toml")
+    assert run([other, "--out", out, "--resume"]) == 2          # other physics
+    assert "[fluid] seed: 12345 -> 7" in capsys.readouterr().err
+    assert run([other, "--out", out, "--overwrite", "--until", "0.5",
+                "--average-from", "0.2"]) == 0
+    assert json.loads((out / "run.json").read_text())["physics"]["fluid"]["seed"] == 7
 
 
 def test_bad_case_exits_with_message(tmp_path, capsys):
@@ -124,7 +138,7 @@ def test_window_mean_statistics_survive_a_resume(tmp_path):
     assert run([path, "--out", ref] + opts + [tmp_path / "ref.json"]) == 0
     # killed at t = 1.5, inside the second window [1.4, 1.8]; resumed
     assert run([path, "--out", cut, "--until", "1.5", "--mean-window", "0.4"]) == 0
-    assert run([path, "--out", cut] + opts + [tmp_path / "cut.json"]) == 0
+    assert run([path, "--out", cut, "--resume"] + opts + [tmp_path / "cut.json"]) == 0
     a = json.loads((tmp_path / "ref.json").read_text())
     b = json.loads((tmp_path / "cut.json").read_text())
     assert a["mean_window_blocks"] == b["mean_window_blocks"] == 2   # [1, 1.4], [1.4, 1.8]
