@@ -13,7 +13,7 @@ import tempfile
 
 from mpi4py import MPI
 
-from coupler.coupling.run import run_case
+from coupler.runs.coupled import run_case
 
 
 def main():

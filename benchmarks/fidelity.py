@@ -36,7 +36,7 @@ from mpi4py import MPI
 from coupler.config import load_case, validate
 from coupler.cli import main as coupler_main
 from coupler.coupling.preflight import PreflightError
-from coupler.coupling.run import cfl_step, run_case
+from coupler.runs.coupled import cfl_step, run_case
 from coupler.fluid import TurbulenceSolver
 
 HERE = os.path.dirname(os.path.abspath(__file__))

@@ -92,7 +92,7 @@ MUTATIONS = (
              "self.gamma * (uf - (1.0 - s) * du)", "self.gamma * (uf - s * du)",
              ("tests/coupling/test_coupled_run.py::test_stokes_particles_in_an_oscillating_uniform_flow",)),
     Mutation("time_interpolation_without_path", "linear u_f ends at the start position "
-             "instead of following the particle", "coupler/coupling/run.py",
+             "instead of following the particle", "coupler/runs/coupled.py",
              "sampler.prepare(x + dt * self.particles.local_velocities() if linear else x, d)",
              "sampler.prepare(x, d)",
              ("tests/coupling/test_coupled_turbulence_physics.py::"

@@ -37,7 +37,7 @@ def run(args) -> int:
 
     from ..config import CaseError
     from ..coupling.preflight import PreflightError
-    from ..coupling.run import ParticleBlowUp, run_case
+    from ..runs.coupled import ParticleBlowUp, run_case
     from ..fluid import CheckpointError, FluidBlowUp
 
     comm = MPI.COMM_WORLD

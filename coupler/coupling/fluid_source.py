@@ -2,7 +2,7 @@
 
 Two implementations: :class:`coupler.fluid.TurbulenceSolver` (the pseudo-spectral forced
 turbulence) and :class:`coupler.coupling.frozen_source.FrozenFlowSource` (frozen analytic
-flows for scenes that need no Navier-Stokes solver). :mod:`coupler.coupling.run` uses
+flows for scenes that need no Navier-Stokes solver). :mod:`coupler.runs.coupled` uses
 nothing else.
 """
 from __future__ import annotations
@@ -25,6 +25,7 @@ class FluidSource(Protocol):
     dt: float               # last step (T0)
     cfl: float              # CFL number of the last step
     dt_fixed: float | None  # fixed step, or None for the CFL rule
+    dt_max: float           # the largest step it takes (T0)
 
     def step(self, max_dt: float | None = None) -> float:
         """Advance by one step of at most ``max_dt``; return the step taken (T0)."""

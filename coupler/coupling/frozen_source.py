@@ -38,7 +38,7 @@ class FrozenFlowSource:
             raise ValueError(f"period of a frozen flow must be >= 0 (0: steady), got {period}")
         self.flow, self.n, self.comm, self.period = flow, int(n_grid), comm, float(period)
         self.nu, self.re = 1.0 / re, re
-        self.dt_fixed, self.dt, self.cfl = dt, 0.0, 0.0
+        self.dt_fixed, self.dt_max, self.dt, self.cfl = dt, dt, 0.0, 0.0
         self.time, self.step_count = 0.0, 0
         start, nx = slab_range(self.n, comm.rank, comm.size)
         self.x_slab = (start, start + nx)

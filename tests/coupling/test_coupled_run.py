@@ -14,7 +14,7 @@ from mpi4py import MPI
 from coupler.config import CaseError
 from coupler.coupling.frozen_flows import CellularFlow
 from coupler.coupling.preflight import PreflightError
-from coupler.coupling.run import run_case
+from coupler.runs.coupled import run_case
 
 
 def write_case(path, particles, coupling, fluid=None):

@@ -12,7 +12,7 @@ from mpi4py import MPI
 from coupler.analysis.flocs import find_flocs
 from coupler.analysis.stages import equilibrium_stage
 from coupler.cli import main
-from coupler.coupling.run import run_case
+from coupler.runs.coupled import run_case
 from coupler.coupling.sampling import sample_velocity
 from test_coupled_run import read_dumps, write_case
 

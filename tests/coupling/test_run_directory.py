@@ -11,13 +11,13 @@ import pytest
 from mpi4py import MPI
 
 from coupler.cli import main
-from coupler.coupling.run import run_case
+from coupler.runs.coupled import run_case
 from coupler.particles.lammps_instance import new_lammps
 from coupler.runs import RunDirError
 from test_coupled_run import read_dumps, write_case
 
 TURB = {"Re": 5000.0, "D_s": 50000.0, "grid": 16, "seed": 3, "init": "random",
-        "init_urms": 0.03}
+        "init_urms": 0.03, "dt_max": 1.0}        # steps set by the CFL rule: all different
 UNIFORM = {"flow": "uniform", "flow_amplitude": 0.05, "flow_dt": 0.045, "flow_grid": 16,
            "duration": 0.45, "dump_every": 0.045, "checkpoint_every": 0.18}
 
@@ -62,13 +62,15 @@ def test_checkpoints_and_interruptions_leave_the_trajectory_bit_for_bit(tmp_path
     step, (iii) stopped at fluid step 37 (no scheduled checkpoint there) and resumed, and
     (iv) ended at t = 3 and extended to 6: identical positions, velocities and spins to the
     last bit. The restart carries the forces of the last step and the neighbor lists are
-    rebuilt on a fixed grid of steps, so a restart's setup changes nothing."""
+    rebuilt on a fixed grid of steps, so a restart's setup changes nothing; the extension
+    continues from the checkpoint before the step that landed on t = 3, which the longer
+    run takes in full."""
     ref = turbulent_case(tmp_path, "ref")
     every = turbulent_case(tmp_path, "every", checkpoint_every=1e-6)
     short = turbulent_case(tmp_path, "short", duration=3.0)
     assert coupler_run(ref, "--out", tmp_path / "ref") == 0
     assert coupler_run(every, "--out", tmp_path / "every") == 0
-    assert coupler_run(ref, "--out", tmp_path / "cut", "--max-steps", 37) == 0
+    assert coupler_run(ref, "--out", tmp_path / "cut", "--max-steps", 17) == 0
     assert coupler_run(ref, "--out", tmp_path / "cut", "--resume") == 0
     assert coupler_run(short, "--out", tmp_path / "ext") == 0
     assert coupler_run(short, "--out", tmp_path / "ext", "--extend", 6.0) == 0
@@ -237,3 +239,16 @@ def test_an_error_on_rank_0_alone_stops_both_ranks(tmp_path, mpirun, child_env):
                           text=True)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert proc.stdout.count("is a file or lies below one") == 1
+
+
+def test_resume_never_starts_over_on_top_of_damaged_checkpoints(tmp_path, capsys):
+    out = tmp_path / "run"
+    case = uniform_case(tmp_path, checkpoint_every=0.0)
+    assert coupler_run(case, "--out", out, "--max-steps", 3) == 0   # one checkpoint
+    ck = out / "checkpoints"
+    (ck / (ck / "latest").read_text().strip() / "state.json").write_text("{ not json")
+    dumps = sorted(os.listdir(out / "dumps"))
+    assert main(["run", case, "--out", str(out), "--resume"]) == 2
+    msg = capsys.readouterr().out
+    assert "no readable checkpoint" in msg and "is damaged" in msg and msg.count("\n") == 1
+    assert sorted(os.listdir(out / "dumps")) == dumps                # nothing deleted

@@ -17,7 +17,7 @@ import pytest
 from mpi4py import MPI
 
 from coupler.coupling.preflight import EXPLICIT_LUBRICATION_LIMIT, PreflightError
-from coupler.coupling.run import run_case
+from coupler.runs.coupled import run_case
 from coupler.particles.collisions import collide
 from coupler.particles.drag_system import DragParticles
 from coupler.particles.floc_system import FlocPairStyle, build_spheres, gather_by_id

@@ -1,6 +1,9 @@
 """`coupler turbulence`: outputs, resume after a kill, blow-up handling, bad input."""
 import json
-import shutil
+import signal
+import subprocess
+import sys
+import time
 
 import h5py
 import numpy as np
@@ -78,21 +81,32 @@ def test_outputs_summary_and_pngs(tmp_path):
     assert (out / "snapshot_0000.xmf").exists() and (out / "case.toml").exists()
 
 
-def test_killed_run_resumes_from_last_checkpoint(tmp_path):
+def test_extended_and_killed_runs_equal_the_uninterrupted_one(tmp_path, child_env):
+    """A run to t = 1 extended to 2 (--resume with the case's t_end) continues from the
+    state before its landing step and equals the run straight to 2, bit for bit; so does a
+    run killed after its first checkpoint and resumed."""
     path = case_file(tmp_path)
-    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    ref, ext, killed = tmp_path / "ref", tmp_path / "ext", tmp_path / "killed"
     assert run([path, "--out", ref]) == 0
-    assert run([path, "--out", cut, "--until", "1.0", "--average-from", "0.5"]) == 0
-    shutil.copy(cut / "checkpoint.h5", tmp_path / "at_1.h5")
-    assert run([path, "--out", cut, "--until", "1.5", "--resume"]) == 0   # runs on, then
-    shutil.copy(tmp_path / "at_1.h5", cut / "checkpoint.h5")       # "killed" after t = 1
-    assert run([path, "--out", cut, "--resume"]) == 0              # resumes at t = 1
+    assert run([path, "--out", ext, "--until", "1.0", "--average-from", "0.5"]) == 0
+    assert run([path, "--out", ext, "--resume"]) == 0
+    proc = subprocess.Popen([sys.executable, "-m", "coupler", "turbulence", path, "--out",
+                             str(killed), "--quiet", "--until", "30"], env=child_env)
+    deadline = time.time() + 120
+    while not (killed / "checkpoint.json").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    alive = proc.poll() is None
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert alive, "the run finished before it could be killed"
+    assert run([path, "--out", killed, "--resume"]) == 0          # the case's t_end = 2
     a, ta = u_hat(ref / "checkpoint.h5")
-    b, tb = u_hat(cut / "checkpoint.h5")
-    assert ta == tb and np.array_equal(a, b)
-    with h5py.File(ref / "stats.h5", "r") as f, h5py.File(cut / "stats.h5", "r") as g:
-        assert np.array_equal(f["series/t"][...], g["series/t"][...])
-        assert np.array_equal(f["series/k"][...], g["series/k"][...])
+    for other in (ext, killed):
+        b, tb = u_hat(other / "checkpoint.h5")
+        assert ta == tb and np.array_equal(a, b), other.name
+        with h5py.File(ref / "stats.h5", "r") as f, h5py.File(other / "stats.h5", "r") as g:
+            assert np.array_equal(f["series/t"][...], g["series/t"][...])
+            assert np.array_equal(f["series/k"][...], g["series/k"][...])
 
 
 def test_blow_up_names_cfl_and_keeps_last_checkpoint(tmp_path, capsys):

@@ -32,7 +32,6 @@ change the trajectory: a resumed run takes exactly the steps of the uninterrupte
 from __future__ import annotations
 
 import json
-import math
 import os
 import shutil
 import sys
@@ -40,14 +39,15 @@ import time
 
 import numpy as np
 
-from ..config import dump_case, load_case
 from ..atomic_files import write_text_atomic
-from ..runs import RunDirectory, RunDirError, on_root
-from ..runs.schedule import next_after, reached
-from . import preflight
-from .fluid_source import FluidSource
-from .frozen_source import FrozenFlowSource
-from .sampling import SlabSampler
+from ..config import dump_case, load_case
+from ..coupling import preflight
+from ..coupling.fluid_source import FluidSource
+from ..coupling.frozen_source import FrozenFlowSource
+from ..coupling.sampling import SlabSampler
+from .collective import on_root
+from .directory import RunDirectory, RunDirError
+from .loop import Output, Progress, advance
 
 
 RUN_SUBDIRS = ("dumps", "checkpoints")
@@ -64,13 +64,6 @@ def cfl_step(fluid, comm) -> float:
     u = fluid.velocity()
     speed = comm.allreduce(float(np.abs(u).sum(axis=0).max()) if u.size else 0.0, op=MPI.MAX)
     return fluid.dt_max if speed == 0.0 else min(fluid.dt_max, fluid.cfl_target * fluid.h / speed)
-
-
-def _fmt_eta(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "?"
-    s = int(seconds)
-    return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
 class CoupledRun:
@@ -137,15 +130,16 @@ class CoupledRun:
         self.log(f"spinning up the fluid to t = {c['spinup']:g}")
         t0 = time.perf_counter()
         from ..fluid import statistics
-        while not reached(self.fluid.time, c["spinup"]):
-            self.fluid.step()        # full CFL steps: the spin-up may end a little late
-            if self.stats is not None and self.fluid.step_count % c["stats_every"] == 0:
-                self.stats.append(statistics(self.fluid))     # kept: negative run time
-            if self.fluid.step_count % (10 * c["progress_every"]) == 0:
-                wall = time.perf_counter() - t0
-                eta = wall * (c["spinup"] - self.fluid.time) / max(self.fluid.time, 1e-300)
-                self.log(f"  spin-up t = {self.fluid.time:9.4f} / {c['spinup']:g}  dt = "
-                         f"{self.fluid.dt:.3e}  wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
+        fluid = self.fluid
+        progress = Progress(lambda line: self.log("  spin-up " + line), fluid.time, c["spinup"])
+
+        def after_step():
+            if self.stats is not None and fluid.step_count % c["stats_every"] == 0:
+                self.stats.append(statistics(fluid))         # kept: negative run time
+            if fluid.step_count % (10 * c["progress_every"]) == 0:
+                progress.report(fluid.time, fluid.step_count, f"dt = {fluid.dt:.3e}")
+        advance(lambda: fluid.time, lambda max_dt: fluid.step(max_dt=max_dt), c["spinup"],
+                after_step=after_step)
         self.spinup_s = time.perf_counter() - t0
 
     def _preflight(self, dt: float, t_c: float) -> preflight.ContactPlan:
@@ -180,10 +174,7 @@ class CoupledRun:
         plan = self._preflight(dt, t_c)
         self.state = {"insert_time": self.fluid.time, "T_c": t_c, "n_sub": plan.n_sub,
                       "f_ref": plan.f_ref, "t": 0.0,
-                      "fluid_steps": 0, "dump_index": 0,
-                      "next_dump": 0.0 if self.c["dump_every"] > 0 else math.inf,
-                      "next_snapshot": self.c["snapshot_every"] or math.inf, "snapshot_index": 0,
-                      "next_checkpoint": self.c["checkpoint_every"] or math.inf}
+                      "fluid_steps": 0, "dump_index": 0, "snapshot_index": 0}
         self.particles = self._make_particles(t_c, plan.f_ref)
         self.particles.create(positions, dt / plan.n_sub, plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
@@ -228,11 +219,7 @@ class CoupledRun:
                 self.log(f"WARNING: checkpoint {path} cannot be read ({exc}); "
                          f"falling back to {candidates[i + 1]}")
                 continue
-            self.state = state
-            c = self.c           # output intervals may have changed (run-control keys)
-            for key, every in (("next_dump", c["dump_every"]), ("next_snapshot", c["snapshot_every"]),
-                               ("next_checkpoint", c["checkpoint_every"])):
-                state[key] = next_after(state["t"], every)
+            self.state = state    # outputs are scheduled from its time (intervals may change)
             self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
             on_root(self.comm, self.directory.discard_outputs_after, state["dump_index"],
                     state["snapshot_index"])
@@ -244,7 +231,6 @@ class CoupledRun:
         path = os.path.join(self.out, "dumps", f"dump.{st['dump_index']:010d}.lammpstrj")
         self.particles.write_dump(path)
         st["dump_index"] += 1
-        st["next_dump"] = next_after(st["t"], self.c["dump_every"])
 
     def _snapshot(self) -> None:
         from ..fluid import write_snapshot
@@ -265,12 +251,17 @@ class CoupledRun:
 
         def make_tmp():
             shutil.rmtree(tmp, ignore_errors=True)
-            os.makedirs(tmp)
+            try:
+                os.makedirs(tmp)
+            except OSError as exc:
+                raise RunDirError(f"cannot write a checkpoint into {ckdir} "
+                                  f"({exc.strerror or exc}); the last complete one is kept") from None
         on_root(self.comm, make_tmp)
         self.fluid.save_checkpoint(os.path.join(tmp, "fluid.h5"))
         self.particles.write_restart(os.path.join(tmp, "lammps.restart"))
         st["dt_p"] = self.particles.dt_p
         st["forces_saved"] = True
+        st["checkpoint_step"] = st["fluid_steps"]
         st["totals"] = self._totals()
 
         def publish():
@@ -285,6 +276,12 @@ class CoupledRun:
         on_root(self.comm, publish)
         if self.stats is not None:         # a run that dies keeps its statistics table
             on_root(self.comm, lambda: self._write_stats_csv(self.stats.read()))
+
+    def _checkpoint_before_landing(self) -> None:
+        """The state before the step that lands on the end time (the one step a longer run
+        takes differently): `coupler run --extend` continues from here."""
+        if self.state.get("checkpoint_step") != self.state["fluid_steps"]:
+            self._checkpoint()
 
     def _totals(self) -> dict:
         """Wall time and timers of the whole run: the segments before this one (from the
@@ -333,75 +330,25 @@ class CoupledRun:
                                         "at insert_time (time 0 of dumps and fluid_stats.csv)")
         self.base_totals = self.state.pop("totals", {})
         st = self.state
+        if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
+            self._dump()                                     # the inserted particles
+        outputs = [Output("dump", c["dump_every"], self._dump),
+                   Output("snapshot", c["snapshot_every"] if stats is not None else 0.0,
+                          self._snapshot),
+                   Output("checkpoint", c["checkpoint_every"], self._checkpoint)]
+        for out in outputs:
+            out.schedule(st["t"])
+        self.progress = Progress(self.log, st["t"], c["duration"])
+        finished = advance(lambda: st["t"], self._coupled_step, c["duration"], outputs,
+                after_step=self._after_step, max_steps=max_steps,
+                longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
+                before_landing=self._checkpoint_before_landing)
         n_sub = st["n_sub"]
-        duration = c["duration"]
-        wall0 = time.perf_counter()
-        t_start = st["t"]
-        if st["t"] == 0.0 and st["dump_index"] == 0 and reached(0.0, st["next_dump"]):
-            self._dump()
-        steps_left = math.inf if max_steps is None else max_steps
-        while not reached(st["t"], duration) and steps_left > 0:
-            steps_left -= 1
-            t0 = time.perf_counter()
-            linear = c["time_interpolation"] == "linear"
-            x, d = self._particle_positions(st)
-            if linear:
-                # u_f along each particle's path: from u(x_n, t_n) (the end value of the last
-                # step, carried by the atoms; sampled afresh on the first step) to
-                # u(x_n + v_n dt, t_n + dt), so the seen velocity changes with both the flow's
-                # time derivative and the particle's motion through it (second order in dt)
-                u_start = self.particles.fluid_velocity_at_step_start()
-                if u_start is None:
-                    sampler = self._sampler()
-                    sampler.prepare(x, d)
-                    u_start = sampler.sample(self.fluid.velocity())
-                t0b = time.perf_counter()
-                self.timers["sampling"] += t0b - t0
-                t0 = t0b
-            dt = self.fluid.step(max_dt=duration - st["t"])
-            t1 = time.perf_counter()
-            if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
-                self._warned_tc = True
-                self.log(f"WARNING: the adaptive fluid step grew to dt = {dt:.4g}: T_c/dt_p = "
-                         f"{st['T_c'] / (dt / n_sub):.3g} < {preflight.MIN_CONTACT_STEPS:g}, "
-                         f"contacts are under-resolved (set [coupling] T_c or [fluid] dt_max)")
-            sampler = self._sampler()
-            sampler.prepare(x + dt * self.particles.local_velocities() if linear else x, d)
-            u_f = sampler.sample(self.fluid.velocity())
-            t2 = time.perf_counter()
-            self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
-            t3 = time.perf_counter()
-            self.particles.advance(n_sub, linear=linear)
-            t4 = time.perf_counter()
-            st["t"] += dt
-            st["fluid_steps"] += 1
-            for k, a, b in (("fluid", t0, t1), ("sampling", t1, t2), ("injection", t2, t3),
-                            ("lammps", t3, t4)):
-                self.timers[k] += b - a
-            if stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
-                stats.append(statistics(self.fluid))
-            if reached(st["t"], st["next_dump"]):
-                self._dump()
-            if stats is not None and reached(st["t"], st["next_snapshot"]):
-                st["next_snapshot"] = next_after(st["t"], c["snapshot_every"])
-                self._snapshot()
-            if reached(st["t"], st["next_checkpoint"]):
-                st["next_checkpoint"] = next_after(st["t"], c["checkpoint_every"])  # in the state
-                self._checkpoint()
-            if st["fluid_steps"] % c["progress_every"] == 0:
-                fr = self._frame_numbers()
-                self._overlap_history(fr)
-                wall = time.perf_counter() - wall0
-                rate = (st["t"] - t_start) / wall if wall > 0 else 0.0
-                eta = (duration - st["t"]) / rate if rate > 0 else math.inf
-                self.log(f"t = {st['t']:9.3f} / {duration:g}  step {st['fluid_steps']:7d}  "
-                         f"dt = {dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
-                         f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}  "
-                         f"wall {_fmt_eta(wall)}  ETA {_fmt_eta(eta)}")
-            self.timers["output"] += time.perf_counter() - t4
         if stats is not None and st.get("snapshot_step") != st["fluid_steps"]:
             self._snapshot()                      # the end state, unless just written
+        st["landed"] = finished       # the last step was cut to land on the duration
         self._checkpoint()
+        st.pop("landed")
         if stats is not None:
             stats.close()
         fr = self._frame_numbers()
@@ -425,6 +372,63 @@ class CoupledRun:
                  f"{summary['timers_s']['injection']:.1f}, LAMMPS {summary['timers_s']['lammps']:.1f}, "
                  f"output {summary['timers_s']['output']:.1f})")
         return summary
+
+    def _coupled_step(self, max_dt: float) -> None:
+        """One fluid step of at most ``max_dt``: advance the fluid, sample it at the
+        particles, inject the drag, run n_sub LAMMPS steps (module docstring)."""
+        st, c = self.state, self.c
+        n_sub = st["n_sub"]
+        t0 = time.perf_counter()
+        linear = c["time_interpolation"] == "linear"
+        x, d = self._particle_positions(st)
+        if linear:
+            # u_f along each particle's path: from u(x_n, t_n) (the end value of the last
+            # step, carried by the atoms; sampled afresh on the first step) to
+            # u(x_n + v_n dt, t_n + dt), so the seen velocity changes with both the flow's
+            # time derivative and the particle's motion through it (second order in dt)
+            u_start = self.particles.fluid_velocity_at_step_start()
+            if u_start is None:
+                sampler = self._sampler()
+                sampler.prepare(x, d)
+                u_start = sampler.sample(self.fluid.velocity())
+            t0b = time.perf_counter()
+            self.timers["sampling"] += t0b - t0
+            t0 = t0b
+        dt = self.fluid.step(max_dt=max_dt)
+        t1 = time.perf_counter()
+        if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
+            self._warned_tc = True
+            self.log(f"WARNING: the adaptive fluid step grew to dt = {dt:.4g}: T_c/dt_p = "
+                     f"{st['T_c'] / (dt / n_sub):.3g} < {preflight.MIN_CONTACT_STEPS:g}, "
+                     f"contacts are under-resolved (set [coupling] T_c or [fluid] dt_max)")
+        sampler = self._sampler()
+        sampler.prepare(x + dt * self.particles.local_velocities() if linear else x, d)
+        u_f = sampler.sample(self.fluid.velocity())
+        t2 = time.perf_counter()
+        self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
+        t3 = time.perf_counter()
+        self.particles.advance(n_sub, linear=linear)
+        t4 = time.perf_counter()
+        st["t"] += dt
+        st["fluid_steps"] += 1
+        for k, a, b in (("fluid", t0, t1), ("sampling", t1, t2), ("injection", t2, t3),
+                        ("lammps", t3, t4)):
+            self.timers[k] += b - a
+
+    def _after_step(self) -> None:
+        """Statistics every stats_every fluid steps, a progress line every progress_every."""
+        from ..fluid import statistics
+        st, c = self.state, self.c
+        t0 = time.perf_counter()
+        if self.stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
+            self.stats.append(statistics(self.fluid))
+        if st["fluid_steps"] % c["progress_every"] == 0:
+            fr = self._frame_numbers()
+            self._overlap_history(fr)
+            self.progress.report(st["t"], st["fluid_steps"],
+                                 f"dt = {self.fluid.dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
+                                 f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}")
+        self.timers["output"] += time.perf_counter() - t0
 
     def _overlap_history(self, fr: dict) -> None:
         """Keep the largest overlap percentiles seen at progress lines (in the state, so that
@@ -487,6 +491,11 @@ def usable_checkpoints(directory: RunDirectory) -> tuple[list[str], list[str]]:
     return usable, warnings
 
 
+def _landed(path: str) -> bool:
+    with open(os.path.join(path, "state.json")) as fh:
+        return bool(json.load(fh).get("landed", False))
+
+
 def _newest_time(path: str) -> float:
     with open(os.path.join(path, "state.json")) as fh:
         return float(json.load(fh)["t"])
@@ -512,6 +521,11 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
         if has_run:
             on_root(comm, directory.check_resume, case)
             usable, warnings = on_root(comm, usable_checkpoints, directory)
+            if not usable and warnings:     # never start over on top of damaged checkpoints
+                raise RunDirError(f"--resume: no readable checkpoint in {out_dir}: "
+                                  + "; ".join(w.removeprefix("WARNING: ").removesuffix("; skipped")
+                                              for w in warnings)
+                                  + " (--overwrite starts the run over)")
             if not usable and extend is not None:
                 raise RunDirError(f"--extend: {out_dir} holds no complete checkpoint to extend")
         elif extend is not None:
@@ -523,6 +537,10 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
             if extend is not None and extend <= t_done:
                 raise RunDirError(f"--extend {extend:g}: the run in {out_dir} is already at "
                                   f"t = {t_done:.6g}; give a later end time")
+            if on_root(comm, _landed, usable[0]):
+                # continue from before the step that landed on the old end time: the longer
+                # run takes that step in full (the landing checkpoint stays as a fallback)
+                usable = usable[1:] + usable[:1]
             if t_done >= duration * (1 - 1e-12):
                 if comm.rank == 0 and not quiet:
                     print(f"the run in {out_dir} is finished: it is at t = {t_done:.6g}, the "
