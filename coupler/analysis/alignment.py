@@ -33,7 +33,7 @@ from MDAnalysis.analysis.base import AnalysisBase
 
 from .dump import require_columns
 from .flocs import HCO_DEFAULT, Flocs
-from .statistics import FlocFinder
+from .statistics import FlocFinder, atoms_of
 
 FLUID_VELOCITY_COLUMNS = ("d_ufx", "d_ufy", "d_ufz")
 SIZE_CLASSES = ("small", "medium", "large")         # D_f/eta < 0.8, 0.8-1.2, > 1.2
@@ -151,17 +151,18 @@ class FlocAlignment(AnalysisBase):
     def __init__(self, universe, eta: float, dt: float | None = None,
                  gradient: str = "paper", hco: float = HCO_DEFAULT,
                  finder: FlocFinder | None = None, **kwargs):
-        super().__init__(universe.trajectory, **kwargs)
+        trajectory, rows = atoms_of(universe)
+        super().__init__(trajectory, **kwargs)
         if eta is None or not eta > 0:
             raise ValueError("FlocAlignment needs the Kolmogorov length eta > 0 "
                              f"(simulation units) for its D_f/eta classes, got {eta}")
         if gradient not in ("paper", "coarse"):
             raise ValueError(f"gradient must be 'paper' or 'coarse', got {gradient!r}")
         if dt is None:
-            times = np.asarray(getattr(universe.trajectory, "times", []), dtype=float)
+            times = np.asarray(getattr(trajectory, "times", []), dtype=float)
             dt = float(np.median(np.diff(times))) if times.size > 1 else 1.0
         self.eta, self.dt, self.gradient = float(eta), float(dt), gradient
-        self.finder = finder or FlocFinder(hco)
+        self.finder = finder or FlocFinder(hco, rows)
 
     def _prepare(self):
         self._parts = []
@@ -172,7 +173,7 @@ class FlocAlignment(AnalysisBase):
         require_columns(ts, FLUID_VELOCITY_COLUMNS, "floc alignment (fluid velocity at "
                         "each particle, section 4.5.1)")
         flocs = self.finder(ts)
-        u_f = np.stack([ts.data[c] for c in FLUID_VELOCITY_COLUMNS], axis=1)
+        u_f = np.stack([self.finder.column(ts, c) for c in FLUID_VELOCITY_COLUMNS], axis=1)
         out = floc_tensors(flocs, u_f, self.dt, self.gradient)
         self._skipped += out["skipped"]
         d_f = flocs.d_f[out["floc"]]

@@ -17,7 +17,7 @@ from MDAnalysis.analysis.base import AnalysisBase
 from . import stages
 from .alignment import FLUID_VELOCITY_COLUMNS, FlocAlignment
 from .flocs import HCO_DEFAULT
-from .statistics import FlocFinder, FlocStatistics
+from .statistics import FlocFinder, FlocStatistics, atoms_of
 from .transitions import BigFlocGrowth, FlocTransitions
 
 
@@ -26,7 +26,10 @@ class FlocAnalysis(AnalysisBase):
 
     Parameters
     ----------
-    universe : from :func:`~coupler.analysis.dump.open_dumps`
+    universe : from :func:`~coupler.analysis.dump.open_dumps` or ``mda.Universe(path,
+        format="FLOCDUMP")``, or an AtomGroup of it. The pass is sequential (MDAnalysis'
+        ``serial`` backend only): the transitions and the growth episodes follow flocs from
+        frame to frame, which split frame ranges cannot.
     hco : cohesive range fraction of the pair's mean diameter (default 0.05)
     eta : Kolmogorov length; without it theta_big, the big-floc transitions, Delta t_big,gro
         and the alignment classes are not computed (NaN / absent)
@@ -51,8 +54,9 @@ class FlocAnalysis(AnalysisBase):
                  dT: float = 3.0, alignment: bool | None = None, gradient: str = "paper",
                  align_dt: float | None = None, eq_window: float = 1.0 / 3.0,
                  time_tol: float | None = None, **kwargs):
-        super().__init__(universe.trajectory, **kwargs)
-        self.finder = FlocFinder(hco)
+        trajectory, rows = atoms_of(universe)
+        super().__init__(trajectory, **kwargs)
+        self.finder = FlocFinder(hco, rows)
         self.eta = eta
         self.eq_window = eq_window
         self._children = {
@@ -60,7 +64,7 @@ class FlocAnalysis(AnalysisBase):
             "transitions": FlocTransitions(universe, dT=dT, eta=eta, time_tol=time_tol,
                                            finder=self.finder),
         }
-        data = universe.trajectory.ts.data
+        data = trajectory.ts.data
         if eta is not None:
             self._children["big_growth"] = BigFlocGrowth(universe, eta, finder=self.finder)
         has_uf = all(c in data for c in FLUID_VELOCITY_COLUMNS)
@@ -70,7 +74,8 @@ class FlocAnalysis(AnalysisBase):
             self._children["alignment"] = FlocAlignment(universe, eta, dt=align_dt,
                                                         gradient=gradient, finder=self.finder)
         radius = data.get("radius")
-        self.d_p = float(2.0 * np.mean(radius)) if radius is not None else np.nan
+        self.d_p = (float(2.0 * np.mean(radius if rows is None else radius[rows]))
+                    if radius is not None else np.nan)
 
     @property
     def analyses(self) -> tuple[str, ...]:

@@ -34,6 +34,9 @@ from itertools import islice
 import MDAnalysis as mda
 import numpy as np
 from MDAnalysis.coordinates.base import ReaderBase
+from MDAnalysis.core.topology import Topology
+from MDAnalysis.core.topologyattrs import Atomids, Atomtypes, Masses, Radii, Resids, Resnums, Segids
+from MDAnalysis.topology.base import TopologyReaderBase
 
 from .dump_parse import parse_numbers
 
@@ -123,20 +126,26 @@ def _index_file(path: str) -> list[_FrameIndex]:
                                       all(periodic), tuple(header[2:]), offset, end - offset))
 
 
+#: MDAnalysis format names of the reader and topology parser: ``mda.Universe(path,
+#: format="FLOCDUMP")``, and ``mda.Universe("x.lammpstrj")`` by the file extension.
+FORMATS = ["FLOCDUMP", "LAMMPSTRJ"]
+
+
 class FlocDumpReader(ReaderBase):
     """MDAnalysis reader for LAMMPS ``dump custom`` files with any extra per-atom columns.
 
     Parameters
     ----------
     filename : str or list of str
-        One dump file or several (concatenated in time order).
+        One dump file, several (concatenated in time order) or a run directory (its dumps,
+        :func:`dump_paths`): ``mda.Universe("runs/demo", format="FLOCDUMP")``.
     step_dt : float, optional
         LAMMPS timestep size (simulation time units) used for the frame time when a frame
         has no ``ITEM: TIME`` header. Without it such frames get ``time = timestep``
         and a warning.
     """
 
-    format = "FLOCDUMP"
+    format = FORMATS
     units = {"time": None, "length": None, "velocity": None}
 
     def __init__(self, filename, step_dt: float | None = None, **kwargs):
@@ -144,6 +153,8 @@ class FlocDumpReader(ReaderBase):
         if not paths:
             raise DumpFormatError("no dump files given")
         paths = [os.fspath(p) for p in paths]
+        if len(paths) == 1 and os.path.isdir(paths[0]):
+            paths = dump_paths(paths[0])
         super().__init__(paths[0], **kwargs)
         self.filenames = paths
         index = []
@@ -200,8 +211,11 @@ class FlocDumpReader(ReaderBase):
         return np.asarray(self._times)
 
     def _get_dt(self) -> float:
-        """Median time between frames (simulation units); 1 for a single frame."""
-        return float(np.median(np.diff(self._times))) if len(self._times) > 1 else 1.0
+        """Median time between frames (simulation units), to 12 significant digits (the
+        times in the dumps carry the round-off of summed steps); 1 for a single frame."""
+        if len(self._times) < 2:
+            return 1.0
+        return float(f"{np.median(np.diff(self._times)):.12g}")
 
     def _reopen(self):
         self.ts.frame = -1
@@ -315,7 +329,37 @@ def open_dumps(path_args, step_dt: float | None = None) -> mda.Universe:
         u.add_TopologyAttr("types", data["type"].astype(np.int64).astype(str))
     if "radius" in data:
         u.add_TopologyAttr("radii", data["radius"])
+    if "mass" in data:
+        u.add_TopologyAttr("masses", data["mass"])
     return u
+
+
+class FlocDumpParser(TopologyReaderBase):
+    """MDAnalysis topology of a dump (formats :data:`FORMATS`): one atom per line of the
+    first frame, in order of ``id``, with ``ids``, ``types``, ``radii`` (from ``radius``
+    or ``diameter``) and ``masses`` (from a ``mass`` column, which the coupler's dumps
+    carry; without it MDAnalysis guesses from the types). All atoms form one residue and
+    one segment."""
+
+    format = FORMATS
+
+    def parse(self, **kwargs) -> Topology:
+        reader = FlocDumpReader(self.filename)
+        try:
+            data, n = reader.ts.data, reader.n_atoms
+        finally:
+            reader.close()
+        ids = data["id"].astype(np.int64) if "id" in data else np.arange(1, n + 1)
+        types = (data["type"].astype(np.int64).astype(str) if "type" in data
+                 else np.full(n, "1", dtype=object))
+        attrs = [Atomids(ids), Atomtypes(types.astype(object)), Resids(np.array([1])),
+                 Resnums(np.array([1])), Segids(np.array(["SYSTEM"], dtype=object))]
+        if "radius" in data:
+            attrs.append(Radii(data["radius"].copy()))
+        if "mass" in data:
+            attrs.append(Masses(data["mass"].copy()))
+        return Topology(n, 1, 1, attrs=attrs, atom_resindex=np.zeros(n, dtype=int),
+                        residue_segindex=np.zeros(1, dtype=int))
 
 
 def require_columns(ts, names, purpose: str) -> None:

@@ -25,20 +25,39 @@ FRAME_COLUMNS = ("time", "N", "N_f", "N_f_1", "N_f_2", "N_f_3", "N_f_gt3", "N_p_
 FLOC_COLUMNS = ("frame", "time", "floc", "N_p", "D_f", "D_g", "n_f", "x_c", "y_c", "z_c")
 
 
+def atoms_of(atoms):
+    """``(trajectory, rows)`` of what an analysis is given: a Universe (rows None: every
+    atom) or an AtomGroup (rows: the indices of its atoms, sorted and unique, into the
+    universe's atoms, which the dump reader orders by id)."""
+    from MDAnalysis.core.groups import AtomGroup
+    if isinstance(atoms, AtomGroup):
+        if atoms.n_atoms == 0:
+            raise ValueError("the AtomGroup is empty")
+        return atoms.universe.trajectory, np.unique(atoms.ix)
+    return atoms.trajectory, None
+
+
 class FlocFinder:
     """Floc detection for MDAnalysis timesteps of :class:`~coupler.analysis.dump.FlocDumpReader`.
 
     ``hco``: cohesive range as a fraction of the pair's mean diameter (bond when the surface
-    gap is below ``h_co/2``). Needs the per-atom ``radius`` column. The result of the last
-    frame is cached (keyed on the timestep object and frame number).
+    gap is below ``h_co/2``). ``rows``: the atoms taken (indices, see :func:`atoms_of`;
+    None: all). Needs the per-atom ``radius`` column. The result of the last frame is
+    cached (keyed on the timestep object and frame number).
     """
 
-    def __init__(self, hco: float = HCO_DEFAULT):
+    def __init__(self, hco: float = HCO_DEFAULT, rows: np.ndarray | None = None):
         if not hco > 0:
             raise ValueError(f"hco must be positive, got {hco}")
         self.hco = float(hco)
+        self.rows = rows
         self._key = None
         self._flocs = None
+
+    def column(self, ts, name: str) -> np.ndarray:
+        """Per-atom column ``name`` of frame ``ts`` for the atoms taken."""
+        values = ts.data[name]
+        return values if self.rows is None else values[self.rows]
 
     def __call__(self, ts) -> Flocs:
         key = (id(ts), ts.frame, ts.data.get("step"))
@@ -47,8 +66,10 @@ class FlocFinder:
             pos = ts.data.get("positions")
             if pos is None:
                 pos = ts.positions.astype(np.float64)
-            self._flocs = find_flocs(pos, ts.data["radius"], ts.dimensions[:3], self.hco,
-                                     periodic=ts.data.get("periodic", True))
+            if self.rows is not None:
+                pos = pos[self.rows]
+            self._flocs = find_flocs(pos, self.column(ts, "radius"), ts.dimensions[:3],
+                                     self.hco, periodic=ts.data.get("periodic", True))
             self._key = key
         return self._flocs
 
@@ -91,7 +112,9 @@ class FlocStatistics(AnalysisBase):
 
     Parameters
     ----------
-    universe : MDAnalysis.Universe   from :func:`~coupler.analysis.dump.open_dumps`
+    universe : MDAnalysis.Universe (from :func:`~coupler.analysis.dump.open_dumps` or
+        ``mda.Universe(path, format="FLOCDUMP")``) or an AtomGroup of it (the flocs among
+        those atoms only)
     hco : float   cohesive range fraction (default 0.05)
     eta : float, optional   Kolmogorov length (simulation units), for ``theta_big``
     finder : FlocFinder, optional   share one between analyses run in the same pass
@@ -104,20 +127,27 @@ class FlocStatistics(AnalysisBase):
     ``results.flocs``: dict of arrays, keys :data:`FLOC_COLUMNS` (one entry per floc per
     frame; ``frame`` is the index into the analysed frames);
     ``results.labels``: (n_frames, N) int32 floc label of each particle (atoms by id).
+
+    MDAnalysis' ``serial`` backend only: ``results.flocs["frame"]`` numbers the analysed
+    frames in order, which split frame ranges would restart; run the frames you need with
+    ``start/stop/step`` instead (the floc detection is compiled, about 10 ms per frame of
+    10,000 particles).
     """
 
     def __init__(self, universe, hco: float = HCO_DEFAULT, eta: float | None = None,
                  finder: FlocFinder | None = None, **kwargs):
-        super().__init__(universe.trajectory, **kwargs)
+        trajectory, rows = atoms_of(universe)
+        super().__init__(trajectory, **kwargs)
         if eta is not None and not eta > 0:
             raise ValueError(f"eta must be positive, got {eta}")
         self.eta = eta
-        self.finder = finder or FlocFinder(hco)
+        self.finder = finder or FlocFinder(hco, rows)
+        self._n_atoms = trajectory.n_atoms if rows is None else rows.size
 
     def _prepare(self):
         self._rows = []
         self._floc_parts = []
-        self._labels = np.empty((self.n_frames, self._trajectory.n_atoms), dtype=np.int32)
+        self._labels = np.empty((self.n_frames, self._n_atoms), dtype=np.int32)
 
     def _single_frame(self):
         flocs = self.finder(self._ts)
@@ -125,7 +155,8 @@ class FlocStatistics(AnalysisBase):
         row["time"] = self._ts.time
         # touching pairs are bonded pairs (gap < h_co/2): their overlaps from the same bonds
         box = self._ts.dimensions[:3] if self._ts.data.get("periodic", True) else None
-        row.update(overlap_summary(pair_overlaps(flocs.unwrapped, self._ts.data["radius"],
+        row.update(overlap_summary(pair_overlaps(flocs.unwrapped,
+                                                 self.finder.column(self._ts, "radius"),
                                                  flocs.pairs, box)))
         self._rows.append(row)
         self._labels[self._frame_index] = flocs.labels

@@ -23,7 +23,7 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
 from .flocs import HCO_DEFAULT
-from .statistics import FlocFinder
+from .statistics import FlocFinder, atoms_of
 
 ID_GRO, ID_SHR, AD, BR = 0, 1, 2, 3
 CLASS_NAMES = ("id_gro", "id_shr", "ad", "br")
@@ -102,12 +102,13 @@ class FlocTransitions(AnalysisBase):
     def __init__(self, universe, dT: float = 3.0, hco: float = HCO_DEFAULT,
                  eta: float | None = None, time_tol: float | None = None,
                  finder: FlocFinder | None = None, **kwargs):
-        super().__init__(universe.trajectory, **kwargs)
+        trajectory, rows = atoms_of(universe)
+        super().__init__(trajectory, **kwargs)
         if not dT > 0:
             raise ValueError(f"dT must be positive, got {dT}")
         self.dT = float(dT)
         self.eta = eta
-        self.finder = finder or FlocFinder(hco)
+        self.finder = finder or FlocFinder(hco, rows)
         if time_tol is None:
             times = np.asarray(getattr(universe.trajectory, "times", []), dtype=float)
             spacing = np.median(np.diff(times)) if times.size > 1 else 0.0
@@ -173,12 +174,13 @@ class BigFlocGrowth(AnalysisBase):
 
     def __init__(self, universe, eta: float, hco: float = HCO_DEFAULT,
                  finder: FlocFinder | None = None, **kwargs):
-        super().__init__(universe.trajectory, **kwargs)
+        trajectory, rows = atoms_of(universe)
+        super().__init__(trajectory, **kwargs)
         if eta is None or not eta > 0:
             raise ValueError("BigFlocGrowth needs the Kolmogorov length eta > 0 "
                              f"(simulation units), got {eta}")
         self.eta = float(eta)
-        self.finder = finder or FlocFinder(hco)
+        self.finder = finder or FlocFinder(hco, rows)
 
     def _prepare(self):
         self._prev = None

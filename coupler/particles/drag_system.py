@@ -31,7 +31,7 @@ from .floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
 
 FLUID_FIX = "fluid"
 DRAG_FIX = "drag"
-DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz"   # u_f at the step's end
+DUMP_COLUMNS = "id type radius x y z vx vy vz d_ufx d_ufy d_ufz mass"   # u_f at the step's end
 SAVED_FORCES = ("d_fsx", "d_fsy", "d_fsz", "d_tsx", "d_tsy", "d_tsz")   # f, torque of the last step
 
 
@@ -199,7 +199,7 @@ class DragParticles:
 
     # ---- output --------------------------------------------------------------------
     def write_dump(self, path: str) -> None:
-        """One frame: ``id type radius x y z vx vy vz d_ufx d_ufy d_ufz`` with the time."""
+        """One frame: ``id type radius x y z vx vy vz d_ufx d_ufy d_ufz mass`` with the time."""
         self.lmp.command(f"write_dump all custom {path} {DUMP_COLUMNS} modify time yes "
                          f"sort id format float %.10g")
 

@@ -8,7 +8,8 @@ import numpy as np
 def write_dump(path, frames, box=1.0, columns=("id", "type", "radius", "x", "y", "z"),
                shuffle_seed=None):
     """Write ``frames`` (dicts with ``positions`` (N,3), ``radius`` (N,) or scalar,
-    optional ``time``, ``step``, ``velocity`` (N,3), ``u_f`` (N,3), ``ids`` (N,)) to ``path``.
+    optional ``time``, ``step``, ``velocity`` (N,3), ``u_f`` (N,3), ``ids`` (N,), ``mass``
+    (N,) or scalar) to ``path``.
 
     Coordinates are written with 17 significant digits (exact float64 round trip). With
     ``shuffle_seed`` the atom lines are written in a random order (LAMMPS does not sort).
@@ -21,7 +22,8 @@ def write_dump(path, frames, box=1.0, columns=("id", "type", "radius", "x", "y",
             n = len(x)
             rad = np.broadcast_to(np.asarray(fr.get("radius", 0.004), dtype=float), (n,))
             cols = {"id": np.asarray(fr.get("ids", np.arange(1, n + 1))), "type": np.ones(n, dtype=int), "radius": rad,
-                    "x": x[:, 0], "y": x[:, 1], "z": x[:, 2]}
+                    "x": x[:, 0], "y": x[:, 1], "z": x[:, 2],
+                    "mass": np.broadcast_to(np.asarray(fr.get("mass", 1.0), dtype=float), (n,))}
             for name, key in ((("vx", "vy", "vz"), "velocity"),
                               (("d_ufx", "d_ufy", "d_ufz"), "u_f")):
                 v = np.asarray(fr.get(key, np.zeros((n, 3))), dtype=float)

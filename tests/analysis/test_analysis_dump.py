@@ -205,3 +205,37 @@ def test_analyses_also_run_on_mdanalysis_own_lammpsdump_reader(tmp_path):
         fr = FlocStatistics(u).run().results.frames
     assert fr["N_f"].tolist() == [2, 2]
     np.testing.assert_allclose(fr["D_f_max"], 2 * d, rtol=1e-5)      # float32 positions
+
+
+def test_mdanalysis_opens_the_dumps_by_format_and_extension(tmp_path):
+    """``import coupler.analysis`` registers the reader and topology parser: a dump opens
+    with ``mda.Universe``, with ids, types, radii and masses from the columns."""
+    import MDAnalysis as mda
+    fr = frames(3)
+    for k, f in enumerate(fr):
+        f["time"], f["mass"] = 0.1 * k + 1e-15 * k, 0.25     # times with round-off
+    cols = ("id", "type", "radius", "x", "y", "z", "mass")
+    path = write_dump(tmp_path / "a.lammpstrj", fr, columns=cols)
+    for u in (mda.Universe(str(path)), mda.Universe(str(path), format="FLOCDUMP"),
+              mda.Universe(str(tmp_path), format="FLOCDUMP")):
+        assert u.atoms.n_atoms == 5 and u.trajectory.n_frames == 3
+        np.testing.assert_array_equal(u.atoms.ids, np.arange(1, 6))
+        np.testing.assert_allclose(u.atoms.radii, 0.004)
+        np.testing.assert_allclose(u.atoms.masses, 0.25)
+        assert u.trajectory.dt == 0.1                          # exact, not 0.1000000000000001
+        u.atoms.center_of_mass()
+
+
+def test_analyses_take_an_atom_group(tmp_path):
+    """FlocStatistics of an AtomGroup sees only those atoms: two touching pairs, one of
+    them outside the group."""
+    x = np.array([[0.1, 0.1, 0.1], [0.108, 0.1, 0.1], [0.5, 0.5, 0.5], [0.508, 0.5, 0.5],
+                  [0.8, 0.8, 0.8]])
+    write_dump(tmp_path / "g.lammpstrj", [{"positions": x, "time": 0.0}])
+    u = open_dumps(str(tmp_path / "g.lammpstrj"))
+    whole = FlocStatistics(u).run().results
+    part = FlocStatistics(u.select_atoms("id 1:3")).run().results
+    assert whole.frames["N_f"][0] == 3 and part.frames["N_f"][0] == 2
+    assert part.labels.shape == (1, 3)
+    with pytest.raises(ValueError, match="empty"):
+        FlocStatistics(u.select_atoms("id 9"))
