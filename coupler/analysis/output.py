@@ -30,13 +30,18 @@ def write_csv(path: str, table: dict, columns) -> None:
     os.replace(tmp, path)
 
 
-def write_tables(results, out_dir: str) -> list[str]:
-    """frames.csv, flocs.csv, transitions.csv (and big_growth.csv when computed)."""
+def write_tables(results, out_dir: str, flocs_csv: bool = False) -> list[str]:
+    """frames.csv, transitions.csv (and big_growth.csv when computed; flocs.csv with
+    ``flocs_csv``: the per-floc table is in analysis.h5 either way)."""
     written = []
-    for name, table, cols in (
-            ("frames.csv", results.statistics.frames, FRAME_COLUMNS),
-            ("flocs.csv", results.statistics.flocs, FLOC_COLUMNS),
-            ("transitions.csv", results.transitions.table, TRANSITION_COLUMNS)):
+    tables = [("frames.csv", results.statistics.frames, FRAME_COLUMNS),
+              ("transitions.csv", results.transitions.table, TRANSITION_COLUMNS)]
+    if flocs_csv:
+        tables.insert(1, ("flocs.csv", results.statistics.flocs, FLOC_COLUMNS))
+    stale = os.path.join(out_dir, "flocs.csv")
+    if not flocs_csv and os.path.exists(stale):
+        os.unlink(stale)                     # of an earlier analysis: would not match
+    for name, table, cols in tables:
         path = os.path.join(out_dir, name)
         write_csv(path, table, cols)
         written.append(path)
@@ -101,3 +106,81 @@ def write_hdf5(results, path: str, attrs: dict) -> str:
         os.fsync(h.id.get_vfd_handle())
     os.replace(tmp, path)
     return path
+
+
+def particle_floc_columns(results, frame: int):
+    """Per particle of analysed frame ``frame`` (atoms by id): its floc label, the N_p and
+    D_f of that floc (simulation units)."""
+    labels = results.statistics.labels[frame]
+    fl = results.statistics.flocs
+    sel = fl["frame"] == frame
+    n_p = np.zeros(labels.max(initial=-1) + 1, dtype=np.int64)
+    d_f = np.zeros(n_p.size)
+    n_p[fl["floc"][sel]] = fl["N_p"][sel]
+    d_f[fl["floc"][sel]] = fl["D_f"][sel]
+    return labels, n_p[labels], d_f[labels]
+
+
+def write_particles(universe, results, out_dir: str, fmt: str, stride: int = 1) -> list[str]:
+    """Every analysed frame's particles with their floc: ``fmt = "dump"`` writes
+    ``particles.lammpstrj`` (LAMMPS dump custom: id type radius x y z floc floc_N_p
+    floc_D_f, with ITEM: TIME; OVITO colours by any column), ``"xdmf"`` writes
+    ``particles.h5`` + ``particles.xmf`` (a temporal collection of Polyvertex grids with the
+    same attributes, for ParaView). Returns the paths written."""
+    traj = universe.trajectory
+    frames = range(0, traj.n_frames, stride)
+    if fmt == "dump":
+        path = os.path.join(out_dir, "particles.lammpstrj")
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            for k, i in enumerate(frames):
+                ts = traj[i]
+                labels, n_p, d_f = particle_floc_columns(results, k)
+                x = ts.data["positions"]
+                n, box = x.shape[0], ts.dimensions[:3]
+                f.write(f"ITEM: TIME\n{ts.time!r}\nITEM: TIMESTEP\n{int(ts.data['step'])}\n"
+                        f"ITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
+                        + "".join(f"0 {float(b)!r}\n" for b in box)
+                        + "ITEM: ATOMS id type radius x y z floc floc_N_p floc_D_f\n")
+                ids = ts.data.get("id", np.arange(1, n + 1))
+                types = ts.data.get("type", np.ones(n))
+                table = np.column_stack([ids, types, ts.data["radius"], x, labels, n_p, d_f])
+                np.savetxt(f, table, fmt="%d %d %.10g %.10g %.10g %.10g %d %d %.10g")
+        os.replace(tmp, path)
+        return [path]
+    if fmt != "xdmf":
+        raise ValueError(f"particle output format {fmt!r}: 'dump' or 'xdmf'")
+    h5path = os.path.join(out_dir, "particles.h5")
+    grids = []
+    with h5py.File(h5path + ".tmp", "w") as h:
+        for k, i in enumerate(frames):
+            ts = traj[i]
+            labels, n_p, d_f = particle_floc_columns(results, k)
+            g = h.create_group(f"frame_{k:06d}")
+            g.create_dataset("positions", data=ts.data["positions"])
+            for name, arr in (("radius", ts.data["radius"]), ("floc", labels.astype(np.int64)),
+                              ("floc_N_p", n_p), ("floc_D_f", d_f)):
+                g.create_dataset(name, data=arr)
+            n = labels.size
+            attrs = "".join(
+                f'      <Attribute Name="{name}" AttributeType="Scalar" Center="Node">\n'
+                f'        <DataItem Dimensions="{n}" NumberType="{kind}" Precision="8" '
+                f'Format="HDF">particles.h5:/frame_{k:06d}/{name}</DataItem>\n'
+                f'      </Attribute>\n'
+                for name, kind in (("radius", "Float"), ("floc", "Int"), ("floc_N_p", "Int"),
+                                   ("floc_D_f", "Float")))
+            grids.append(
+                f'    <Grid Name="particles" GridType="Uniform">\n'
+                f'      <Time Value="{ts.time!r}"/>\n'
+                f'      <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
+                f'      <Geometry GeometryType="XYZ">\n'
+                f'        <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
+                f'Format="HDF">particles.h5:/frame_{k:06d}/positions</DataItem>\n'
+                f'      </Geometry>\n{attrs}    </Grid>\n')
+    os.replace(h5path + ".tmp", h5path)
+    xmf = os.path.join(out_dir, "particles.xmf")
+    with open(xmf, "w") as f:
+        f.write('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+                '    <Grid Name="particles" GridType="Collection" CollectionType="Temporal">\n'
+                + "".join(grids) + "    </Grid>\n  </Domain>\n</Xdmf>\n")
+    return [h5path, xmf]

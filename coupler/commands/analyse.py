@@ -16,22 +16,28 @@ def register(sub) -> None:
     p = sub.add_parser(
         "analyse", help="floc statistics (paper section 4) of LAMMPS dump trajectories",
         description="Detect flocs (surface gap < h_co/2) in every frame of LAMMPS dump "
-                    "files and write frames.csv, flocs.csv, transitions.csv, "
-                    "big_growth.csv (with eta), analysis.h5 and PNG figures. Lengths and "
-                    "times in simulation units. See docs/analysis.md.")
+                    "files and write frames.csv, transitions.csv, big_growth.csv (with "
+                    "eta), analysis.h5 (everything, the per-floc table included) and PNG "
+                    "figures; optionally flocs.csv and the particles with their floc for "
+                    "OVITO or ParaView. Lengths and times in simulation units. See "
+                    "docs/analysis.md.")
     p.add_argument("path", nargs="+", metavar="PATH",
-                   help="a run directory (dumps *.lammpstrj, *.dump or dump.*.txt in it or "
-                        "in its dumps/ folder) or one or more dump files")
+                   help="run directories (dumps *.lammpstrj, *.dump or dump.*.txt in them "
+                        "or in their dumps/ folder; each analysed on its own), or dump "
+                        "files or glob patterns (quoted or not; analysed together)")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output directory (default: PATH/analysis for a run directory, "
-                        "else ./analysis)")
+                   help="output directory (default: RUN/analysis for a run directory, the "
+                        "run directory's analysis/ for dumps inside one, else ./analysis; "
+                        "with several run directories, DIR/<run name>)")
     p.add_argument("--hco", type=float, default=0.05,
                    help="cohesive range h_co as a fraction of the pair's mean diameter "
                         "(default 0.05); bonded when the surface gap < h_co/2")
     p.add_argument("--eta", type=float, default=None,
                    help="Kolmogorov length (simulation units); default: mean 'eta' column "
-                        f"of {FLUID_STATS_GLOB} in the run directory, else of the last "
-                        f"stretch of {FLUID_SERIES_H5} as long as the dumps span")
+                        f"of {FLUID_STATS_GLOB} of the run directory the dumps are in, else "
+                        f"of {FLUID_SERIES_H5} over the dumps' time span; without it the "
+                        "eta-dependent results (theta_big, big-floc transitions, Delta "
+                        "t_big,gro, alignment) are skipped")
     p.add_argument("--dT", type=float, default=3.0,
                    help="interval of the floc transitions (default 3, the paper's)")
     p.add_argument("--step-dt", type=float, default=None,
@@ -41,9 +47,37 @@ def register(sub) -> None:
                         "definition (default) or the coarse-grained least-squares gradient")
     p.add_argument("--stride", type=int, default=1, metavar="K",
                    help="analyse every K-th frame (memory: ~70 bytes per floc per frame)")
+    p.add_argument("--flocs-csv", action="store_true",
+                   help="also write the per-floc table as flocs.csv (it is in analysis.h5; "
+                        "the csv is large: ~600 kB per frame of 10,000 particles)")
+    p.add_argument("--particles", choices=("dump", "xdmf"), action="append", default=[],
+                   help="write every particle with its floc (id, N_p and D_f of the floc) per "
+                        "frame: 'dump' as particles.lammpstrj (OVITO), 'xdmf' as "
+                        "particles.xmf + particles.h5 (ParaView); may be given twice")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
+
+
+def expand_paths(args_paths) -> list[str]:
+    """The arguments with glob patterns expanded (a pattern that matches nothing and is not
+    a file stays, for the error message)."""
+    out = []
+    for p in args_paths:
+        matches = sorted(glob.glob(p)) if glob.has_magic(p) else []
+        out.extend(matches or [p])
+    return out
+
+
+def run_dir_of(paths) -> str | None:
+    """The run directory the dump files are in (their folder, or its parent when the folder
+    is ``dumps/``), if it holds fluid statistics; else None."""
+    folder = os.path.dirname(os.path.abspath(paths[0]))
+    for d in (folder, os.path.dirname(folder)) if os.path.basename(folder) == "dumps" else (folder,):
+        if glob.glob(os.path.join(d, FLUID_STATS_GLOB)) or os.path.isfile(
+                os.path.join(d, FLUID_SERIES_H5)):
+            return d
+    return None
 
 
 def eta_from_run_dir(run_dir: str, t_range: tuple[float, float] | None = None):
@@ -96,12 +130,6 @@ def _eta_from_series(path: str, t_range):
 
 
 def run(args) -> int:
-    import numpy as np
-
-    from coupler.analysis import FlocAnalysis, open_dumps
-    from coupler.analysis.dump import DumpFormatError, dump_paths
-    from coupler.analysis.output import write_hdf5, write_tables
-
     for name in ("hco", "dT", "stride"):
         if not getattr(args, name) > 0:
             print(f"coupler analyse: --{name} must be positive, got {getattr(args, name)}",
@@ -110,38 +138,61 @@ def run(args) -> int:
     if args.eta is not None and not args.eta > 0:
         print(f"coupler analyse: --eta must be positive, got {args.eta}", file=sys.stderr)
         return 2
-    run_dir = args.path[0] if len(args.path) == 1 and os.path.isdir(args.path[0]) else None
+    paths = expand_paths(args.path)
+    dirs = [p for p in paths if os.path.isdir(p)]
+    if dirs and len(dirs) != len(paths):
+        print("coupler analyse: give run directories or dump files, not both",
+              file=sys.stderr)
+        return 2
+    if len(dirs) > 1:                          # several runs: one analysis each
+        rc = 0
+        for d in dirs:
+            out = (os.path.join(args.out, os.path.basename(os.path.normpath(d)))
+                   if args.out else None)
+            rc = max(rc, analyse_one([d], d, out, args))
+        return rc
+    run_dir = dirs[0] if dirs else None
+    return analyse_one(paths, run_dir, args.out, args)
+
+
+def analyse_one(paths, run_dir, out, args) -> int:
+    """Analyse one trajectory: the dumps of ``run_dir`` (a run directory) or the dump files
+    ``paths``; outputs into ``out`` (default: see the --out option). Exit status."""
+    import numpy as np
+
+    from coupler.analysis import FlocAnalysis, open_dumps
+    from coupler.analysis.dump import DumpFormatError, dump_paths
+    from coupler.analysis.output import write_hdf5, write_particles, write_tables
+
     try:
-        paths = dump_paths(args.path if run_dir is None else run_dir)
+        paths = dump_paths(paths if run_dir is None else run_dir)
         universe = open_dumps(paths, step_dt=args.step_dt)
     except (FileNotFoundError, DumpFormatError) as exc:
         print(f"coupler analyse: {exc}", file=sys.stderr)
         return 2
+    home = run_dir or run_dir_of(paths)
     times = universe.trajectory.times
     eta, eta_source = args.eta, "--eta"
-    if eta is None and run_dir is not None:
-        found = eta_from_run_dir(run_dir, (times[0], times[-1]))
+    if eta is None and home is not None:
+        found = eta_from_run_dir(home, (times[0], times[-1]))
         if found:
             eta, eta_source = found
-    if eta is None:
-        print("coupler analyse: the Kolmogorov length eta is needed for theta_big, the "
-              "big-floc transitions, Delta t_big,gro and the alignment classes: pass --eta "
-              f"or run on a run directory with {FLUID_STATS_GLOB} holding an 'eta' column "
-              f"(or {FLUID_SERIES_H5} with series/eta)",
-              file=sys.stderr)
-        return 2
-    out = args.out or os.path.join(run_dir or ".", "analysis")
+    out = out or os.path.join(home or ".", "analysis")
     os.makedirs(out, exist_ok=True)
     print(f"{len(paths)} dump file(s), {universe.trajectory.n_frames} frames, "
           f"{universe.atoms.n_atoms} particles, t = {times[0]:g} .. {times[-1]:g}; "
-          f"eta = {eta:g} ({eta_source}); h_co/D = {args.hco:g}; dT = {args.dT:g}")
+          + (f"eta = {eta:g} ({eta_source})" if eta is not None else "eta unknown")
+          + f"; h_co/D = {args.hco:g}; dT = {args.dT:g}")
+    if eta is None:
+        print("eta unknown (no --eta, no fluid statistics next to the dumps): theta_big, "
+              "the big-floc transitions, Delta t_big,gro and the alignment are skipped")
     t0 = _time.perf_counter()
     try:
         spacing = float(np.median(np.diff(times))) if times.size > 1 else 0.0
         analysis = FlocAnalysis(universe, hco=args.hco, eta=eta, dT=args.dT,
                                 gradient=args.gradient,
                                 time_tol=0.5 * args.stride * spacing if args.stride > 1 else None)
-        if "alignment" not in analysis.analyses:
+        if eta is not None and "alignment" not in analysis.analyses:
             print("no fluid velocity columns d_ufx d_ufy d_ufz in the dump: alignment skipped")
         analysis.run(step=args.stride, verbose=not args.quiet)
     except (DumpFormatError, ValueError) as exc:
@@ -149,11 +200,14 @@ def run(args) -> int:
         return 2
     res = analysis.results
     t1 = _time.perf_counter()
-    written = write_tables(res, out)
+    written = write_tables(res, out, flocs_csv=args.flocs_csv)
     written.append(write_hdf5(res, os.path.join(out, "analysis.h5"), {
         "sources": ";".join(os.path.abspath(p) for p in paths), "hco": args.hco,
-        "eta": eta, "eta_source": eta_source, "dT": args.dT, "d_p": res.d_p,
-        "gradient": args.gradient, "units": "simulation units (box edge, T0 = L0/U0)"}))
+        "eta": eta, "eta_source": eta_source if eta is not None else "none", "dT": args.dT,
+        "d_p": res.d_p, "gradient": args.gradient,
+        "units": "simulation units (box edge, T0 = L0/U0)"}))
+    for fmt in dict.fromkeys(args.particles):
+        written += write_particles(universe, res, out, fmt, stride=args.stride)
     if not args.no_plots:
         from coupler.analysis.plots import plot_all
         written += plot_all(res, out, eta)
@@ -161,8 +215,8 @@ def run(args) -> int:
     st, fit = res.stage, res.fit
     print(f"N_f,eq = {st['N_f_eq']:.5g}, t_eq = {st['t_eq']:.5g} "
           f"(plateau {'reached' if st['reached'] else 'NOT reached'}, drift {st['drift']:.3g}); "
-          f"eq:fitting_Df b1 = {fit['b1']:.4g}, b2 = {fit['b2']:.4g}, initial dD_f/dt = "
-          f"{fit['b1'] * fit['b2']:.4g} {fit['message']}")
+          f"early growth D_f = b1 (exp(b2 t) - 1) + D_p: b1 = {fit['b1']:.4g}, "
+          f"b2 = {fit['b2']:.4g}, initial dD_f/dt = {fit['b1'] * fit['b2']:.4g} {fit['message']}")
     if res.big_growth is not None:
         print(f"mean Delta t_big,gro = {res.big_growth.mean_duration:.4g} over "
               f"{int(np.count_nonzero(~res.big_growth.episodes['censored']))} episodes")

@@ -8,12 +8,11 @@ XDMF sidecar.
   a killed run leaves the previous checkpoint intact. Loadable on any rank count.
 * Statistics (``stats.h5``): one resizable 1-D dataset per quantity of
   :data:`coupler.fluid.diagnostics.STAT_KEYS` in group ``series``.
-* Snapshot (``snapshot_NNNN.h5`` + ``.xmf``): point data ``velocity`` (N^3, 3) and
-  ``vorticity_magnitude`` (N^3) at the grid nodes, points in C order of (i, j, k) with
-  node (i, j, k) at (i h, j h, k h). The grid (node coordinates and hexahedra between
-  neighbouring nodes, the periodic wrap excluded) is written once per run directory
-  to ``grid_N.h5``; the XDMF file (unstructured, XYZ geometry) opens in ParaView and
-  in meshio; ``snapshots.xmf`` is the temporal collection of all of them.
+* Snapshot (``snapshot_NNNN.h5`` + ``.xmf``): point data ``velocity`` (N, N, N, 3) and
+  ``vorticity_magnitude`` (N, N, N) at the grid nodes, indexed ``[k, j, i]`` (z slowest,
+  x fastest) for node (i, j, k) at (i h, j h, k h): the layout of XDMF's 3DCoRectMesh
+  (origin 0, spacing h), which ParaView opens as image data (the periodic wrap not
+  repeated); ``snapshots.xmf`` is the temporal collection of all of them.
 """
 from __future__ import annotations
 
@@ -265,35 +264,17 @@ class StatsWriter:
             self.file.close()
 
 
-def _write_grid(path: str, n: int) -> None:
-    h = 1.0 / n
-    i = np.arange(n)
-    pts = np.stack(np.meshgrid(i, i, i, indexing="ij"), axis=-1).reshape(-1, 3) * h
-    c = np.arange(n - 1)
-    base = ((c[:, None, None] * n + c[None, :, None]) * n + c[None, None, :]).ravel()
-    dx, dy, dz = n * n, n, 1
-    # VTK hexahedron order: bottom face counter-clockwise, then top face
-    offs = np.array([0, dx, dx + dy, dy, dz, dx + dz, dx + dy + dz, dy + dz])
-    hexa = base[:, None] + offs[None, :]
-
-    def fill(f):
-        f.create_dataset("points", data=pts)
-        f.create_dataset("hexahedra", data=hexa.astype(np.int64))
-    _atomic_h5(path, fill)
-
-
 _GRID_XML = """    <Grid Name="fluid" GridType="Uniform">{time}
-      <Topology TopologyType="Hexahedron" NumberOfElements="{ncell}">
-        <DataItem Dimensions="{ncell} 8" NumberType="Int" Precision="8" Format="HDF">{grid}:/hexahedra</DataItem>
-      </Topology>
-      <Geometry GeometryType="XYZ">
-        <DataItem Dimensions="{npts} 3" NumberType="Float" Precision="8" Format="HDF">{grid}:/points</DataItem>
+      <Topology TopologyType="3DCoRectMesh" Dimensions="{n} {n} {n}"/>
+      <Geometry GeometryType="ORIGIN_DXDYDZ">
+        <DataItem Dimensions="3" NumberType="Float" Precision="8" Format="XML">0 0 0</DataItem>
+        <DataItem Dimensions="3" NumberType="Float" Precision="8" Format="XML">{h!r} {h!r} {h!r}</DataItem>
       </Geometry>
       <Attribute Name="velocity" AttributeType="Vector" Center="Node">
-        <DataItem Dimensions="{npts} 3" NumberType="Float" Precision="8" Format="HDF">{data}:/velocity</DataItem>
+        <DataItem Dimensions="{n} {n} {n} 3" NumberType="Float" Precision="8" Format="HDF">{data}:/velocity</DataItem>
       </Attribute>
       <Attribute Name="vorticity_magnitude" AttributeType="Scalar" Center="Node">
-        <DataItem Dimensions="{npts}" NumberType="Float" Precision="8" Format="HDF">{data}:/vorticity_magnitude</DataItem>
+        <DataItem Dimensions="{n} {n} {n}" NumberType="Float" Precision="8" Format="HDF">{data}:/vorticity_magnitude</DataItem>
       </Attribute>
     </Grid>
 """
@@ -319,21 +300,19 @@ def write_snapshot(solver, directory: str, index: int, time_origin: float = 0.0)
     wmag = gather_physical(solver, np.sqrt(w.sum(axis=0))[None])
     if solver.comm.rank:
         return None
-    grid = f"grid_{n}.h5"
-    if not os.path.exists(os.path.join(directory, grid)):
-        _write_grid(os.path.join(directory, grid), n)
     stem = f"snapshot_{index:04d}"
 
-    def fill(f):
-        f.create_dataset("velocity", data=u.reshape(3, -1).T)
-        f.create_dataset("vorticity_magnitude", data=wmag.reshape(-1))
+    def fill(f):          # indexed [k, j, i] (z slowest, x fastest), as XDMF/VTK expect
+        f.create_dataset("velocity", data=np.ascontiguousarray(u.transpose(3, 2, 1, 0)))
+        f.create_dataset("vorticity_magnitude",
+                         data=np.ascontiguousarray(wmag[0].transpose(2, 1, 0)))
         f.attrs["time"] = solver.time
         f.attrs["run_time"] = solver.time - time_origin
         f.attrs["step"] = solver.step_count
     _atomic_h5(os.path.join(directory, stem + ".h5"), fill)
-    fmt = dict(ncell=(n - 1) ** 3, npts=n ** 3, grid=grid)
+    fmt = dict(n=n, h=1.0 / n)
     xmf = os.path.join(directory, stem + ".xmf")
-    with open(xmf, "w") as fh:  # a single grid without <Time>: meshio reads it
+    with open(xmf, "w") as fh:  # a single grid without <Time>
         fh.write(_xdmf(_GRID_XML.format(time="", data=stem + ".h5", **fmt)))
     grids = []
     for name in sorted(os.listdir(directory)):

@@ -45,7 +45,8 @@ def read_csv(path):
 def test_analyse_run_directory_writes_every_output(run_dir, capsys):
     path, n, sizes = run_dir
     out = path / "out"
-    assert main(["analyse", str(path), "--out", str(out), "--dT", "1.5", "--quiet"]) == 0
+    assert main(["analyse", str(path), "--out", str(out), "--dT", "1.5", "--quiet",
+                 "--flocs-csv"]) == 0
     stdout = capsys.readouterr().out
     assert "eta = 0.018" in stdout and "fluid_stats.csv" in stdout   # mean of the file
     frames = read_csv(out / "frames.csv")
@@ -87,11 +88,73 @@ def test_analyse_stride_keeps_transitions(run_dir):
     assert [float(r["t_end"]) - float(r["t_start"]) for r in tr] == [1.0] * (len(frames) - 1)
 
 
-def test_analyse_needs_eta(tmp_path, capsys):
+def test_analyse_without_eta_gives_the_floc_counts(tmp_path, capsys):
     write_dump(tmp_path / "a.lammpstrj", [{"positions": np.full((3, 3), 0.5) + np.eye(3) * 0.1,
                                            "time": 0.0}])
-    assert main(["analyse", str(tmp_path / "a.lammpstrj"), "--out", str(tmp_path / "o")]) == 2
-    assert "--eta" in capsys.readouterr().err
+    assert main(["analyse", str(tmp_path / "a.lammpstrj"), "--out", str(tmp_path / "o"),
+                 "--quiet"]) == 0
+    assert "eta unknown" in capsys.readouterr().out
+    frames = read_csv(tmp_path / "o" / "frames.csv")
+    assert frames[0]["N_f"] == "3" and frames[0]["theta_big"] == "nan"
+    assert not (tmp_path / "o" / "flocs.csv").exists()             # opt-in (in analysis.h5)
+
+
+def test_dumps_inside_a_run_directory_find_its_eta(run_dir, capsys):
+    """A dump file (or a glob of them) given by path inside a run directory: eta from the
+    run's fluid_stats.csv, outputs in the run's analysis/."""
+    path, n, sizes = run_dir
+    (path / "dumps").mkdir()
+    (path / "dump.lammpstrj").rename(path / "dumps" / "dump.lammpstrj")
+    assert main(["analyse", str(path / "dumps" / "*.lammpstrj"), "--quiet", "--no-plots"]) == 0
+    out = capsys.readouterr().out
+    assert "eta = 0.018" in out and (path / "analysis" / "frames.csv").exists()
+
+
+def test_several_run_directories_are_analysed_each_on_its_own(run_dir, tmp_path):
+    path, n, sizes = run_dir
+    other = tmp_path / "other"
+    other.mkdir()
+    write_dump(other / "dump.lammpstrj", [{"positions": chains(n, 2, np.random.default_rng(1)),
+                                           "time": 0.0}])
+    assert main(["analyse", str(path), str(other), "--eta", "0.02", "--quiet",
+                 "--no-plots"]) == 0
+    assert len(read_csv(path / "analysis" / "frames.csv")) == len(sizes)
+    assert read_csv(other / "analysis" / "frames.csv")[0]["N_f"] == str(n // 2)
+
+
+def test_particles_with_their_flocs_for_ovito_and_paraview(run_dir):
+    """--particles dump: a LAMMPS dump with floc, floc_N_p, floc_D_f per atom (OVITO reads
+    LAMMPS dumps); --particles xdmf: an XDMF temporal collection of Polyvertex grids (one
+    per frame: the particles move, so meshio's fixed-mesh time series does not apply) whose
+    every DataItem resolves into particles.h5 with the same values."""
+    import xml.etree.ElementTree as ET
+    path, n, sizes = run_dir
+    out = path / "vis"
+    assert main(["analyse", str(path), "--out", str(out), "--quiet", "--no-plots",
+                 "--particles", "dump", "--particles", "xdmf"]) == 0
+    from coupler.analysis import open_dumps
+    u = open_dumps(str(out / "particles.lammpstrj"))
+    assert u.trajectory.n_frames == len(sizes)
+    last = u.trajectory[-1].data
+    np.testing.assert_array_equal(np.unique(last["floc_N_p"]), [6])   # chains of 6 at the end
+    np.testing.assert_allclose(last["floc_D_f"], last["floc_D_f"][0])
+    grids = ET.parse(out / "particles.xmf").getroot().find("Domain/Grid").findall("Grid")
+    assert len(grids) == len(sizes)
+    g = grids[-1]
+    assert float(g.find("Time").get("Value")) == pytest.approx(0.5 * (len(sizes) - 1))
+    assert g.find("Topology").get("TopologyType") == "Polyvertex"
+    with h5py.File(out / "particles.h5", "r") as h:
+        def item(elem):
+            fname, dataset = elem.text.strip().split(":")
+            assert fname == "particles.h5"
+            data = h[dataset][...]
+            assert list(data.shape) == [int(v) for v in elem.get("Dimensions").split()]
+            return data
+        np.testing.assert_allclose(item(g.find("Geometry/DataItem")), u.trajectory[-1].data["positions"],
+                                   atol=1e-9)
+        attrs = {a.get("Name"): item(a.find("DataItem")) for a in g.findall("Attribute")}
+    np.testing.assert_array_equal(attrs["floc_N_p"], last["floc_N_p"])
+    np.testing.assert_array_equal(attrs["floc"], last["floc"])
 
 
 def test_analyse_names_the_missing_radius_column(tmp_path, capsys):
@@ -133,3 +196,8 @@ def test_eta_from_the_fluid_series_of_a_run_still_going(run_dir, capsys):
     assert main(["analyse", str(path), "--out", str(path / "o"), "--quiet", "--no-plots"]) == 0
     stdout = capsys.readouterr().out
     assert "eta = 0.017 " in stdout and "fluid_stats.h5" in stdout
+    with h5py.File(path / "fluid_stats.h5", "a") as f:     # a coupled run's file: its origin
+        f.attrs["insert_time"] = 9.0
+        f["series/eta"][...] = np.where(t < 9.0 - 1e-9, 0.05, 0.021)
+    assert main(["analyse", str(path), "--out", str(path / "o"), "--quiet", "--no-plots"]) == 0
+    assert "eta = 0.021 " in capsys.readouterr().out

@@ -14,7 +14,7 @@ def test_demo_pipeline(tmp_path, child_env):
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "stability numbers at insertion" in proc.stdout
-    for name in ("frames.csv", "flocs.csv", "transitions.csv", "analysis.h5", "N_f.png"):
+    for name in ("frames.csv", "transitions.csv", "analysis.h5", "N_f.png"):
         assert (out / "analysis" / name).exists(), name
     with open(out / "analysis" / "frames.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))

@@ -30,9 +30,9 @@ def true_fluid_velocity(run_dir, spinup):
     snaps = {}
     for path in glob.glob(os.path.join(run_dir, "snapshots", "snapshot_*.h5")):
         with h5py.File(path, "r") as f:
-            vel = f["velocity"][...]
-            snaps[round(float(f.attrs["time"]) - spinup, 6)] = vel.T.reshape(3, *(3 * [round(
-                vel.shape[0] ** (1 / 3))]))
+            # stored [k, j, i, component]; the sampler takes [component, i, j, k]
+            snaps[round(float(f.attrs["time"]) - spinup, 6)] = f["velocity"][...].transpose(
+                3, 2, 1, 0)
     keep = [i for i, ti in enumerate(t) if round(ti, 6) in snaps]    # snapshots from t = dt
     u = [sample_velocity(snaps[round(t[i], 6)], frames[i][:, 3:6], D_P, "trilinear")
          for i in keep]

@@ -2,7 +2,6 @@
 bad files with a message naming the problem."""
 import os
 
-import meshio
 import numpy as np
 import pytest
 from mpi4py import MPI
@@ -10,27 +9,43 @@ from mpi4py import MPI
 from coupler.fluid import CheckpointError, TurbulenceSolver, write_snapshot
 
 
-def test_snapshot_xdmf_opens_in_meshio_with_right_grid_and_values(tmp_path):
+def test_snapshot_xdmf_is_a_corectmesh_with_the_right_nodes_and_values(tmp_path):
+    """The XDMF of a snapshot describes a 3DCoRectMesh (origin 0, spacing h) whose data,
+    read where the XDMF points (h5 path, dimensions), hold u at node (i, j, k) at index
+    [k, j, i] (x fastest: the XDMF/VTK layout ParaView reads as image data)."""
+    import xml.etree.ElementTree as ET
+
+    import h5py
     s = TurbulenceSolver(8, 2000.0, 5.5e4, comm=MPI.COMM_SELF, init="random")
     s.step()
-    xmf = write_snapshot(s, str(tmp_path), 3)
+    xmf = write_snapshot(s, str(tmp_path), 3, time_origin=0.25)
     assert os.path.basename(xmf) == "snapshot_0003.xmf"
-    mesh = meshio.read(xmf)
     n, h = 8, 1.0 / 8
-    assert mesh.points.shape == (n ** 3, 3)
-    assert mesh.cells[0].type == "hexahedron" and len(mesh.cells[0].data) == (n - 1) ** 3
+    grid = ET.parse(xmf).getroot().find("Domain/Grid")
+    topo = grid.find("Topology")
+    assert topo.get("TopologyType") == "3DCoRectMesh" and topo.get("Dimensions") == "8 8 8"
+    origin, spacing = [np.array(d.text.split(), float) for d in grid.find("Geometry")]
+    assert np.array_equal(origin, [0, 0, 0]) and np.allclose(spacing, h, rtol=1e-15)
+
+    def item(attr):
+        elem = grid.find(f"Attribute[@Name='{attr}']/DataItem")
+        fname, dataset = elem.text.strip().split(":")
+        with h5py.File(tmp_path / fname, "r") as f:
+            data = f[dataset][...]
+            assert f.attrs["run_time"] == pytest.approx(f.attrs["time"] - 0.25)
+        assert list(data.shape) == [int(v) for v in elem.get("Dimensions").split()]
+        return data
+    vel, wmag = item("velocity"), item("vorticity_magnitude")
     u = s.velocity()
-    rng = np.random.default_rng(0)
-    for p in rng.integers(0, n ** 3, 20):
-        i, j, k = np.unravel_index(p, (n, n, n))
-        assert np.allclose(mesh.points[p], (i * h, j * h, k * h), rtol=0, atol=1e-15)
-        assert np.array_equal(mesh.point_data["velocity"][p], u[:, i, j, k])
     w = s.vorticity()
-    wmag = np.sqrt((w ** 2).sum(axis=0)).ravel()
-    assert np.allclose(mesh.point_data["vorticity_magnitude"], wmag, rtol=1e-14)
-    # every hexahedron spans one grid cell: corner 0 at the origin corner, 6 opposite
-    hexa = mesh.cells[0].data
-    assert np.allclose(mesh.points[hexa[:, 6]] - mesh.points[hexa[:, 0]], h, atol=1e-15)
+    w_expected = np.sqrt((w ** 2).sum(axis=0))
+    rng = np.random.default_rng(0)
+    for i, j, k in rng.integers(0, n, (20, 3)):
+        assert np.array_equal(vel[k, j, i], u[:, i, j, k])
+        assert wmag[k, j, i] == pytest.approx(w_expected[i, j, k], rel=1e-14)
+    collection = ET.parse(tmp_path / "snapshots.xmf").getroot().find("Domain/Grid")
+    assert collection.get("CollectionType") == "Temporal"
+    assert float(collection.find("Grid/Time").get("Value")) == pytest.approx(s.time - 0.25)
 
 
 def test_truncated_checkpoint_is_refused(tmp_path):
