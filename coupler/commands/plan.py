@@ -42,6 +42,10 @@ def run(args) -> int:
           f"{est['dt'] / plan_c.n_sub:.4g}")
     nums = planner.stability(case, est)
     print(preflight.report(nums))
+    disk = planner.disk_estimate(case)
+    print(f"  disk: dumps {_size(disk['dumps'])} ({disk['frames']} frames), snapshots "
+          f"{_size(disk['snapshots'])}, checkpoints {_size(disk['checkpoints'])} (two kept): "
+          f"about {_size(disk['total'])}")
     refused = [n for n in nums if n.status == "fail"]
     if refused:
         try:
@@ -83,3 +87,10 @@ def run(args) -> int:
                       f"{float(best['err_N_f']):.3f}, D_f {float(best['err_D_f']):.3f}, n_f,lar "
                       f"{float(best['err_n_f_lar']):.3f}")
     return 2 if refused else 0
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if nbytes < 1000 or unit == "TB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1000

@@ -131,6 +131,34 @@ def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
     return per_step / dt
 
 
+#: Bytes per atom of a dump frame (13 columns at 10 significant digits; the Flo9 run of
+#: docs/flo9_equilibrium.md: 140 with 12) and of a LAMMPS
+#: restart (positions, velocities, the contact history and resistance values; measured on
+#: Flo9 flocs: 305-350 bytes), for :func:`disk_estimate`.
+DUMP_BYTES_PER_ATOM = 150
+RESTART_BYTES_PER_ATOM = 400
+
+
+def disk_estimate(case) -> dict:
+    """Bytes a coupled run of ``case`` writes: ``dumps`` (and ``frames``), ``snapshots``,
+    ``checkpoints`` (the two kept) and ``total``."""
+    c, p = case["coupling"], case["particles"]
+    n = case["fluid"]["grid"] if c["flow"] == "turbulence" else c["flow_grid"]
+    frames = int(c["duration"] / c["dump_every"]) + 1 if c["dump_every"] > 0 else 0
+    dumps = frames * (p["N"] * DUMP_BYTES_PER_ATOM + 400)
+    snaps = 0
+    if c["flow"] == "turbulence":
+        every = c["snapshot_every"]
+        scheduled = math.floor(c["duration"] / every + 1e-9) if every > 0 else 0
+        end_extra = every <= 0 or abs(scheduled * every - c["duration"]) > 1e-9 * every
+        count = scheduled + int(end_extra)           # the end state, unless scheduled then
+        snaps = count * n**3 * 4 * 8                # velocity (3) and |omega|, float64
+    fluid_ckpt = 3 * n * n * (n // 2 + 1) * 16 if c["flow"] == "turbulence" else 0
+    ckpts = 2 * (fluid_ckpt + p["N"] * RESTART_BYTES_PER_ATOM)
+    return {"dumps": dumps, "frames": frames, "snapshots": snaps, "checkpoints": ckpts,
+            "total": dumps + snaps + ckpts}
+
+
 def read_ladder(path: str = LADDER_CSV) -> list[dict]:
     """Measured ladder rows (scene, rung, settings, cost ratio, errors); [] if absent."""
     if not os.path.exists(path):

@@ -73,8 +73,29 @@ def test_analyse_run_directory_writes_every_output(run_dir, capsys):
         assert "alignment/pdf" in h and "big_growth/duration" in h
         assert h["stage"].attrs["N_f_eq"] > 0
         assert h["fit/dDf_dt"].shape == h["fit/time"].shape
-    for png in ("N_f", "N_p_classes", "theta", "sizes", "size_distribution", "alignment"):
+    for png in ("N_f", "N_p_classes", "theta", "sizes", "size_distribution", "alignment",
+                "big_growth", "floc_history"):
         assert (out / f"{png}.png").stat().st_size > 1000
+
+
+def test_history_of_the_largest_floc_follows_its_particles(run_dir):
+    """Chains grow 1, 1, 2, 2, 3, 3, 4, 5, 6, ...: the largest final chain, followed back
+    through its particles, had exactly those sizes."""
+    from coupler.analysis import FlocStatistics, open_dumps
+    from coupler.analysis.plots import floc_history
+    path, n, sizes = run_dir
+    res = FlocStatistics(open_dumps(str(path))).run().results
+    h = floc_history(res.labels, res.flocs)
+    assert h["N_p"].tolist() == sizes
+    np.testing.assert_allclose(h["share"] * 6, np.minimum(sizes, 6))
+
+
+def test_a_single_frame_writes_no_empty_transition_figure(tmp_path):
+    write_dump(tmp_path / "a.lammpstrj", [{"positions": chains(30, 3, np.random.default_rng(0)),
+                                           "time": 0.0}])
+    assert main(["analyse", str(tmp_path / "a.lammpstrj"), "--out", str(tmp_path / "o"),
+                 "--eta", "0.02", "--quiet"]) == 0
+    assert (tmp_path / "o" / "N_f.png").exists() and not (tmp_path / "o" / "theta.png").exists()
 
 
 def test_analyse_stride_keeps_transitions(run_dir):

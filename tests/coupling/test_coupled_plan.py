@@ -63,3 +63,30 @@ def test_cheapest_rung_choice():
 def test_scene_classes():
     assert planner.scene_for(load_case(os.path.join(REPO, "cases", "Flo9.toml"))) == "Flo9"
     assert planner.scene_for(load_case(os.path.join(REPO, "cases", "Flo13.toml"))) == "Flo13"
+
+
+def test_disk_estimate_matches_a_run(tmp_path):
+    """coupler plan's disk estimate against what a small turbulent run writes (moving
+    particles, so full-length numbers in the dumps): within 25%."""
+    import os
+
+    from mpi4py import MPI
+
+    from coupler.coupling.planner import disk_estimate
+    from coupler.runs.coupled import run_case
+    from test_coupled_run import write_case
+    path = write_case(tmp_path / "d.toml", {"N": 2000, "rho_s": 2.65, "Co": 1.2e-7},
+                      {"duration": 4.0, "dump_every": 1.0, "spinup": 2.0,
+                       "checkpoint_every": 0.0, "snapshot_every": 2.0},
+                      {"Re": 5000.0, "D_s": 50000.0, "grid": 16, "init": "random",
+                       "init_urms": 0.03})
+    run_case(path, str(tmp_path / "run"), MPI.COMM_WORLD, quiet=True)
+    est = disk_estimate(load_case(path))
+
+    def size(sub):
+        root = tmp_path / "run" / sub
+        return sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(root) for f in fs)
+    late = os.path.getsize(sorted((tmp_path / "run" / "dumps").iterdir())[-1])
+    assert abs(late * est["frames"] - est["dumps"]) < 0.25 * est["dumps"]
+    assert abs(size("snapshots") - est["snapshots"]) < 0.25 * est["snapshots"]
+    assert size("checkpoints") < 1.25 * est["checkpoints"]
