@@ -100,6 +100,10 @@ class FlocAnalysis(AnalysisBase):
             self.results.setdefault(name, None)
         frames = self.results.statistics.frames
         stage = stages.equilibrium_stage(frames["time"], frames["N_f"], self.eq_window)
+        # an aggregation-breakage equilibrium breaks flocs; a frozen state does not
+        tr = self.results.transitions.table
+        late = tr["t_start"] >= stage["window_start"] if tr["t_start"].size else np.zeros(0, bool)
+        stage["breakage"] = float(np.mean(tr["theta_br"][late])) if late.any() else np.nan
         self.results.stage = stage
         t_eq = stage["t_eq"] if np.isfinite(stage["t_eq"]) else None
         fit = stages.fit_early_growth(frames["time"], frames["D_f_mean"], self.d_p, t_max=t_eq)

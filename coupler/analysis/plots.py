@@ -50,8 +50,10 @@ def plot_all(results, out_dir: str, eta: float | None) -> list[str]:
         ax.axvline(st["t_eq"], ls="--", c="gray", label=f"$t_{{eq}}$ = {st['t_eq']:.3g}")
         ax.axhline(st["N_f_eq"], ls=":", c="gray", label=f"$N_{{f,eq}}$ = {st['N_f_eq']:.4g}")
         ax.legend(fontsize=8)
+    frozen = reached and not st.get("breakage", 1.0) > 0
     ax.set(xlabel=T_LABEL, ylabel="$N_f$",
-           title="number of flocs" + ("" if reached else " (no plateau yet)"))
+           title="number of flocs" + (" (plateau without breakage: frozen?)" if frozen else
+                                      "" if reached else " (no plateau yet)"))
     paths.append(_save(fig, out_dir, "N_f.png"))
 
     fig, ax = plt.subplots(figsize=(5, 3.6))                       # paper: N_f by N_p

@@ -15,7 +15,7 @@ SIZE_BIN = 0.7
 
 
 def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3.0,
-                      drift_tol: float = 0.05) -> dict:
+                      drift_tol: float = 0.05, fall_share: float = 0.2) -> dict:
     """``N_f,eq`` and ``t_eq`` (paper section 4.2).
 
     ``N_f,eq`` is the mean of ``N_f`` over the last ``window`` fraction of the frames;
@@ -23,8 +23,11 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     from N). The paper reads the plateau by eye; here the window is checked for a plateau:
     ``drift``, the least-squares trend of N_f across the window relative to N_f,eq, must
     be below ``drift_tol`` plus twice its standard error (the fluctuations of a few dozen
-    flocs alone make trends of several percent). Otherwise ``reached`` is False and a
-    warning says the run has not equilibrated (as the paper's Flo5 had not by t = 20,000).
+    flocs alone make trends of several percent), and the fall of N_f across the window must
+    be at most ``fall_share`` of its whole fall from the first frame (a slow steady
+    decline, a third of it in the last third of the run, is not a plateau however small
+    the percentage). Otherwise ``reached`` is False and a warning says the run has not
+    equilibrated (as the paper's Flo5 had not by t = 20,000).
 
     Returns dict ``N_f_eq, t_eq, reached, drift, drift_err, window_start``.
     """
@@ -45,7 +48,10 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
         slope, slope_err = 0.0, 0.0
     drift = float(slope * span / n_eq)
     drift_err = float(slope_err * span / n_eq)
-    reached = abs(drift) < drift_tol + 2.0 * drift_err
+    fall = n[0] - n_eq
+    window_fall = -slope * span
+    reached = (abs(drift) < drift_tol + 2.0 * drift_err
+               and window_fall <= fall_share * fall + 2.0 * slope_err * span)
     if not reached:
         warnings.warn(f"N_f still drifts by {100 * drift:.1f}% (+- {100 * drift_err:.1f}%) "
                       f"across the last {100 * window:.0f}% of the run: no equilibrium stage "

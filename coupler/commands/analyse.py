@@ -27,8 +27,8 @@ def register(sub) -> None:
                         "files or glob patterns (quoted or not; analysed together)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output directory (default: RUN/analysis for a run directory, the "
-                        "run directory's analysis/ for dumps inside one, else ./analysis; "
-                        "with several run directories, DIR/<run name>)")
+                        "run directory's analysis/ for dumps inside one, else analysis/ "
+                        "next to the dumps; with several run directories, DIR/<run name>)")
     p.add_argument("--hco", type=float, default=0.05,
                    help="cohesive range h_co as a fraction of the pair's mean diameter "
                         "(default 0.05); bonded when the surface gap < h_co/2")
@@ -177,7 +177,7 @@ def analyse_one(paths, run_dir, out, args) -> int:
         found = eta_from_run_dir(home, (times[0], times[-1]))
         if found:
             eta, eta_source = found
-    out = out or os.path.join(home or ".", "analysis")
+    out = out or os.path.join(home or os.path.dirname(os.path.abspath(paths[0])), "analysis")
     os.makedirs(out, exist_ok=True)
     print(f"{len(paths)} dump file(s), {universe.trajectory.n_frames} frames, "
           f"{universe.atoms.n_atoms} particles, t = {times[0]:g} .. {times[-1]:g}; "
@@ -213,8 +213,12 @@ def analyse_one(paths, run_dir, out, args) -> int:
         written += plot_all(res, out, eta)
     t2 = _time.perf_counter()
     st, fit = res.stage, res.fit
+    if st["reached"] and not st["breakage"] > 0:
+        plateau = "reached, but no floc breaks in it: a frozen state, not an equilibrium"
+    else:
+        plateau = "reached" if st["reached"] else "NOT reached"
     print(f"N_f,eq = {st['N_f_eq']:.5g}, t_eq = {st['t_eq']:.5g} "
-          f"(plateau {'reached' if st['reached'] else 'NOT reached'}, drift {st['drift']:.3g}); "
+          f"(plateau {plateau}, drift {st['drift']:.3g}); "
           f"early growth D_f = b1 (exp(b2 t) - 1) + D_p: b1 = {fit['b1']:.4g}, "
           f"b2 = {fit['b2']:.4g}, initial dD_f/dt = {fit['b1'] * fit['b2']:.4g} {fit['message']}")
     if res.big_growth is not None:

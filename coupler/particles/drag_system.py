@@ -3,8 +3,8 @@ sampled fluid velocity, dumps and restarts.
 
 Drag (paper eq. particle motion): F_d = -3 pi D_p mu (u_p - u_f) = -(m/tau_p)(u_p - u_f),
 evaluated at every substep with the current particle velocity. Its fluid side
-``+3 pi D_p mu u_f`` is carried by ``fix fluid all external pf/array 1`` (refreshed every fluid
-step); its particle side ``-3 pi D_p mu u_p`` by
+``+3 pi D_p mu u_f`` is carried by ``fix fluid all external pf/callback 1 1`` (its callback
+sets it at every particle step); its particle side ``-3 pi D_p mu u_p`` by
 
 * ``drag = "exact"`` (default): ``pair_style floc ... drag yes``: the pair's implicit step
   (fix floc/resistance) integrates the drag exactly over every substep together with every
@@ -17,8 +17,10 @@ step); its particle side ``-3 pi D_p mu u_p`` by
 
 Over a fluid step the fluid velocity is either held at the sampled u_f (``held``) or varied
 linearly from u_f - du to u_f (``linear``: u_f(t) at the particle's position x(t), u_f(t+dt)
-at its predicted position x(t) + v(t) dt), refreshed at every substep; the values travel with the atoms as per-atom properties
-``d_ufx..`` and ``d_dux..``, so migration between ranks within the fluid step is harmless.
+at its predicted position x(t) + v(t) dt), evaluated at the middle of every substep; the
+values travel with the atoms as per-atom properties ``d_ufx..`` and ``d_dux..``, so
+migration between ranks within the fluid step is harmless. One LAMMPS ``run`` per fluid
+step.
 """
 from __future__ import annotations
 
@@ -41,12 +43,14 @@ class DragParticles:
     Parameters: ``lmp`` a fresh LAMMPS instance; ``pair`` the pair style (its ``drag``
     keyword is set from ``drag``); ``d_p``, ``rho_s`` diameter and density ratio; ``mu``
     fluid viscosity (drag); ``n_ranks`` the MPI rank count (LAMMPS uses ``processors P 1 1``,
-    aligned with the fluid's x slabs); ``drag`` "exact" or "explicit" (module docstring).
+    aligned with the fluid's x slabs); ``drag`` "exact" or "explicit" (module docstring);
+    ``log_path``: the instance's LAMMPS log, to which :meth:`advance` appends the runs it
+    is asked to log (after the setup, nothing else is logged).
     Create the atoms with :meth:`create` (fresh start) or :meth:`from_restart`.
     """
 
     def __init__(self, lmp, pair: FlocPairStyle, d_p: float, rho_s: float, mu: float,
-                 n_ranks: int, drag: str = "exact"):
+                 n_ranks: int, drag: str = "exact", log_path: str | None = None):
         if drag not in ("exact", "explicit"):
             raise ValueError(f"drag integration {drag!r}: must be 'exact' or 'explicit'")
         self.lmp, self.drag = lmp, drag
@@ -57,6 +61,9 @@ class DragParticles:
         self.tau_p = self.mass / self.gamma
         self.dt_p = None
         self.needs_setup = True
+        self.log_path = log_path
+        self._step0, self._n_sub = 0, 1          # the fluid step under way (the callback's s)
+        self.restored = False         # built by from_restart
         self.restore_forces = False   # the first setup keeps the forces of a restart
         self.injected = False         # d_uf holds a sampled fluid velocity (see below)
 
@@ -68,7 +75,20 @@ class DragParticles:
         build_spheres(self.lmp, positions, self.d_p, self.rho_s, self.pair, dt_p,
                       skin=0.5 * self.d_p, processors=f"{self.n_ranks} 1 1")
         self._add_fixes(n_sub)
+        self._define_thermo()
         self.dt_p = dt_p
+
+    def _define_thermo(self) -> None:
+        """The sampled log's columns: kinetic energies, the largest overlap and the implicit
+        resistance solve (fix FLOC_RESISTANCE, docs/pair_floc.md "Diagnostics")."""
+        self.lmp.commands_list([
+            "compute ke all ke", "compute erot all erotate/sphere",
+            "thermo_style custom step time c_ke c_erot f_FLOC_RESISTANCE[9] "
+            "f_FLOC_RESISTANCE[3] f_FLOC_RESISTANCE[1] f_FLOC_RESISTANCE[6]",
+            "thermo_modify norm no colname c_ke KE colname c_erot KE_rot "
+            "colname f_FLOC_RESISTANCE[9] overlap_max colname f_FLOC_RESISTANCE[3] "
+            "lub_pairs colname f_FLOC_RESISTANCE[1] cg_iterations "
+            "colname f_FLOC_RESISTANCE[6] collisions", "thermo 0"])
 
     def from_restart(self, path: str, dt_p: float, n_sub: int, forces_saved: bool) -> None:
         """Continue from a LAMMPS restart file written by :meth:`write_restart`. With
@@ -84,6 +104,7 @@ class DragParticles:
         self._add_fixes(n_sub)
         self.dt_p = dt_p
         self.injected = True          # d_uf of the last step, restored by fix property/atom
+        self.restored = True
         self.restore_forces = forces_saved
 
     def _add_fixes(self, n_sub: int) -> None:
@@ -92,13 +113,14 @@ class DragParticles:
         # a rebuild, and a restart's setup rebuilds at the same step), atoms are not re-sorted
         # (a restart's setup would sort them at a step where the run does not), and the
         # forces of the last step travel in the restart (d_fs*, d_ts*)
-        cmds = [f"fix {FLUID_FIX} all external pf/array 1",
+        cmds = [f"fix {FLUID_FIX} all external pf/callback 1 1",
                 "fix ufluid all property/atom d_ufx d_ufy d_ufz d_dux d_duy d_duz",
                 "fix lastforce all property/atom " + " ".join(SAVED_FORCES),
                 f"pair_modify reneighbor {n_sub}", "atom_modify sort 0 0.0"]
         if self.drag == "explicit":
             cmds.append(f"fix {DRAG_FIX} all viscous {self.gamma:.17g}")
         self.lmp.commands_list(cmds)
+        self.lmp.set_fix_external_callback(FLUID_FIX, self._external_force)
 
     # ---- per fluid step ------------------------------------------------------------
     def local_state(self):
@@ -127,75 +149,76 @@ class DragParticles:
     def set_fluid_velocity(self, u_f: np.ndarray, dt_p: float, du: np.ndarray | None = None) -> None:
         """Inject the fluid velocity sampled at the owned atoms (local order) and set the
         particle step dt_p: updates the per-atom u_f (dumped as d_ufx d_ufy d_ufz) and, for
-        linear time interpolation, the change du over the fluid step, and the external force
-        3 pi D mu u_f."""
+        linear time interpolation, its change du over the fluid step; fix external's
+        callback turns them into the force 3 pi D mu u_f(t) at every step."""
         lmp = self.lmp
         if dt_p != self.dt_p:
             lmp.command(f"timestep {dt_p:.17g}")
             self.dt_p = dt_p
-        gamma = self.gamma
         nlocal = lmp.extract_global("nlocal")
         if nlocal:
             for k in range(3):
                 lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[k])[:nlocal] = u_f[:, k]
                 lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[k])[:nlocal] = (
                     0.0 if du is None else du[:, k])
-            lmp.numpy.fix_external_get_force(FLUID_FIX)[:nlocal] = gamma * u_f
         self.injected = True
 
-    def _set_external_fraction(self, s: float) -> None:
-        """External force 3 pi D mu (u_f - (1 - s) du) from the per-atom properties."""
-        lmp = self.lmp
-        nlocal = lmp.extract_global("nlocal")
+    def _external_force(self, caller, ntimestep, nlocal, tag, x, fext) -> None:
+        """fix external's callback (every step, the setup's force evaluation included):
+        3 pi D mu (u_f - (1 - s) du) with s = (k + 1/2)/n_sub in substep k of the fluid
+        step (the middle of the substep; the setup takes the first's), from the per-atom
+        properties, which migrate with the atoms. du = 0 when u_f is held."""
         if not nlocal:
             return
-        fext = lmp.numpy.fix_external_get_force(FLUID_FIX)
-        for k in range(3):
-            uf = lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[k])[:nlocal]
-            du = lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[k])[:nlocal]
-            fext[:nlocal, k] = self.gamma * (uf - (1.0 - s) * du)
-
-    def _run(self, n: int) -> None:
-        if self.needs_setup:
-            self.lmp.command(f"run {n} post no")
-            self.needs_setup = False
-        else:
-            self.lmp.command(f"run {n} pre no post no")
+        k = max(ntimestep - self._step0 - 1, 0)
+        s = (k + 0.5) / self._n_sub
+        lmp = self.lmp
+        for c in range(3):
+            uf = lmp.numpy.extract_atom(("d_ufx", "d_ufy", "d_ufz")[c])[:nlocal]
+            du = lmp.numpy.extract_atom(("d_dux", "d_duy", "d_duz")[c])[:nlocal]
+            fext[:, c] = self.gamma * (uf - (1.0 - s) * du)
 
     def _first_setup(self) -> None:
-        """The setup of the first run of this instance. LAMMPS' setup can reallocate the
-        array of fix external: a setup of its own settles it (the caller writes the force
-        again). After a restart that carries its forces, that setup keeps the forces and the
-        implicit solver's state (``pair_modify setup keep``) and the forces of the last step
-        are put back, so no further setup is needed: the first step is the uninterrupted
-        run's. Otherwise (a fresh start, an older restart) the first run sets up again with
-        the injected fluid velocity."""
+        """The setup of the first run of this instance. After a restart that carries its
+        forces, the setup keeps the forces and the implicit solver's state (``pair_modify
+        setup keep``) and the forces of the last step are put back: the first step is the
+        uninterrupted run's. Otherwise (a fresh start, an older restart) the setup
+        evaluates every force with the injected fluid velocity."""
         lmp = self.lmp
-        if not self.restore_forces:
-            lmp.command("run 0 post no")
-            return
-        lmp.commands_list(["pair_modify setup keep", "run 0 post no", "pair_modify setup solve"])
-        nlocal = lmp.extract_global("nlocal")
-        f, torque = lmp.numpy.extract_atom("f"), lmp.numpy.extract_atom("torque")
-        for k, name in enumerate(SAVED_FORCES):
-            target = f if k < 3 else torque
-            target[:nlocal, k % 3] = lmp.numpy.extract_atom(name)[:nlocal]
+        if self.restored:
+            # a restart's pair creates fix FLOC_RESISTANCE at its first init: the thermo
+            # style that names it comes after a first setup, and a second one takes it in
+            keep = ["pair_modify setup keep"] if self.restore_forces else []
+            lmp.commands_list(keep + ["run 0 post no"])
+            self._define_thermo()
+        lmp.commands_list((["pair_modify setup keep"] if self.restore_forces else [])
+                          + ["run 0 post no", "pair_modify setup solve"])
+        if self.restore_forces:
+            nlocal = lmp.extract_global("nlocal")
+            f, torque = lmp.numpy.extract_atom("f"), lmp.numpy.extract_atom("torque")
+            for k, name in enumerate(SAVED_FORCES):
+                target = f if k < 3 else torque
+                target[:nlocal, k % 3] = lmp.numpy.extract_atom(name)[:nlocal]
         self.needs_setup = False
+        if self.log_path:
+            lmp.command("log none")       # from here on only the sampled steps are logged
 
-    def advance(self, n_sub: int, linear: bool = False) -> None:
-        """n_sub particle steps with the injected fluid velocity held (one LAMMPS run) or,
-        ``linear``, refreshed at the middle of every substep (n_sub runs of one step). Only
-        the first run of the instance does LAMMPS' setup (:meth:`_first_setup`); later ones
-        skip it (``pre no``): checkpoints do not change the trajectory."""
+    def advance(self, n_sub: int, linear: bool = False, log: str | None = None) -> None:
+        """n_sub particle steps (one LAMMPS run) with the injected fluid velocity held or,
+        ``linear``, varied linearly over the fluid step (the callback's s). Only the first
+        run of the instance does LAMMPS' setup (:meth:`_first_setup`); later ones skip it
+        (``pre no``): checkpoints do not change the trajectory. ``log``: a line for
+        log.lammps, which then gets this run's thermo output (the others are not logged)."""
+        lmp = self.lmp
+        self._step0 = lmp.extract_global("ntimestep")
+        self._n_sub = n_sub
         if self.needs_setup:
             self._first_setup()
-            self._set_external_fraction(0.5 / n_sub if linear else 1.0)
-        if not linear:
-            self._run(n_sub)
-            return
-        for k in range(n_sub):
-            self._set_external_fraction((k + 0.5) / n_sub)
-            self._run(1)
+        if log and self.log_path:
+            lmp.commands_list([f"log {self.log_path} append", f'print "{log}"'])
+        lmp.command(f"run {n_sub} pre no post no")
+        if log and self.log_path:
+            lmp.command("log none")
 
     # ---- output --------------------------------------------------------------------
     def write_dump(self, path: str) -> None:

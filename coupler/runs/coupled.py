@@ -117,7 +117,7 @@ class CoupledRun:
         lmp = new_lammps(comm=self.comm)          # its log appended: one log for all segments
         lmp.command(f"log {os.path.join(self.out, 'log.lammps')} append")
         return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
-                             drag=self.c["drag"])
+                             drag=self.c["drag"], log_path=os.path.join(self.out, "log.lammps"))
 
     def _spin_up(self) -> None:
         c = self.c
@@ -407,7 +407,10 @@ class CoupledRun:
         t2 = time.perf_counter()
         self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
         t3 = time.perf_counter()
-        self.particles.advance(n_sub, linear=linear)
+        step = st["fluid_steps"] + 1
+        log = (f"fluid step {step}, t = {st['t'] + dt:.6g} (time since insertion)"
+               if step == 1 or step % c["progress_every"] == 0 else None)
+        self.particles.advance(n_sub, linear=linear, log=log)
         t4 = time.perf_counter()
         st["t"] += dt
         st["fluid_steps"] += 1

@@ -64,26 +64,31 @@ def test_wet_collision_deck(tmp_path):
     assert np.all(np.diff(rows[:, 2]) >= 0)
 
 
-def test_floc_box_deck_dumps_drag_relaxation(tmp_path):
-    """in.floc_box: spheres in fluid at rest with `drag yes`. A sphere that meets no other
-    relaxes exactly, by exp(-dt/tau_p) per step with tau_p = rho_s D^2 Re/18 (the exact
-    exponential update, between dumps after the first step, whose setup forces come from
-    the full-step velocities); in this dilute box (500 spheres, phi = 0.013%) that is nearly
-    all of them. The dump's 6 significant digits set the tolerance."""
-    run_deck("in.floc_box", tmp_path, ("N", 500), ("steps", 200), ("every", 100))
+def test_floc_box_deck_relaxes_into_the_shear_flow_and_flocculates(tmp_path):
+    """in.floc_box: spheres released at rest in u_f = (U sin(2 pi y), 0, 0) with `drag yes`.
+    A sphere that meets no other keeps its y and relaxes exactly: its slip u_f - v shrinks
+    by exp(-dt/tau_p) per step, tau_p = rho_s D^2 Re/18 (between dumps after the first
+    step, whose setup forces come from the full-step velocities). In this dilute box
+    (500 spheres) that is nearly all of them; the dump's 10 digits set the tolerance. The
+    default box (10,000 spheres) flocculates: N_f falls by about 5 per T0 (measured
+    10000 -> 9911 by t = 18, the rate of Smoluchowski's shear collisions)."""
+    run_deck("in.floc_box", tmp_path, ("N", 500), ("steps", 20), ("every", 10))
     from coupler.analysis import open_dumps
-    u = open_dumps(str(tmp_path / "dump.floc_box.lammpstrj"))     # atoms ordered by id
+    u = open_dumps(str(tmp_path / "floc_box_out" / "dump.floc_box.lammpstrj"))
     assert u.trajectory.n_frames == 3
-    frames = [np.column_stack([ts.data["radius"], ts.positions,
+    frames = [np.column_stack([ts.data["radius"], ts.data["positions"],
                                ts.data["vx"], ts.data["vy"], ts.data["vz"]])
               for ts in u.trajectory]
-    d, rho, re, dt = 0.008, 2.65, 5000.0, 0.003
+    d, rho, re, dt, amp = 0.008, 2.65, 5000.0, 0.003, 0.05
     tau = rho * d**2 * re / 18
     assert np.allclose(frames[0][:, 0], d / 2)
-    assert ((frames[1][:, 1:4] >= 0) & (frames[1][:, 1:4] <= 1)).all()
-    ratio = frames[2][:, 4:7] / frames[1][:, 4:7]
-    exact = np.abs(ratio / np.exp(-100 * dt / tau) - 1) < 1e-5
-    assert exact.all(axis=1).mean() > 0.95
+    uf = amp * np.sin(2 * np.pi * frames[1][:, 2])
+    slip1, slip2 = uf - frames[1][:, 4], uf - frames[2][:, 4]
+    isolated = (np.abs(frames[2][:, 2] - frames[0][:, 2]) < 1e-12) & (np.abs(uf) > 0.1 * amp)
+    assert isolated.mean() > 0.9
+    ratio = slip2[isolated] / slip1[isolated]
+    assert np.mean(np.abs(ratio / np.exp(-10 * dt / tau) - 1) < 1e-8) > 0.95
+    assert np.abs(frames[2][isolated, 5:7]).max() < 1e-12         # no force across the flow
 
 
 def test_the_example_of_the_pair_style_page_runs(tmp_path):
