@@ -5,8 +5,8 @@ Sub-actions::
     coupler model cases                      the paper's cases with St_char, Co_char, k_2 ...
     coupler model predict --case Flo4        D_f(t), n_f(t) of each model (CSV + PNG)
     coupler model calibrate FRAMES.csv --case Flo4   fit k_2, a_1, a_2, a_3 to one run
-    coupler model refit-k2 RUNS.csv          refit eq:fitting_k2 / eq:fitting_k2_char over runs
-    coupler model maggi [DATA.csv]           appendix A conversion and fig:nf_models_comparison
+    coupler model refit-k2 RUNS.csv          refit the k2(St, Co, G) law / the k2(St_char, Co_char) law over runs
+    coupler model maggi [DATA.csv]           appendix A conversion and the comparison of n_f models (paper appendix A)
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def register(sub) -> None:
     pr = actions.add_parser("predict", help="D_f(t), n_f(t) of the present, combined and Zhao 2020 models",
                             description="Predict mean floc size and fractal dimension vs time for "
                                         "one parameter set; writes predictions.csv and "
-                                        "model_comparison.png (fig:new_model_comparsion layout).")
+                                        "model_comparison.png (the layout of the paper's model comparison).")
     _add_params(pr)
     pr.add_argument("--a1", type=float, default=PAPER_A["a1"], help="present model a1 (paper: 8)")
     pr.add_argument("--a2", type=float, default=PAPER_A["a2"], help="present model a2 (paper: 0.5)")
@@ -66,11 +66,11 @@ def register(sub) -> None:
     ca.add_argument("--out", default=".", help="output directory (default: .)")
     ca.set_defaults(func=run_calibrate)
 
-    rf = actions.add_parser("refit-k2", help="refit the exponents of eq:fitting_k2 across runs",
+    rf = actions.add_parser("refit-k2", help="refit the exponents of the k2(St, Co, G) law across runs",
                             description="RUNS.csv has one row per run: a column k2, or a column "
                                         "frames (path, relative to RUNS.csv) to fit k2 from; and "
                                         "either a column case (paper case name) or St, Co, G (and "
-                                        "Re, eta, rho_s for the eq:fitting_k2_char refit).")
+                                        "Re, eta, rho_s for the refit of the k2(St_char, Co_char) law).")
     rf.add_argument("runs", help="CSV table of runs")
     rf.add_argument("--space", choices=("linear", "log"), default="linear",
                     help="least squares in k2 (default, as the paper's R^2) or in ln k2")
@@ -78,7 +78,7 @@ def register(sub) -> None:
     rf.add_argument("--out", default=".", help="output directory for k2_refit.png (default: .)")
     rf.set_defaults(func=run_refit)
 
-    mg = actions.add_parser("maggi", help="appendix A conversion of Maggi (2007) data; fig:nf_models_comparison",
+    mg = actions.add_parser("maggi", help="appendix A conversion of Maggi (2007) data; the comparison of n_f models (paper appendix A)",
                             description="Convert (D_f_over_D_p, n_f_ori) rows of DATA.csv to the n_f = 1 "
                                         "convention (or back with --inverse, columns D_f_over_D_p, "
                                         "n_f) and plot them with Khelifa & Hill and the new relation.")
@@ -92,7 +92,7 @@ def register(sub) -> None:
     mg.add_argument("--c", type=float, default=0.5, help="sediment concentration [g/L] (-> phi_p)")
     mg.add_argument("--G", type=float, nargs="+", default=[5.0, 40.0], help="shear rates [1/s]")
     mg.add_argument("--a3", type=float, nargs="+", default=[4e-6, 4e-5],
-                    help="a3 of eq:fitting_nf per shear rate (paper: 4e-6 at 5/s, 4e-5 at 40/s)")
+                    help="a3 of the n_f(D_f) relation per shear rate (paper: 4e-6 at 5/s, 4e-5 at 40/s)")
     mg.add_argument("--out", default=".", help="output directory (default: .)")
     mg.set_defaults(func=run_maggi)
 
@@ -100,7 +100,7 @@ def register(sub) -> None:
 def _add_params(p) -> None:
     g = p.add_argument_group(
         "case parameters (dimensionless); precedence: flags > --turbulence > --case")
-    g.add_argument("--case", help="paper case Flo1 ... Flo15 (tab:flocculation cases)")
+    g.add_argument("--case", help="paper case Flo1 ... Flo15 (the paper's table of flocculation cases)")
     g.add_argument("--turbulence", metavar="SUMMARY.json",
                    help="summary.json of `coupler turbulence`: takes Re, eta, G, and u_rms for St")
     g.add_argument("--Re", type=float, help="Reynolds number U0 L0/nu")
@@ -108,7 +108,7 @@ def _add_params(p) -> None:
     g.add_argument("--G", type=float, help="shear rate [1/T0] (default 1/(Re eta^2))")
     g.add_argument("--rho-s", type=float, help="density ratio rho_p/rho_f")
     g.add_argument("--Co", type=float, help="cohesive number")
-    g.add_argument("--St", type=float, help="Kolmogorov Stokes number (only for eq:fitting_k2)")
+    g.add_argument("--St", type=float, help="Kolmogorov Stokes number (only for the k2(St, Co, G) law)")
     g.add_argument("--Dp", type=float, help="particle diameter [L0] (0.008)")
     g.add_argument("--N", type=int, help="number of particles (10000)")
     g.add_argument("--phi-p", type=float, help="particle volume fraction (2.68e-3)")
@@ -178,7 +178,7 @@ def _describe(params) -> str:
             f"D_p={params.D_p:g} N={params.N} phi_p={params.phi_p:g} W={params.W:g}\n"
             f"  u_char={params.u_char:.4g} St_char={params.St_char:.4g} Co_char={params.Co_char:.4g} "
             f"D_p/eta={params.D_p_char:.4g}\n"
-            f"  k2: eq:fitting_k2 {k2_fit}, eq:fitting_k2_char "
+            f"  k2: the k2(St, Co, G) law {k2_fit}, the k2(St_char, Co_char) law "
             f"{float(k2_from_characteristic(params.St_char, params.Co_char)):.4g}")
 
 
@@ -188,10 +188,10 @@ def run_cases(args) -> int:
     from coupler.models.variable_nf import MODEL_LIST, present_model
     from coupler.models.zhao2020 import equilibrium_np, growth_rate
 
-    print("tab:model list")
+    print("Models of the paper")
     for name, parts, predicts in MODEL_LIST:
         print(f"  {name:26s} {predicts:18s} {parts}")
-    print("\nPaper cases (tab:flocculation cases) and model inputs; N_p,eq, b, D_f,eq, n_f,eq: "
+    print("\nPaper cases (the paper's table of flocculation cases) and model inputs; N_p,eq, b, D_f,eq, n_f,eq: "
           "present model with a1=8, a2=0.5, a3=1")
     head = ("case", "St_char", "Co_char", "D_p/eta", "k2_fit", "k2_char", "N_p,eq", "b", "D_f,eq/D_p", "n_f,eq")
     print(" ".join(f"{h:>10s}" for h in head))
@@ -289,9 +289,9 @@ def run_calibrate(args) -> int:
     print(_describe(params))
     fit = results[0].k2_fit
     growth = results[0].growth_fit
-    print(f"\nk2 fit of {args.nf_column} = (D_f/D_p)^k2 (eq:power_nf_Df, k1=1): k2 = {fit.k2:.4g}, "
+    print(f"\nk2 fit of {args.nf_column} = (D_f/D_p)^k2 (n_f = k1 (D_f/D_p)^k2 with k1 = 1): k2 = {fit.k2:.4g}, "
           f"R^2 = {fit.r_squared:.3f} over {fit.n_points} frames")
-    print(f"N_p(t) fit (eq:Our new model Np,local): N_p,eq = {growth.N_p_eq:.4g}, b = {growth.b:.4g}, "
+    print(f"N_p(t) fit (the paper's N_p(t) model): N_p,eq = {growth.N_p_eq:.4g}, b = {growth.b:.4g}, "
           f"R^2 = {growth.r_squared:.3f}")
     for res in results:
         coeffs = ", ".join(f"{k} = {v:.4g}" for k, v in res.coefficients.items())
@@ -386,24 +386,24 @@ def run_refit(args) -> int:
         print(f"{r['label']:>12s} {r['St']:8.4g} {r['Co']:10.3e} {r['G']:7.4g} {r['k2']:8.4g} {k:8.4g}")
     e = law.exponents
     c0, a0, b0, g0 = K2_FIT_COEFFS
-    print(f"\neq:fitting_k2 refit ({args.space} least squares, {law.n_runs} runs): "
+    print(f"\nrefit of the k2(St, Co, G) law ({args.space} least squares, {law.n_runs} runs): "
           f"k2 = {law.prefactor:.3g} St^{e['St']:.3g} Co^{e['Co']:.3g} G^{e['G']:.3g}; "
           f"R^2 = {law.r_squared:.3f} (in ln k2: {law.r_squared_log:.3f})")
     print(f"  paper: k2 = {c0} St^{a0} Co^{b0} G^{g0}, R^2 = 0.97")
     if char_law is not None:
         e = char_law.exponents
         C, a0, b0 = K2_CHAR_COEFFS
-        print(f"eq:fitting_k2_char refit: k2 = St_char^{e['St_char']:.3g} Co_char^{e['Co_char']:.3g} / "
+        print(f"refit of the k2(St_char, Co_char) law: k2 = St_char^{e['St_char']:.3g} Co_char^{e['Co_char']:.3g} / "
               f"{1.0 / char_law.prefactor:.3g}; R^2 = {char_law.r_squared:.3f} (in ln k2: "
               f"{char_law.r_squared_log:.3f})")
         print(f"  paper: k2 = St_char^{a0} Co_char^{b0} / {C:.2g}, R^2 = 0.86")
     else:
-        print("eq:fitting_k2_char refit skipped: give Re, eta and rho_s (or a paper case) for every run")
+        print("refit of the k2(St_char, Co_char) law skipped: give Re, eta and rho_s (or a paper case) for every run")
     if law.n_runs < 8:
         print(f"note: only {law.n_runs} runs for 4 coefficients; R^2 says little")
-    laws = [(f"eq:fitting_k2 refit (R^2 {law.r_squared:.2f})", pred)]
+    laws = [(f"refit of the k2(St, Co, G) law (R^2 {law.r_squared:.2f})", pred)]
     if char_law is not None:
-        laws.append((f"eq:fitting_k2_char refit (R^2 {char_law.r_squared:.2f})",
+        laws.append((f"refit of the k2(St_char, Co_char) law (R^2 {char_law.r_squared:.2f})",
                      char_law.predict(St_char=St_c, Co_char=Co_c)))
     png = plot_k2_parity(os.path.join(args.out, "k2_refit.png"), col["k2"], laws,
                          [r["label"] for r in runs], title="k2 across runs")
@@ -440,7 +440,7 @@ def run_maggi(args) -> int:
     for G, p, a3 in zip(args.G, cases, args.a3):
         eta_um = (args.mu / (args.rho_f * G)) ** 0.5 * 1e6
         print(f"{p.name}: eta = {eta_um:.4g} um, St_char = {p.St_char:.4g}, Co_char = {p.Co_char:.4g}, "
-              f"k2 (eq:fitting_nf, a3 = {a3:g}) = {float(k2_from_characteristic(p.St_char, p.Co_char, a3)):.4g}")
+              f"k2 (the n_f(D_f) relation, a3 = {a3:g}) = {float(k2_from_characteristic(p.St_char, p.Co_char, a3)):.4g}")
     print(f"Khelifa & Hill (n_f,char = 2 at D_f,char = 2000 um, k1 = 1): k2 = {khelifa_k2():.4g}")
     if args.data:
         out_name = "n_f_ori" if args.inverse else "n_f"
@@ -456,6 +456,6 @@ def run_maggi(args) -> int:
         curves.append((f"new relation, {p.name}, a3 = {a3:g}", grid,
                        new_relation_nf(grid, p.St_char, p.Co_char, a3)))
     png = plot_nf_vs_size(os.path.join(args.out, "maggi_comparison.png"), data, curves,
-                          title="fig:nf_models_comparison", log_x=True)
+                          title="the comparison of n_f models (paper appendix A)", log_x=True)
     print(f"wrote {png}")
     return 0

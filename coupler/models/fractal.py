@@ -23,7 +23,7 @@ def _size_ratio(D_f_over_D_p) -> np.ndarray:
     if not np.all(np.isfinite(ratio)) or np.any(ratio < 1.0):
         bad = ratio[~(np.isfinite(ratio) & (ratio >= 1.0))].ravel()[:3]
         raise ValueError(f"D_f/D_p must be finite and >= 1 (a floc is at least one primary "
-                         f"particle, eq:defination_Df); got {bad.tolist()}")
+                         f"particle, the Feret diameter's lower bound); got {bad.tolist()}")
     return ratio
 
 

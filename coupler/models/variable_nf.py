@@ -22,14 +22,18 @@ from .zhao2020 import (ModelPrediction, equilibrium_np, floc_diameter, growth_ra
 N_F_MIN, N_F_MAX = 1.0, 3.0
 
 # tab:model list: (terminology, composition of models, predicts the evolution of)
+# (the paper's equations in words: n_f = k1 (D_f/D_p)^k2, eq:power_nf_Df; Khelifa & Hill's
+# k2, eq:k2_Khelifa; the new n_f(D_f) relation, eq:fitting_nf; the N_p(t) model with a
+# constant n_f, eq:new model with a constant fractal dimension)
 MODEL_LIST = (
-    ("Khelifa & Hill relation", "eq:power_nf_Df and eq:k2_Khelifa", "n_f(D_f)"),
-    ("New fractal relation", "eq:fitting_nf", "n_f(D_f)"),
-    ("Zhao et al. (2020) model", "eq:new model with a constant fractal dimension", "D_f(t)"),
-    ("Present model", "eq:fitting_nf and eq:new model with a constant fractal dimension",
+    ("Khelifa & Hill relation", "n_f = k1 (D_f/D_p)^k2 with Khelifa & Hill's k2", "n_f(D_f)"),
+    ("New fractal relation", "the new n_f(D_f) relation", "n_f(D_f)"),
+    ("Zhao et al. (2020) model", "the N_p(t) model with a constant fractal dimension",
+     "D_f(t)"),
+    ("Present model", "the new n_f(D_f) relation and the N_p(t) model",
      "D_f(t) and n_f(t)"),
-    ("Combined model", "eq:power_nf_Df, eq:k2_Khelifa and eq:new model with a constant "
-     "fractal dimension", "D_f(t) and n_f(t)"),
+    ("Combined model", "n_f = k1 (D_f/D_p)^k2, Khelifa & Hill's k2 and the N_p(t) model",
+     "D_f(t) and n_f(t)"),
 )
 
 

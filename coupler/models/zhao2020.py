@@ -60,7 +60,7 @@ def mean_particles_per_floc(t, N_p_in: float, N_p_eq: float, b: float) -> np.nda
     require_positive("N_p,in", N_p_in)
     require_positive("N_p,eq", N_p_eq)
     if not np.isfinite(b) or b > 0.0:
-        raise ValueError(f"growth rate b must be <= 0 (eq:Our new model b gives b < 0), got {b!r}")
+        raise ValueError(f"growth rate b must be <= 0 (the paper's N_p(t) model grows towards N_p,eq), got {b!r}")
     return 1.0 / ((1.0 / N_p_in - 1.0 / N_p_eq) * np.exp(b * t) + 1.0 / N_p_eq)
 
 

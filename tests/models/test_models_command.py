@@ -116,7 +116,7 @@ def test_refit_k2_from_k2_values_and_frames(tmp_path, capsys):
     assert c == pytest.approx(0.44, rel=0.05) and g == pytest.approx(-1.5, abs=0.05)
     assert a == pytest.approx(-0.018, abs=0.02) and b == pytest.approx(0.096, abs=0.01)
     assert r2 > 0.99
-    assert "eq:fitting_k2_char refit" in out
+    assert "refit of the k2(St_char, Co_char) law" in out
     assert _is_png(tmp_path / "k2_refit.png")
 
 
