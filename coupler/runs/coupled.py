@@ -15,7 +15,7 @@ Run directory layout (owned by one run: :mod:`coupler.runs.directory`)::
     log.lammps             LAMMPS' own log
     fluid_stats.h5         fluid statistics time series (turbulence only)
     fluid_stats.csv        the same as a table, time from particle insertion
-    dumps/dump.NNNNNNNNNN.lammpstrj   particle frames (time in the header)
+    dumps/dump.NNNNNNNNNN.lammpstrj   particle frames, named by LAMMPS timestep (time in the header)
     snapshots/snapshot_NNNN.h5 + .xmf  fluid velocity and vorticity (turbulence only;
                                        snapshots.xmf opens the series in ParaView)
     checkpoints/ckpt_NNNNNNNNNN/      lammps.restart + fluid.h5 + state.json
@@ -221,14 +221,15 @@ class CoupledRun:
                 continue
             self.state = state    # outputs are scheduled from its time (intervals may change)
             self.log(f"resumed from {path} at t = {self.state['t']:.6g}")
-            on_root(self.comm, self.directory.discard_outputs_after, state["dump_index"],
-                    state["snapshot_index"])
+            on_root(self.comm, self.directory.discard_outputs_after,
+                    state["fluid_steps"] * state["n_sub"], state["snapshot_index"])
             return
 
     # ------------------------------------------------------------------ output
     def _dump(self) -> None:
         st = self.state
-        path = os.path.join(self.out, "dumps", f"dump.{st['dump_index']:010d}.lammpstrj")
+        step = self.particles.lmp.extract_global("ntimestep")     # LAMMPS' naming: by timestep
+        path = os.path.join(self.out, "dumps", f"dump.{step:010d}.lammpstrj")
         self.particles.write_dump(path)
         st["dump_index"] += 1
 

@@ -207,10 +207,11 @@ class RunDirectory:
         for old in names[:-keep]:
             shutil.rmtree(os.path.join(self.checkpoint_dir, old), ignore_errors=True)
 
-    def discard_outputs_after(self, dump_index: int, snapshot_index: int) -> None:
-        """Remove dumps and snapshots numbered from the given indices on: the abandoned future
-        of a run resumed from an earlier checkpoint (the resumed run writes them again)."""
-        for sub, prefix, first in (("dumps", "dump.", dump_index),
+    def discard_outputs_after(self, timestep: int, snapshot_index: int) -> None:
+        """Remove the dumps of LAMMPS timesteps after ``timestep`` and the snapshots numbered
+        from ``snapshot_index`` on: the abandoned future of a run resumed from an earlier
+        checkpoint (the resumed run writes them again)."""
+        for sub, prefix, first in (("dumps", "dump.", timestep + 1),
                                    ("snapshots", "snapshot_", snapshot_index)):
             d = os.path.join(self.path, sub)
             if not os.path.isdir(d):
