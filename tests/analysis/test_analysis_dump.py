@@ -114,18 +114,14 @@ def test_truncated_and_foreign_files_are_refused(tmp_path):
 def test_frames_of_other_atoms_are_refused(tmp_path):
     """Dumps of two runs in one list, or a frame with a repeated id, would make floc
     transitions follow the wrong atoms: refused, naming the file."""
-    fr = frames(3)
-    fr[2]["ids"] = np.array([1, 2, 3, 4, 6])
-    write_dump(tmp_path / "mixed.lammpstrj", fr)
-    with pytest.raises(DumpFormatError, match="other atom ids than the first frame"):
-        for _ in open_dumps(str(tmp_path / "mixed.lammpstrj")).trajectory:
-            pass
-    fr = frames(2)
-    fr[1]["ids"] = np.array([1, 2, 3, 3, 5])
-    write_dump(tmp_path / "dup.lammpstrj", fr)
-    with pytest.raises(DumpFormatError, match="atom id 3 appears twice"):
-        for _ in open_dumps(str(tmp_path / "dup.lammpstrj")).trajectory:
-            pass
+    for name, ids, message in (("mixed", [1, 2, 3, 4, 6], "other atom ids than the first frame"),
+                               ("dup", [1, 2, 3, 3, 5], "atom id 3 appears twice")):
+        fr = frames(2)
+        fr[1]["ids"] = np.array(ids)
+        write_dump(tmp_path / f"{name}.lammpstrj", fr)
+        with pytest.raises(DumpFormatError, match=message):
+            for _ in open_dumps(str(tmp_path / f"{name}.lammpstrj")).trajectory:
+                pass
     write_dump(tmp_path / "none.lammpstrj", [{"positions": np.zeros((0, 3)), "time": 0.0}])
     with pytest.raises(DumpFormatError, match="hold no atoms"):
         open_dumps(str(tmp_path / "none.lammpstrj"))
