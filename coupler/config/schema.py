@@ -212,9 +212,23 @@ def dump_case(case: Case) -> str:
                 lines.append(f"{key} = {json.dumps(val)}")  # a valid TOML basic string
             elif isinstance(val, bool):
                 lines.append(f"{key} = {'true' if val else 'false'}")
+            elif isinstance(val, list):                 # [ensemble] members
+                lines.append(f"{key} = [\n" + "".join(f"  {_inline_table(v)},\n" for v in val)
+                             + "]")
             else:
                 lines.append(f"{key} = {val!r}")
     return "\n".join(lines) + "\n"
+
+
+def _inline_table(value) -> str:
+    """A TOML inline table (or scalar) for :func:`dump_case`."""
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_inline_table(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
 
 
 def schema_markdown() -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 
 from . import constants
-from .schema import REQUIRED, Case, CaseError, Key, Section, register_section
+from .schema import REQUIRED, SCHEMA, Case, CaseError, Key, Section, register_section
 
 # keys that [run] (coupler turbulence) and [coupling] (coupler run) share
 STATS_EVERY = Key(int, 10, "fluid steps", "fluid statistics (and spectra) sampling interval",
@@ -233,3 +233,63 @@ register_section("coupling", Section(
         "threads": THREADS,
     },
     checks=[_check_fluid_present, _check_fluid_checkpoint]))
+
+
+# ---- ensembles: several particle systems in one fluid -----------------------------------
+def member_cases(case: Case) -> list[tuple[str, Case]]:
+    """``(name, case)`` of every member of ``case``'s ``[ensemble]``: the case without the
+    ensemble table and with the member's ``[particles]`` keys, validated as a case of its
+    own (so each member can also be run alone)."""
+    from .schema import validate
+    out, seen = [], set()
+    where = case.path or "case"
+    for k, member in enumerate(case["ensemble"]["members"]):
+        if not isinstance(member, dict):
+            raise CaseError(f"{where}: [ensemble] members[{k}] must be an inline table "
+                            f"{{name = ..., <[particles] keys>}}")
+        name = member.get("name")
+        if not isinstance(name, str) or not name or "/" in name or name.startswith("."):
+            raise CaseError(f"{where}: [ensemble] members[{k}]: needs a name (a string usable "
+                            f"as a folder name), got {name!r}")
+        if name in seen:
+            raise CaseError(f"{where}: [ensemble] members: the name {name!r} appears twice")
+        seen.add(name)
+        data = {t: {k: x for k, x in v.items() if x is not None}      # unset keys stay unset
+                for t, v in case.items() if t != "ensemble"}
+        data["particles"].update({key: v for key, v in member.items() if key != "name"})
+        member_case = validate(data, source=f"{where} [ensemble] member {name!r}")
+        member_case.path = case.path
+        out.append((name, member_case))
+    return out
+
+
+def _check_ensemble(case: Case, n_ranks: int) -> None:
+    """`[ensemble] members` are inline tables with a unique `name` and `[particles]` keys
+    only (the fluid and the coupling are shared), each valid as a case of its own."""
+    where = case.path or "case"
+    if not case["ensemble"]["members"]:
+        raise CaseError(f"{where}: [ensemble] members is empty")
+    for k, member in enumerate(case["ensemble"]["members"]):
+        if isinstance(member, dict):
+            other = [key for key in member if key != "name" and key not in
+                     SCHEMA_PARTICLE_KEYS]
+            if other:
+                raise CaseError(f"{where}: [ensemble] members[{k}]: {', '.join(other)}: members "
+                                f"may change [particles] keys only (known: "
+                                f"{', '.join(SCHEMA_PARTICLE_KEYS)}); the fluid and the "
+                                f"coupling are shared")
+    member_cases(case)
+
+
+SCHEMA_PARTICLE_KEYS = tuple(SCHEMA["particles"].keys)
+
+register_section("ensemble", Section(
+    doc="Several particle systems (members) in one fluid, advanced together: the fluid is "
+        "solved once for all (docs/coupled_runs.md, \"Ensembles\"). Each member is the case's "
+        "`[particles]` with its own overrides, e.g. `members = [{name = \"seed1\", seed = 1}, "
+        "{name = \"seed2\", seed = 2}]`; its outputs go to `RUN/members/<name>/` as if it "
+        "had been run alone.",
+    keys={
+        "members": Key(list, REQUIRED, "-", "inline tables {name = ..., <[particles] keys>}"),
+    },
+    checks=[_check_ensemble]))

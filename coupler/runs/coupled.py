@@ -41,6 +41,7 @@ import numpy as np
 
 from ..atomic_files import write_text_atomic
 from ..config import dump_case, load_case
+from ..config.tables import member_cases
 from ..coupling import preflight
 from ..coupling.fluid_source import FluidSource
 from ..coupling.frozen_source import FrozenFlowSource
@@ -82,8 +83,11 @@ class CoupledRun:
         # wall time of the particle phase by part; the fluid-only spin-up is kept apart
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
         self.spinup_s = 0.0
+        self.spinup_writers = ()       # the statistics files the spin-up feeds (set in start)
+        self.load_fluid = True         # a resume loads the fluid (an ensemble's first member)
         self._log_fh = None
         self._warned_tc = False
+        self.last_n_f = None           # N_f at the last progress line
 
     # ------------------------------------------------------------------ logging
     def log(self, msg: str, screen: bool = True) -> None:
@@ -133,9 +137,13 @@ class CoupledRun:
         fluid = self.fluid
         progress = Progress(lambda line: self.log("  spin-up " + line), fluid.time, c["spinup"])
 
+        writers = [w for w in self.spinup_writers if w is not None]
+
         def after_step():
-            if self.stats is not None and fluid.step_count % c["stats_every"] == 0:
-                self.stats.append(statistics(fluid))         # kept: negative run time
+            if writers and fluid.step_count % c["stats_every"] == 0:
+                row = statistics(fluid)                      # kept: negative run time
+                for w in writers:
+                    w.append(row)
             if fluid.step_count % (10 * c["progress_every"]) == 0:
                 progress.report(fluid.time, fluid.step_count, f"dt = {fluid.dt:.3e}")
         advance(lambda: fluid.time, lambda max_dt: fluid.step(max_dt=max_dt), c["spinup"],
@@ -166,9 +174,10 @@ class CoupledRun:
         preflight.check(nums)
         return plan
 
-    def _fresh_start(self) -> None:
+    def _fresh_start(self, spin_up: bool = True) -> None:
         positions = preflight.initial_positions(self.case)     # before the spin-up
-        self._spin_up()
+        if spin_up:
+            self._spin_up()
         dt = self._insertion_dt()
         t_c = self.c["T_c"] if self.c["T_c"] is not None else 10.0 * dt
         plan = self._preflight(dt, t_c)
@@ -205,7 +214,8 @@ class CoupledRun:
             with open(os.path.join(path, "state.json")) as fh:
                 state = json.load(fh)
             try:
-                self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
+                if self.load_fluid:
+                    self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
                 self.particles = self._make_particles(state["T_c"], state["f_ref"])
                 self.particles.from_restart(os.path.join(path, "lammps.restart"), state["dt_p"],
                                             state["n_sub"], state.get("forces_saved", False))
@@ -312,38 +322,54 @@ class CoupledRun:
     def run(self, max_steps: int | None = None) -> dict:
         """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
         returns the summary (also written to summary.json)."""
+        self.start(self._make_fluid())
+        finished = advance(lambda: self.state["t"], self._coupled_step, self.c["duration"],
+                           self.outputs, after_step=self._after_step, max_steps=max_steps,
+                           longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
+                           before_landing=self._checkpoint_before_landing)
+        return self.finish(finished)
+
+    def start(self, fluid, spin_up: bool = True, stats_open: bool = False) -> None:
+        """Set up the run on ``fluid``: resume from a checkpoint or insert the particles
+        (after the spin-up, unless ``spin_up`` is False: an ensemble's later members share
+        the first one's spun-up fluid); ``stats_open``: fluid_stats.h5 already opened (an
+        ensemble opens every member's before the spin-up)."""
         c, comm = self.c, self.comm
         self.wall0 = time.perf_counter()
         on_root(comm, write_text_atomic, os.path.join(self.out, "case.toml"),
                 dump_case(self.case))
-        self.fluid = self._make_fluid()
+        self.fluid = fluid
         if self.resume:
             self._resume()
-            self._open_stats(resume_time=self.fluid.time)
+            if not stats_open:
+                self._open_stats(resume_time=self.fluid.time)
         else:
-            self._open_stats(resume_time=None)          # the spin-up's statistics too
-            self._fresh_start()
-        stats = self.stats
-        if stats is not None:
-            from ..fluid import statistics
-            stats.set_attrs(insert_time=self.state["insert_time"],
-                            time_origin="t is the fluid clock; the particles were inserted "
-                                        "at insert_time (time 0 of dumps and fluid_stats.csv)")
+            if not stats_open:
+                self._open_stats(resume_time=None)      # the spin-up's statistics too
+                self.spinup_writers = (self.stats,)
+            self._fresh_start(spin_up)
+        if self.stats is not None:
+            self.stats.set_attrs(insert_time=self.state["insert_time"],
+                                 time_origin="t is the fluid clock; the particles were "
+                                             "inserted at insert_time (time 0 of dumps and "
+                                             "fluid_stats.csv)")
         self.base_totals = self.state.pop("totals", {})
         st = self.state
         if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
             self._dump()                                     # the inserted particles
-        outputs = [Output("dump", c["dump_every"], self._dump),
-                   Output("snapshot", c["snapshot_every"] if stats is not None else 0.0,
-                          self._snapshot),
-                   Output("checkpoint", c["checkpoint_every"], self._checkpoint)]
-        for out in outputs:
+        self.outputs = [Output("dump", c["dump_every"], self._dump),
+                        Output("snapshot", c["snapshot_every"] if self.stats is not None
+                               else 0.0, self._snapshot),
+                        Output("checkpoint", c["checkpoint_every"], self._checkpoint)]
+        for out in self.outputs:
             out.schedule(st["t"])
         self.progress = Progress(self.log, st["t"], c["duration"])
-        finished = advance(lambda: st["t"], self._coupled_step, c["duration"], outputs,
-                after_step=self._after_step, max_steps=max_steps,
-                longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
-                before_landing=self._checkpoint_before_landing)
+
+    def finish(self, finished: bool) -> dict:
+        """End of the run (``finished``: the duration was reached): the last snapshot and
+        checkpoint, summary.json; returns the summary."""
+        st, comm = self.state, self.comm
+        stats = self.stats
         n_sub = st["n_sub"]
         if stats is not None and st.get("snapshot_step") != st["fluid_steps"]:
             self._snapshot()                      # the end state, unless just written
@@ -377,11 +403,19 @@ class CoupledRun:
     def _coupled_step(self, max_dt: float) -> None:
         """One fluid step of at most ``max_dt``: advance the fluid, sample it at the
         particles, inject the drag, run n_sub LAMMPS steps (module docstring)."""
-        st, c = self.state, self.c
-        n_sub = st["n_sub"]
+        before = self.before_fluid_step()
         t0 = time.perf_counter()
-        linear = c["time_interpolation"] == "linear"
-        x, d = self._particle_positions(st)
+        dt = self.fluid.step(max_dt=max_dt)
+        self.timers["fluid"] += time.perf_counter() - t0
+        self.after_fluid_step(dt, before)
+
+    def before_fluid_step(self):
+        """The particles' side before the fluid steps: positions and, for linear u_f, the
+        fluid velocity at the start of the step."""
+        t0 = time.perf_counter()
+        linear = self.c["time_interpolation"] == "linear"
+        x, d = self._particle_positions(self.state)
+        u_start = None
         if linear:
             # u_f along each particle's path: from u(x_n, t_n) (the end value of the last
             # step, carried by the atoms; sampled afresh on the first step) to
@@ -392,10 +426,16 @@ class CoupledRun:
                 sampler = self._sampler()
                 sampler.prepare(x, d)
                 u_start = sampler.sample(self.fluid.velocity())
-            t0b = time.perf_counter()
-            self.timers["sampling"] += t0b - t0
-            t0 = t0b
-        dt = self.fluid.step(max_dt=max_dt)
+        self.timers["sampling"] += time.perf_counter() - t0
+        return x, d, u_start
+
+    def after_fluid_step(self, dt: float, before) -> None:
+        """The particles' side after the fluid stepped by ``dt``: sample, inject, run n_sub
+        LAMMPS steps."""
+        st, c = self.state, self.c
+        x, d, u_start = before
+        n_sub = st["n_sub"]
+        linear = u_start is not None
         t1 = time.perf_counter()
         if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
             self._warned_tc = True
@@ -415,20 +455,21 @@ class CoupledRun:
         t4 = time.perf_counter()
         st["t"] += dt
         st["fluid_steps"] += 1
-        for k, a, b in (("fluid", t0, t1), ("sampling", t1, t2), ("injection", t2, t3),
-                        ("lammps", t3, t4)):
+        for k, a, b in (("sampling", t1, t2), ("injection", t2, t3), ("lammps", t3, t4)):
             self.timers[k] += b - a
 
-    def _after_step(self) -> None:
-        """Statistics every stats_every fluid steps, a progress line every progress_every."""
+    def _after_step(self, row: dict | None = None) -> None:
+        """Statistics every stats_every fluid steps (``row``: computed already, by an
+        ensemble for all its members), a progress line every progress_every."""
         from ..fluid import statistics
         st, c = self.state, self.c
         t0 = time.perf_counter()
         if self.stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
-            self.stats.append(statistics(self.fluid))
+            self.stats.append(row if row is not None else statistics(self.fluid))
         if st["fluid_steps"] % c["progress_every"] == 0:
             fr = self._frame_numbers()
             self._overlap_history(fr)
+            self.last_n_f = fr["N_f"]
             self.progress.report(st["t"], st["fluid_steps"],
                                  f"dt = {self.fluid.dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
                                  f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}")
@@ -495,6 +536,18 @@ def usable_checkpoints(directory: RunDirectory) -> tuple[list[str], list[str]]:
     return usable, warnings
 
 
+def _common_checkpoints(directories) -> tuple[list[str], list[str]]:
+    """:func:`usable_checkpoints` of the first directory, kept where every other directory
+    has a usable checkpoint of the same name (an ensemble's members resume at one step)."""
+    usable, warnings = usable_checkpoints(directories[0])
+    for d in directories[1:]:
+        others, more = usable_checkpoints(d)
+        warnings += more
+        names = {os.path.basename(p) for p in others}
+        usable = [p for p in usable if os.path.basename(p) in names]
+    return usable, warnings
+
+
 def _landed(path: str) -> bool:
     with open(os.path.join(path, "state.json")) as fh:
         return bool(json.load(fh).get("landed", False))
@@ -519,12 +572,16 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     case = load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
                            overrides=overrides)
     directory = RunDirectory(out_dir)
+    members = member_cases(case) if "ensemble" in case else None
+    # where the checkpoints are: the run's, or every member's (resumed at a common step)
+    ckpt_dirs = ([RunDirectory(os.path.join(out_dir, "members", name)) for name, _ in members]
+                 if members else [directory])
     usable, warnings, has_run = [], [], False
     if resume or extend is not None:
         has_run = on_root(comm, directory.identity) is not None
         if has_run:
             on_root(comm, directory.check_resume, case)
-            usable, warnings = on_root(comm, usable_checkpoints, directory)
+            usable, warnings = on_root(comm, _common_checkpoints, ckpt_dirs)
             if not usable and warnings:     # never start over on top of damaged checkpoints
                 raise RunDirError(f"--resume: no readable checkpoint in {out_dir}: "
                                   + "; ".join(w.removeprefix("WARNING: ").removesuffix("; skipped")
@@ -535,7 +592,8 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
         elif extend is not None:
             raise RunDirError(f"--extend: {out_dir} holds no run")
         if usable:
-            on_root(comm, directory.prepare_resume, RUN_SUBDIRS)
+            for d in ckpt_dirs:
+                on_root(comm, d.prepare_resume, RUN_SUBDIRS)
             t_done = on_root(comm, _newest_time, usable[0])
             duration = case["coupling"]["duration"]
             if extend is not None and extend <= t_done:
@@ -555,9 +613,17 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
         elif comm.rank == 0 and not quiet:
             print(f"--resume: no checkpoint in {out_dir}; starting the run afresh", flush=True)
     if not usable:
-        on_root(comm, directory.claim_fresh, case, overwrite or has_run, RUN_SUBDIRS)
-    run = CoupledRun(case, out_dir, comm, resume=bool(usable), quiet=quiet)
-    run.usable = usable
+        on_root(comm, directory.claim_fresh, case, overwrite or has_run,
+                ("members",) if members else RUN_SUBDIRS)
+        for d, (_, member_case) in zip(ckpt_dirs if members else [], members or []):
+            on_root(comm, d.claim_fresh, member_case, True, RUN_SUBDIRS)
+    if members:
+        from .ensemble import EnsembleRun
+        run = EnsembleRun(case, members, out_dir, comm, quiet=quiet,
+                          checkpoint=os.path.basename(usable[0]) if usable else None)
+    else:
+        run = CoupledRun(case, out_dir, comm, resume=bool(usable), quiet=quiet)
+        run.usable = usable
     try:
         for w in warnings:
             run.log(w)

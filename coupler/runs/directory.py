@@ -40,6 +40,7 @@ CONTROL_KEYS = {
 #: coupler run's, then coupler turbulence's.
 OUTPUTS = ("run.json", "case.toml", "coupler.log", "log.lammps", "fluid_stats.h5",
            "fluid_stats.csv", "summary.json", "dumps", "snapshots", "checkpoints", "analysis",
+           "members",
            "stats.h5", "checkpoint.h5", "snapshot_*.h5", "snapshot_*.xmf", "snapshots.xmf",
            "grid_*.h5", "stats_timeseries.png", "spectra.png", "vorticity_slice.png")
 
