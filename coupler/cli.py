@@ -14,6 +14,7 @@ from . import __version__
 COMMAND_MODULES = (
     "coupler.commands.check",
     "coupler.commands.analyse",
+    "coupler.commands.compare",
     "coupler.commands.model",
     "coupler.commands.turbulence",
     "coupler.commands.run",
