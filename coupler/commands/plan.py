@@ -45,7 +45,8 @@ def run(args) -> int:
     disk = planner.disk_estimate(case)
     print(f"  disk: dumps {_size(disk['dumps'])} ({disk['frames']} frames), snapshots "
           f"{_size(disk['snapshots'])}, checkpoints {_size(disk['checkpoints'])} (two kept): "
-          f"about {_size(disk['total'])}")
+          f"about {_size(disk['total'])}"
+          + (f" for {disk['members']} ensemble members" if disk["members"] > 1 else ""))
     refused = [n for n in nums if n.status == "fail"]
     if refused:
         try:

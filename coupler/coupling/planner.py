@@ -141,8 +141,10 @@ RESTART_BYTES_PER_ATOM = 400
 
 def disk_estimate(case) -> dict:
     """Bytes a coupled run of ``case`` writes: ``dumps`` (and ``frames``), ``snapshots``,
-    ``checkpoints`` (the two kept) and ``total``."""
+    ``checkpoints`` (the two kept) and ``total``; an ensemble's members each write as
+    much as a solo run (``members``: their number)."""
     c, p = case["coupling"], case["particles"]
+    k = len(case["ensemble"]["members"]) if "ensemble" in case else 1
     n = case["fluid"]["grid"] if c["flow"] == "turbulence" else c["flow_grid"]
     frames = int(c["duration"] / c["dump_every"]) + 1 if c["dump_every"] > 0 else 0
     dumps = frames * (p["N"] * DUMP_BYTES_PER_ATOM + 400)
@@ -155,8 +157,8 @@ def disk_estimate(case) -> dict:
         snaps = count * n**3 * 4 * 8                # velocity (3) and |omega|, float64
     fluid_ckpt = 3 * n * n * (n // 2 + 1) * 16 if c["flow"] == "turbulence" else 0
     ckpts = 2 * (fluid_ckpt + p["N"] * RESTART_BYTES_PER_ATOM)
-    return {"dumps": dumps, "frames": frames, "snapshots": snaps, "checkpoints": ckpts,
-            "total": dumps + snaps + ckpts}
+    return {"dumps": k * dumps, "frames": frames, "snapshots": k * snaps,
+            "checkpoints": k * ckpts, "total": k * (dumps + snaps + ckpts), "members": k}
 
 
 def read_ladder(path: str = LADDER_CSV) -> list[dict]:
