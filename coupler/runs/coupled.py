@@ -101,7 +101,8 @@ class CoupledRun:
             print(msg, flush=True)
 
     # ------------------------------------------------------------------ set-up
-    def _make_fluid(self) -> FluidSource:
+    def make_fluid(self) -> FluidSource:
+        """The carrier flow of the case: the turbulence solver or a frozen flow."""
         if self.c["flow"] == "turbulence":
             from ..fluid import TurbulenceSolver
             return TurbulenceSolver.from_case(self.case, comm=self.comm, threads=self.c["threads"])
@@ -188,7 +189,7 @@ class CoupledRun:
         self.particles.create(positions, dt / plan.n_sub, plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
 
-    def _open_stats(self, resume_time) -> None:
+    def open_stats(self, resume_time) -> None:
         """fluid_stats.h5 of a turbulent run (None for a frozen flow); a resumed run drops
         the samples after its checkpoint's fluid time."""
         self.stats = None
@@ -288,7 +289,7 @@ class CoupledRun:
         if self.stats is not None:         # a run that dies keeps its statistics table
             on_root(self.comm, lambda: self._write_stats_csv(self.stats.read()))
 
-    def _checkpoint_before_landing(self) -> None:
+    def checkpoint_before_landing(self) -> None:
         """The state before the step that lands on the end time (the one step a longer run
         takes differently): `coupler run --extend` continues from here."""
         if self.state.get("checkpoint_step") != self.state["fluid_steps"]:
@@ -322,11 +323,11 @@ class CoupledRun:
     def run(self, max_steps: int | None = None) -> dict:
         """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
         returns the summary (also written to summary.json)."""
-        self.start(self._make_fluid())
+        self.start(self.make_fluid())
         finished = advance(lambda: self.state["t"], self._coupled_step, self.c["duration"],
-                           self.outputs, after_step=self._after_step, max_steps=max_steps,
+                           self.outputs, after_step=self.after_step, max_steps=max_steps,
                            longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
-                           before_landing=self._checkpoint_before_landing)
+                           before_landing=self.checkpoint_before_landing)
         return self.finish(finished)
 
     def start(self, fluid, spin_up: bool = True, stats_open: bool = False) -> None:
@@ -342,10 +343,10 @@ class CoupledRun:
         if self.resume:
             self._resume()
             if not stats_open:
-                self._open_stats(resume_time=self.fluid.time)
+                self.open_stats(resume_time=self.fluid.time)
         else:
             if not stats_open:
-                self._open_stats(resume_time=None)      # the spin-up's statistics too
+                self.open_stats(resume_time=None)      # the spin-up's statistics too
                 self.spinup_writers = (self.stats,)
             self._fresh_start(spin_up)
         if self.stats is not None:
@@ -458,7 +459,7 @@ class CoupledRun:
         for k, a, b in (("sampling", t1, t2), ("injection", t2, t3), ("lammps", t3, t4)):
             self.timers[k] += b - a
 
-    def _after_step(self, row: dict | None = None) -> None:
+    def after_step(self, row: dict | None = None) -> None:
         """Statistics every stats_every fluid steps (``row``: computed already, by an
         ensemble for all its members), a progress line every progress_every."""
         from ..fluid import statistics

@@ -60,7 +60,7 @@ class EnsembleRun:
         on_root(self.comm, write_text_atomic, os.path.join(self.out, "case.toml"),
                 dump_case(self.case))
         first, rest = self.members[0], self.members[1:]
-        fluid = first._make_fluid()
+        fluid = first.make_fluid()
         if self.resume:
             for m in rest:
                 m.load_fluid = False            # the first member's checkpoint loads it
@@ -68,7 +68,7 @@ class EnsembleRun:
                 m.start(fluid)
         else:
             for m in self.members:
-                m._open_stats(resume_time=None)
+                m.open_stats(resume_time=None)
             first.spinup_writers = tuple(m.stats for m in self.members)
             first.start(fluid, stats_open=True)
             for m in rest:
@@ -93,7 +93,7 @@ class EnsembleRun:
             if first.stats is not None and first.state["fluid_steps"] % c["stats_every"] == 0:
                 row = statistics(fluid)
             for m in self.members:
-                m._after_step(row)
+                m.after_step(row)
             st = first.state
             if st["fluid_steps"] % c["progress_every"] == 0:
                 n_f = ", ".join(f"{m.name} {m.last_n_f}" for m in self.members)
@@ -104,7 +104,7 @@ class EnsembleRun:
         finished = advance(lambda: first.state["t"], step, c["duration"], outputs,
                            after_step=after_step, max_steps=max_steps,
                            longest_step=fluid.dt_fixed or fluid.dt_max,
-                           before_landing=lambda: [m._checkpoint_before_landing()
+                           before_landing=lambda: [m.checkpoint_before_landing()
                                                    for m in self.members])
         summaries = {m.name: m.finish(finished) for m in self.members}
         summary = {"t_end": first.state["t"], "fluid_steps": first.state["fluid_steps"],
