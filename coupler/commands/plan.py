@@ -60,13 +60,14 @@ def run(args) -> int:
         costs = planner.calibrate_costs(case, grids)
         method = c["sampling"] if c["sampling"] != "auto" else (
             "volume" if p["D_p"] * grid >= 1 else "trilinear")
-        cpt = planner.cost_per_time(costs, grid, method, plan_c.n_sub, est["dt"],
-                                    linear=c["time_interpolation"] == "linear")
+        members = len(case["ensemble"]["members"]) if "ensemble" in case else 1
+        cpt = planner.cost_per_time(costs, grid, method, plan_c.n_sub, est["dt"], members)
         print(f"  fluid step {costs['fluid'][grid] * 1e3:.1f} ms, LAMMPS step "
               f"{costs['lammps_step'] * 1e3:.2f} ms, sampling "
               f"{costs['sampling'].get((grid, method), 0.0) * 1e3:.1f} ms")
         print(f"  estimated cost: {cpt:.3g} s per unit time, {cpt * c['duration'] / 3600:.3g} h "
-              f"for duration {c['duration']:g} (+ spin-up), 1 rank")
+              f"for duration {c['duration']:g} (+ spin-up), 1 rank"
+              + (f", {members} ensemble members in one fluid" if members > 1 else ""))
         print("  (the LAMMPS step is timed on the dilute particles of the start: once flocs "
               "form, the implicit lubrication solve makes it up to ~30x dearer; "
               "docs/coupled_runs.md, \"Cost\")")

@@ -124,10 +124,12 @@ def calibrate_costs(case, grids, comm=None) -> dict:
 
 
 def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
-                  linear: bool = False) -> float:
-    """Wall seconds per unit simulated time of a configuration."""
+                  members: int = 1) -> float:
+    """Wall seconds per unit simulated time of a configuration: the fluid step once, and
+    per member (an ensemble's ``members``) one sampling (held or linear u_f alike: the
+    linear start value is carried by the atoms) and ``n_sub`` LAMMPS steps."""
     sampling = costs["sampling"].get((grid, method), costs["sampling"].get((grid, "trilinear"), 0.0))
-    per_step = costs["fluid"][grid] + sampling * (2 if linear else 1) + n_sub * costs["lammps_step"]
+    per_step = costs["fluid"][grid] + members * (sampling + n_sub * costs["lammps_step"])
     return per_step / dt
 
 

@@ -90,3 +90,12 @@ def test_disk_estimate_matches_a_run(tmp_path):
     assert abs(late * est["frames"] - est["dumps"]) < 0.25 * est["dumps"]
     assert abs(size("snapshots") - est["snapshots"]) < 0.25 * est["snapshots"]
     assert size("checkpoints") < 1.25 * est["checkpoints"]
+
+
+def test_cost_of_an_ensemble_counts_the_fluid_once():
+    from coupler.coupling.planner import cost_per_time
+    costs = {"fluid": {64: 0.04}, "sampling": {(64, "trilinear"): 0.01}, "lammps_step": 0.002}
+    one = cost_per_time(costs, 64, "trilinear", 15, 0.05)
+    four = cost_per_time(costs, 64, "trilinear", 15, 0.05, members=4)
+    assert one == pytest.approx((0.04 + 0.01 + 15 * 0.002) / 0.05)
+    assert four == pytest.approx((0.04 + 4 * (0.01 + 15 * 0.002)) / 0.05)
