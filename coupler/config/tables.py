@@ -231,6 +231,9 @@ register_section("coupling", Section(
                                 low=0.0),
         "progress_every": Key(int, 50, "fluid steps", "progress line interval", low=1),
         "threads": THREADS,
+        "member_threads": Key(int, 1, "-", "threads that run an ensemble's members' LAMMPS "
+                                           "steps concurrently (1: one after the other); "
+                                           "the results do not depend on it", low=1),
     },
     checks=[_check_fluid_present, _check_fluid_checkpoint]))
 

@@ -119,7 +119,11 @@ class CoupledRun:
                              lubrication=p["lubrication"], lubtangential=p["lubtangential"],
                              overlap=p["overlap"] if rigid else 0.0,
                              fref=f_ref if rigid else None, co=p["Co"])
-        lmp = new_lammps(comm=self.comm)          # its log appended: one log for all segments
+        # its own communicator (collectives of concurrent members never meet); its log
+        # appended: one log for all segments
+        self._free_lammps_comm()
+        self._lammps_comm = self.comm.Dup()
+        lmp = new_lammps(comm=self._lammps_comm)
         lmp.command(f"log {os.path.join(self.out, 'log.lammps')} append")
         return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
                              drag=self.c["drag"], log_path=os.path.join(self.out, "log.lammps"))
@@ -433,10 +437,17 @@ class CoupledRun:
     def after_fluid_step(self, dt: float, before) -> None:
         """The particles' side after the fluid stepped by ``dt``: sample, inject, run n_sub
         LAMMPS steps."""
-        st, c = self.state, self.c
+        self.prepare_substeps(dt, before)
+        self.run_substeps(dt)
+
+    def prepare_substeps(self, dt: float, before) -> None:
+        """Sample the stepped fluid at the particles and inject it (collective over the
+        fluid's communicator: an ensemble calls it member by member)."""
+        st = self.state
         x, d, u_start = before
         n_sub = st["n_sub"]
         linear = u_start is not None
+        self._linear = linear
         t1 = time.perf_counter()
         if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
             self._warned_tc = True
@@ -449,15 +460,23 @@ class CoupledRun:
         t2 = time.perf_counter()
         self.particles.set_fluid_velocity(u_f, dt / n_sub, u_f - u_start if linear else None)
         t3 = time.perf_counter()
+        for k, a, b in (("sampling", t1, t2), ("injection", t2, t3)):
+            self.timers[k] += b - a
+
+    def run_substeps(self, dt: float) -> None:
+        """The n_sub LAMMPS steps of the fluid step ``dt`` (after :meth:`prepare_substeps`).
+        LAMMPS runs on its own duplicate of the communicator, so an ensemble may run its
+        members' substeps in concurrent threads."""
+        st, c = self.state, self.c
+        n_sub = st["n_sub"]
+        t3 = time.perf_counter()
         step = st["fluid_steps"] + 1
         log = (f"fluid step {step}, t = {st['t'] + dt:.6g} (time since insertion)"
                if step == 1 or step % c["progress_every"] == 0 else None)
-        self.particles.advance(n_sub, linear=linear, log=log)
-        t4 = time.perf_counter()
+        self.particles.advance(n_sub, linear=self._linear, log=log)
         st["t"] += dt
         st["fluid_steps"] += 1
-        for k, a, b in (("sampling", t1, t2), ("injection", t2, t3), ("lammps", t3, t4)):
-            self.timers[k] += b - a
+        self.timers["lammps"] += time.perf_counter() - t3
 
     def after_step(self, row: dict | None = None) -> None:
         """Statistics every stats_every fluid steps (``row``: computed already, by an
@@ -512,8 +531,15 @@ class CoupledRun:
     def close(self) -> None:
         if getattr(self, "particles", None) is not None:
             self.particles.lmp.close()
+        self._free_lammps_comm()
         if self._log_fh is not None:
             self._log_fh.close()
+
+    def _free_lammps_comm(self) -> None:
+        comm = getattr(self, "_lammps_comm", None)
+        if comm is not None:
+            comm.Free()
+            self._lammps_comm = None
 
 
 def usable_checkpoints(directory: RunDirectory) -> tuple[list[str], list[str]]:

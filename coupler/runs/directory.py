@@ -31,7 +31,7 @@ from ..config import CaseError
 CONTROL_KEYS = {
     "case": {"name", "description", "reference"},
     "coupling": {"duration", "dump_every", "stats_every", "snapshot_every",
-                 "checkpoint_every", "progress_every", "threads"},
+                 "checkpoint_every", "progress_every", "threads", "member_threads"},
     "run": {"t_end", "t_average_start", "stats_every", "checkpoint_every", "snapshot_every",
             "threads", "mean_window"},
 }

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from ..atomic_files import write_text_atomic
 from ..config import dump_case
@@ -78,6 +79,9 @@ class EnsembleRun:
                  + (f"; resumed at t = {first.state['t']:.6g}" if self.resume else ""))
         c = first.c
 
+        threads = min(c["member_threads"], len(self.members))
+        pool = ThreadPoolExecutor(threads) if threads > 1 else None
+
         def step(max_dt: float) -> None:
             befores = [m.before_fluid_step() for m in self.members]
             t0 = time.perf_counter()
@@ -85,7 +89,13 @@ class EnsembleRun:
             spent = time.perf_counter() - t0
             for m, before in zip(self.members, befores):
                 m.timers["fluid"] += spent       # each member's cost as if run alone
-                m.after_fluid_step(dt, before)
+                m.prepare_substeps(dt, before)   # collective on the fluid's communicator
+            if pool is None:
+                for m in self.members:
+                    m.run_substeps(dt)
+            else:       # LAMMPS releases the GIL; each member on its own communicator
+                for future in [pool.submit(m.run_substeps, dt) for m in self.members]:
+                    future.result()
 
         def after_step() -> None:
             from ..fluid import statistics
@@ -106,6 +116,8 @@ class EnsembleRun:
                            longest_step=fluid.dt_fixed or fluid.dt_max,
                            before_landing=lambda: [m.checkpoint_before_landing()
                                                    for m in self.members])
+        if pool is not None:
+            pool.shutdown()
         summaries = {m.name: m.finish(finished) for m in self.members}
         summary = {"t_end": first.state["t"], "fluid_steps": first.state["fluid_steps"],
                    "wall_s": time.perf_counter() - wall0, "members": summaries}
