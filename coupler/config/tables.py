@@ -241,8 +241,9 @@ register_section("coupling", Section(
 # ---- ensembles: several particle systems in one fluid -----------------------------------
 def member_cases(case: Case) -> list[tuple[str, Case]]:
     """``(name, case)`` of every member of ``case``'s ``[ensemble]``: the case without the
-    ensemble table and with the member's ``[particles]`` keys, validated as a case of its
-    own (so each member can also be run alone)."""
+    ensemble table, with the member's ``[particles]`` keys and its ``coupling = {...}``
+    keys of :data:`MEMBER_COUPLING_KEYS`, validated as a case of its own (so each member
+    can also be run alone)."""
     from .schema import validate
     out, seen = [], set()
     where = case.path or "case"
@@ -259,7 +260,9 @@ def member_cases(case: Case) -> list[tuple[str, Case]]:
         seen.add(name)
         data = {t: {k: x for k, x in v.items() if x is not None}      # unset keys stay unset
                 for t, v in case.items() if t != "ensemble"}
-        data["particles"].update({key: v for key, v in member.items() if key != "name"})
+        data["particles"].update({key: v for key, v in member.items()
+                                  if key not in ("name", "coupling")})
+        data["coupling"].update(member.get("coupling", {}))
         member_case = validate(data, source=f"{where} [ensemble] member {name!r}")
         member_case.path = case.path
         out.append((name, member_case))
@@ -274,24 +277,33 @@ def _check_ensemble(case: Case, n_ranks: int) -> None:
         raise CaseError(f"{where}: [ensemble] members is empty")
     for k, member in enumerate(case["ensemble"]["members"]):
         if isinstance(member, dict):
-            other = [key for key in member if key != "name" and key not in
+            other = [key for key in member if key not in ("name", "coupling") and key not in
                      SCHEMA_PARTICLE_KEYS]
+            coupling = member.get("coupling", {})
+            if not isinstance(coupling, dict):
+                raise CaseError(f"{where}: [ensemble] members[{k}]: coupling must be an "
+                                f"inline table of {', '.join(MEMBER_COUPLING_KEYS)}")
+            other += [f"coupling.{key}" for key in coupling if key not in MEMBER_COUPLING_KEYS]
             if other:
                 raise CaseError(f"{where}: [ensemble] members[{k}]: {', '.join(other)}: members "
-                                f"may change [particles] keys only (known: "
-                                f"{', '.join(SCHEMA_PARTICLE_KEYS)}); the fluid and the "
-                                f"coupling are shared")
+                                f"may change [particles] keys (known: "
+                                f"{', '.join(SCHEMA_PARTICLE_KEYS)}) and, in coupling = "
+                                f"{{...}}, {', '.join(MEMBER_COUPLING_KEYS)}; the fluid and "
+                                f"the rest of the coupling are shared")
     member_cases(case)
 
 
 SCHEMA_PARTICLE_KEYS = tuple(SCHEMA["particles"].keys)
+#: [coupling] keys that act on the particles' side only, which a member may change.
+MEMBER_COUPLING_KEYS = ("sampling", "time_interpolation", "drag", "n_sub", "T_c")
 
 register_section("ensemble", Section(
     doc="Several particle systems (members) in one fluid, advanced together: the fluid is "
         "solved once for all (docs/coupled_runs.md, \"Ensembles\"). Each member is the case's "
         "`[particles]` with its own overrides, e.g. `members = [{name = \"seed1\", seed = 1}, "
-        "{name = \"seed2\", seed = 2}]`; its outputs go to `RUN/members/<name>/` as if it "
-        "had been run alone.",
+        "{name = \"seed2\", seed = 2}]`, and optionally the particle-side coupling keys "
+        "`coupling = {time_interpolation = \"held\"}` (sampling, time_interpolation, drag, "
+        "n_sub, T_c); its outputs go to `RUN/members/<name>/` as if it had been run alone.",
     keys={
         "members": Key(list, REQUIRED, "-", "inline tables {name = ..., <[particles] keys>}"),
     },

@@ -60,7 +60,8 @@ def test_members_equal_solo_runs_bit_for_bit_also_when_resumed(tmp_path):
 @pytest.mark.parametrize("members,message", [
     ('[{name = "a", seed = 1}, {name = "a", seed = 2}]', "the name 'a' appears twice"),
     ('[{seed = 1}]', "needs a name"),
-    ('[{name = "a", grid = 32}]', "members may change [particles] keys only"),
+    ('[{name = "a", grid = 32}]', "members may change [particles] keys"),
+    ('[{name = "a", coupling = {duration = 2.0}}]', "coupling.duration"),
     ('[{name = "a", D_p = -1.0}]', "member 'a': [particles] D_p = -1.0"),
     ('[]', "members is empty"),
 ])
@@ -106,3 +107,21 @@ def test_members_in_concurrent_threads_give_the_same_runs(tmp_path):
     for name in ("a", "b"):
         assert np.array_equal(final_state(tmp_path / "one" / "members" / name),
                               final_state(tmp_path / "two" / "members" / name))
+
+
+def test_a_member_may_change_the_particle_side_of_the_coupling(tmp_path):
+    """A member with coupling = {time_interpolation = "held"} in the same fluid as one with
+    the default linear u_f: each equals its solo run (a fidelity rung that shares the
+    fluid with the faithful one)."""
+    ens = ensemble_case(tmp_path, members='[{name = "linear", seed = 1}, '
+                        '{name = "held", seed = 1, coupling = {time_interpolation = "held"}}]',
+                        duration=3.0)
+    assert run(ens, "--out", tmp_path / "ens") == 0
+    held = write_case(tmp_path / "held.toml", {"N": 2000, "rho_s": 2.65, "Co": 1.2e-6, "seed": 1},
+                      {"duration": 3.0, "dump_every": 3.0, "spinup": 1.0, "checkpoint_every": 0.0,
+                       "progress_every": 1000, "time_interpolation": "held"}, TURB)
+    assert run(held, "--out", tmp_path / "solo_held") == 0
+    assert np.array_equal(final_state(tmp_path / "solo_held"),
+                          final_state(tmp_path / "ens" / "members" / "held"))
+    assert not np.array_equal(final_state(tmp_path / "ens" / "members" / "linear"),
+                              final_state(tmp_path / "ens" / "members" / "held"))
