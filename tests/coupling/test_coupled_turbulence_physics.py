@@ -117,11 +117,12 @@ def test_cohesion_makes_flocs_and_its_absence_does_not(tmp_path):
 def test_weak_cohesion_reaches_an_aggregation_breakage_equilibrium(tmp_path):
     """Paper section 4.2: N_f falls from N and levels off at N_f,eq where breakage balances
     aggregation. With a tenth of the paper's cohesion (Co = 1.2e-8) and twice its particle
-    number in the 16^3 flow, the plateau comes early: measured N_f 20000 -> 18570 by t = 50,
-    N_f,eq = 17873 from t_eq = 168 (about 5 minutes on 2 cores). Checked: the plateau
-    detector finds it, the late trend is under a tenth of the early one, and the plateau is
-    a dynamic balance, not a frozen state: flocs keep breaking there (measured 47 breakage
-    events per T0, against a net aggregation of 17 per T0 at t = 30-60)."""
+    number in the 16^3 flow, the plateau comes early: measured N_f,eq = 17855 from
+    t_eq = 168 (about 5 minutes on 2 cores). Checked: the plateau detector finds it, the
+    late trend is under a tenth of the early one (measured -0.25 against -25.8 per T0), and
+    the plateau is a dynamic balance, not a frozen state: flocs keep breaking there
+    (measured 48 breakage events per T0, against a net aggregation of 16 per T0 at
+    t = 30-60)."""
     case = write_case(tmp_path / "equilibrium.toml", {"N": 20000, "rho_s": 2.65, "Co": 1.2e-8},
                       {"spinup": 20.0, "duration": 240.0, "dump_every": 3.0,
                        "checkpoint_every": 0.0, "progress_every": 1000}, FLOW)
