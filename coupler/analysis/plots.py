@@ -205,32 +205,10 @@ def _plot_big_growth(bg, out_dir) -> str:
     return _save(fig, out_dir, "big_growth.png")
 
 
-def floc_history(labels: np.ndarray, flocs: dict, frame: int | None = None) -> dict:
-    """History of one floc, followed backwards through its particles: the largest floc of
-    the last frame (or of ``frame``), and at every earlier frame the floc that holds most
-    of its particles. Returns dict of arrays ``frame, N_p, D_f, share`` (share: the
-    fraction of the final floc's particles in that floc)."""
-    n_frames = labels.shape[0]
-    last = n_frames - 1 if frame is None else frame
-    sel = flocs["frame"] == last
-    target = flocs["floc"][sel][np.argmax(flocs["N_p"][sel])]
-    members = np.flatnonzero(labels[last] == target)
-    out = {"frame": np.arange(last + 1), "N_p": np.zeros(last + 1, np.int64),
-           "D_f": np.zeros(last + 1), "share": np.zeros(last + 1)}
-    starts = np.searchsorted(flocs["frame"], np.arange(n_frames + 1))
-    for k in range(last + 1):
-        lab = np.bincount(labels[k, members])
-        main = int(np.argmax(lab))
-        row = starts[k] + main                  # flocs are stored by frame, then label
-        out["N_p"][k], out["D_f"][k] = flocs["N_p"][row], flocs["D_f"][row]
-        out["share"][k] = lab[main] / members.size
-    return out
-
-
 def _plot_floc_history(results, eta, out_dir) -> str:
     """floc_history.png: the largest floc at the end, followed back through its particles
     (paper: the history of single flocs)."""
-    h = floc_history(results.statistics.labels, results.statistics.flocs)
+    h = stages.floc_history(results.statistics.labels, results.statistics.flocs)
     t = results.statistics.frames["time"][h["frame"]]
     fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
     axs[0].plot(t, h["N_p"], "k-", label="$N_p$ of the floc")

@@ -1,4 +1,5 @@
-"""Flocculation and equilibrium stages, early-stage fit, size distributions (paper 4.2-4.4).
+"""Flocculation and equilibrium stages, early-stage fit, size distributions (paper 4.2-4.4)
+and the history of single flocs.
 
 Pure functions of the per-frame and per-floc tables of
 :class:`~coupler.analysis.statistics.FlocStatistics`. Times and lengths in simulation units.
@@ -134,3 +135,25 @@ def size_distribution(d_f: np.ndarray, d_p: float, bin_width: float = SIZE_BIN) 
     fraction = count / x.size
     return {"edges": edges, "count": count, "fraction": fraction,
             "pdf": fraction / bin_width}
+
+
+def floc_history(labels: np.ndarray, flocs: dict, frame: int | None = None) -> dict:
+    """History of one floc, followed backwards through its particles: the largest floc of
+    the last frame (or of ``frame``), and at every earlier frame the floc that holds most
+    of its particles. Returns dict of arrays ``frame, N_p, D_f, share`` (share: the
+    fraction of the final floc's particles in that floc)."""
+    n_frames = labels.shape[0]
+    last = n_frames - 1 if frame is None else frame
+    sel = flocs["frame"] == last
+    target = flocs["floc"][sel][np.argmax(flocs["N_p"][sel])]
+    members = np.flatnonzero(labels[last] == target)
+    out = {"frame": np.arange(last + 1), "N_p": np.zeros(last + 1, np.int64),
+           "D_f": np.zeros(last + 1), "share": np.zeros(last + 1)}
+    starts = np.searchsorted(flocs["frame"], np.arange(n_frames + 1))
+    for k in range(last + 1):
+        lab = np.bincount(labels[k, members])
+        main = int(np.argmax(lab))
+        row = starts[k] + main                  # flocs are stored by frame, then label
+        out["N_p"][k], out["D_f"][k] = flocs["N_p"][row], flocs["D_f"][row]
+        out["share"][k] = lab[main] / members.size
+    return out

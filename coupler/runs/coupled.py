@@ -188,7 +188,7 @@ class CoupledRun:
         plan = self._preflight(dt, t_c)
         self.state = {"insert_time": self.fluid.time, "T_c": t_c, "n_sub": plan.n_sub,
                       "f_ref": plan.f_ref, "t": 0.0,
-                      "fluid_steps": 0, "dump_index": 0, "snapshot_index": 0}
+                      "fluid_steps": 0, "snapshot_index": 0}
         self.particles = self._make_particles(t_c, plan.f_ref)
         self.particles.create(positions, dt / plan.n_sub, plan.n_sub)
         self.log(f"inserted {self.p['N']} particles at t_fluid = {self.fluid.time:.4g}")
@@ -242,11 +242,9 @@ class CoupledRun:
 
     # ------------------------------------------------------------------ output
     def _dump(self) -> None:
-        st = self.state
         step = self.particles.lmp.extract_global("ntimestep")     # LAMMPS' naming: by timestep
         path = os.path.join(self.out, "dumps", f"dump.{step:010d}.lammpstrj")
         self.particles.write_dump(path)
-        st["dump_index"] += 1
 
     def _snapshot(self) -> None:
         from ..fluid import write_snapshot
@@ -353,6 +351,8 @@ class CoupledRun:
                 self.open_stats(resume_time=None)      # the spin-up's statistics too
                 self.spinup_writers = (self.stats,)
             self._fresh_start(spin_up)
+            if c["dump_every"] > 0:
+                self._dump()                                 # the inserted particles
         if self.stats is not None:
             self.stats.set_attrs(insert_time=self.state["insert_time"],
                                  time_origin="t is the fluid clock; the particles were "
@@ -360,8 +360,6 @@ class CoupledRun:
                                              "fluid_stats.csv)")
         self.base_totals = self.state.pop("totals", {})
         st = self.state
-        if st["t"] == 0.0 and st["dump_index"] == 0 and c["dump_every"] > 0:
-            self._dump()                                     # the inserted particles
         self.outputs = [Output("dump", c["dump_every"], self._dump),
                         Output("snapshot", c["snapshot_every"] if self.stats is not None
                                else 0.0, self._snapshot),
@@ -447,7 +445,6 @@ class CoupledRun:
         x, d, u_start = before
         n_sub = st["n_sub"]
         linear = u_start is not None
-        self._linear = linear
         t1 = time.perf_counter()
         if st["T_c"] / (dt / n_sub) < preflight.MIN_CONTACT_STEPS and not self._warned_tc:
             self._warned_tc = True
@@ -473,7 +470,7 @@ class CoupledRun:
         step = st["fluid_steps"] + 1
         log = (f"fluid step {step}, t = {st['t'] + dt:.6g} (time since insertion)"
                if step == 1 or step % c["progress_every"] == 0 else None)
-        self.particles.advance(n_sub, linear=self._linear, log=log)
+        self.particles.advance(n_sub, linear=c["time_interpolation"] == "linear", log=log)
         st["t"] += dt
         st["fluid_steps"] += 1
         self.timers["lammps"] += time.perf_counter() - t3
@@ -550,7 +547,7 @@ def usable_checkpoints(directory: RunDirectory) -> tuple[list[str], list[str]]:
         try:
             with open(os.path.join(path, "state.json")) as fh:
                 state = json.load(fh)
-            for key in ("t", "fluid_steps", "T_c", "f_ref", "dt_p", "n_sub", "dump_index"):
+            for key in ("t", "fluid_steps", "T_c", "f_ref", "dt_p", "n_sub"):
                 state[key]
             for name, size in state.get("files", {}).items():
                 actual = os.path.getsize(os.path.join(path, name))

@@ -26,9 +26,9 @@ class Output:
     write: Callable[[], None]
     next: float = math.inf
 
-    def schedule(self, t: float, now: bool = False) -> None:
-        """Next due at the first multiple of ``every`` after ``t`` (or at ``t`` itself)."""
-        self.next = (t if self.every > 0 else math.inf) if now else next_after(t, self.every)
+    def schedule(self, t: float) -> None:
+        """Next due at the first multiple of ``every`` after ``t``."""
+        self.next = next_after(t, self.every)
 
 
 def fmt_wall(seconds: float) -> str:

@@ -82,7 +82,7 @@ def test_history_of_the_largest_floc_follows_its_particles(run_dir):
     """Chains grow 1, 1, 2, 2, 3, 3, 4, 5, 6, ...: the largest final chain, followed back
     through its particles, had exactly those sizes."""
     from coupler.analysis import FlocStatistics, open_dumps
-    from coupler.analysis.plots import floc_history
+    from coupler.analysis.stages import floc_history
     path, n, sizes = run_dir
     res = FlocStatistics(open_dumps(str(path))).run().results
     h = floc_history(res.labels, res.flocs)
