@@ -1,17 +1,29 @@
-"""Cost of an ensemble (K particle systems in one fluid) against one member, per fluid step.
+"""Cost of an ensemble (K particle systems in one fluid) against one member, per fluid step,
+and what running the fluid one step ahead of the particles saves.
 
 The flow is one-way coupled, so K members share one fluid solve: per fluid step the cost is
 the fluid's once plus every member's sampling, injection and LAMMPS substeps. This script
 runs the Flo9 scene (Tur5 flow, 10,000 Flo9 particles per member, just inserted: dilute)
-as an ensemble of 1 and of K members for a few fluid steps on each grid, and prints the
-time per fluid step of the step loop (set-up excluded) and the ratio K members / 1 member.
+as an ensemble of 1 and of K members for a few fluid steps on each grid, each in three
+threadings: everything in one thread; the members' LAMMPS in ``member_threads = 2``; and
+that plus ``fluid_ahead = true`` (the fluid steps in a thread of its own meanwhile). It
+prints, per fluid step, the fluid's and the particles' time (timers) and the wall time of
+the step loop (set-up excluded), and the ratios against one member in one thread.
 
     .venv/bin/python benchmarks/ensemble_cost.py [--grids 64 128] [--members 4] [--steps 10]
+
+With ``--from-run RUN`` it times the three threadings on a real ensemble instead: each
+resumes a copy of RUN's newest checkpoint (dumps left behind) for ``--steps`` fluid steps,
+so the members are as dense as that run is by then.
+
+    .venv/bin/python benchmarks/ensemble_cost.py --from-run runs/Flo9_64_seeds --steps 40
 """
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import shutil
 import sys
 import tempfile
 
@@ -37,6 +49,9 @@ rho_s = 2.65
 Co = 1.2e-7
 [coupling]
 duration = 1000.0
+spinup = 0.0
+member_threads = {member_threads}
+fluid_ahead = {fluid_ahead}
 sampling = "trilinear"
 dump_every = 0.0
 checkpoint_every = 0.0
@@ -56,29 +71,69 @@ def loop_seconds_per_step(summary: dict) -> tuple[float, float]:
     return fluid / steps, particles / steps
 
 
+THREADINGS = (("serial", 1, "false"), ("member_threads", 2, "false"),
+              ("fluid_ahead", 2, "true"))
+
+
+def with_threading(case_text: str, member_threads: int, fluid_ahead: str) -> str:
+    """A case as run (RUN/case.toml) with its [coupling] threading keys replaced."""
+    text = re.sub(r"(?m)^(member_threads|fluid_ahead) = .*\n", "", case_text)
+    return text.replace("[coupling]\n", f"[coupling]\nmember_threads = {member_threads}\n"
+                                         f"fluid_ahead = {fluid_ahead}\n", 1)
+
+
+def time_run(run_dir: str, steps: int) -> None:
+    """The threadings on copies of ``run_dir`` resumed for ``steps`` fluid steps."""
+    with open(os.path.join(run_dir, "case.toml")) as fh:
+        case_text = fh.read()
+    print(f"{run_dir}: {'threading':>15} {'wall s/step':>12} {'ratio':>6}")
+    base = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, threads, ahead in THREADINGS:
+            copy = os.path.join(tmp, label)
+            shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("dumps"))
+            path = os.path.join(tmp, label + ".toml")
+            with open(path, "w") as fh:
+                fh.write(with_threading(case_text, threads, ahead))
+            summary = run_case(path, copy, MPI.COMM_WORLD, resume=True, quiet=True,
+                               max_steps=steps)
+            wall = summary["loop_s"] / steps
+            base = base or wall
+            print(f"{'':>{len(run_dir) + 1}} {label:>15} {wall:>12.4f} {wall / base:>6.2f}",
+                  flush=True)
+            shutil.rmtree(copy)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grids", type=int, nargs="+", default=[64, 128])
     ap.add_argument("--members", type=int, default=4)
     ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--from-run", metavar="RUN", help="time an existing ensemble run instead")
     args = ap.parse_args()
-    print(f"{'grid':>5} {'members':>8} {'fluid s/step':>13} {'particles s/step':>17} "
-          f"{'total s/step':>13} {'ratio':>6}")
+    if args.from_run:
+        time_run(args.from_run, args.steps)
+        return
+    print(f"{'grid':>5} {'members':>8} {'threading':>15} {'fluid s/step':>13} "
+          f"{'particles s/step':>17} {'wall s/step':>12} {'wall ratio':>11}")
     with tempfile.TemporaryDirectory() as tmp:
         for grid in args.grids:
             base = None
             for k in (1, args.members):
                 members = ", ".join(f'{{name = "s{i}", seed = {i}}}' for i in range(1, k + 1))
-                path = os.path.join(tmp, f"g{grid}_k{k}.toml")
-                with open(path, "w") as fh:
-                    fh.write(CASE.format(grid=grid, members=members))
-                summary = run_case(path, os.path.join(tmp, f"g{grid}_k{k}"), MPI.COMM_WORLD,
-                                   quiet=True, max_steps=args.steps)
-                fluid, particles = loop_seconds_per_step(summary)
-                total = fluid + particles
-                base = base or total
-                print(f"{grid:>5} {k:>8} {fluid:>13.4f} {particles:>17.4f} {total:>13.4f} "
-                      f"{total / base:>6.2f}", flush=True)
+                for label, threads, ahead in THREADINGS:
+                    name = f"g{grid}_k{k}_{label}"
+                    path = os.path.join(tmp, name + ".toml")
+                    with open(path, "w") as fh:
+                        fh.write(CASE.format(grid=grid, members=members,
+                                             member_threads=threads, fluid_ahead=ahead))
+                    summary = run_case(path, os.path.join(tmp, name), MPI.COMM_WORLD,
+                                       quiet=True, max_steps=args.steps)
+                    fluid, particles = loop_seconds_per_step(summary)
+                    wall = summary["loop_s"] / summary["fluid_steps"]
+                    base = base or wall
+                    print(f"{grid:>5} {k:>8} {label:>15} {fluid:>13.4f} {particles:>17.4f} "
+                          f"{wall:>12.4f} {wall / base:>11.2f}", flush=True)
 
 
 if __name__ == "__main__":

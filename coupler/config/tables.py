@@ -234,6 +234,10 @@ register_section("coupling", Section(
         "member_threads": Key(int, 1, "-", "threads that run an ensemble's members' LAMMPS "
                                            "steps concurrently (1: one after the other); "
                                            "the results do not depend on it", low=1),
+        "fluid_ahead": Key(bool, False, "-", "the fluid computes its next step in a thread "
+                                             "of its own while the particles take theirs "
+                                             "(one-way coupling); the results do not "
+                                             "depend on it"),
     },
     checks=[_check_fluid_present, _check_fluid_checkpoint]))
 

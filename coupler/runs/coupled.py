@@ -49,6 +49,7 @@ from ..coupling.sampling import SlabSampler
 from .collective import on_root
 from .directory import RunDirectory, RunDirError
 from .loop import Output, Progress, advance
+from .stepping import CoupledSteps
 
 
 RUN_SUBDIRS = ("dumps", "checkpoints")
@@ -83,6 +84,8 @@ class CoupledRun:
         # wall time of the particle phase by part; the fluid-only spin-up is kept apart
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
         self.spinup_s = 0.0
+        self._loop0 = None             # start of a solo run's step loop (loop_s)
+        self.fluid_ahead_steps = 0     # counted by coupler.runs.stepping.CoupledSteps
         self.spinup_writers = ()       # the statistics files the spin-up feeds (set in start)
         self.load_fluid = True         # a resume loads the fluid (an ensemble's first member)
         self._log_fh = None
@@ -103,10 +106,13 @@ class CoupledRun:
     # ------------------------------------------------------------------ set-up
     def make_fluid(self) -> FluidSource:
         """The carrier flow of the case: the turbulence solver or a frozen flow."""
+        # ahead of the particles the fluid steps in a thread of its own, on a communicator
+        # of its own (coupler.runs.stepping)
+        comm = self.comm.Dup() if self.c["fluid_ahead"] else self.comm
         if self.c["flow"] == "turbulence":
             from ..fluid import TurbulenceSolver
-            return TurbulenceSolver.from_case(self.case, comm=self.comm, threads=self.c["threads"])
-        return FrozenFlowSource.from_case(self.case, self.comm)
+            return TurbulenceSolver.from_case(self.case, comm=comm, threads=self.c["threads"])
+        return FrozenFlowSource.from_case(self.case, comm)
 
     def _make_particles(self, t_c: float, f_ref: float):
         from ..particles.drag_system import DragParticles
@@ -303,7 +309,11 @@ class CoupledRun:
         base = self.base_totals
         now = {"wall_s": base.get("wall_s", 0.0) + time.perf_counter() - self.wall0,
                "spinup_s": base.get("spinup_s", 0.0) + self.spinup_s,
-               "segments": base.get("segments", 0) + 1}
+               "segments": base.get("segments", 0) + 1,
+               "loop_s": base.get("loop_s", 0.0) + (time.perf_counter() - self._loop0
+                                                    if self._loop0 is not None else 0.0),
+               # fluid steps computed while the particles stepped (their time overlaps)
+               "fluid_ahead_steps": base.get("fluid_ahead_steps", 0) + self.fluid_ahead_steps}
         now["timers_s"] = {k: base.get("timers_s", {}).get(k, 0.0) +
                            self.comm.allreduce(v) / self.comm.size for k, v in self.timers.items()}
         return now
@@ -326,11 +336,27 @@ class CoupledRun:
         """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
         returns the summary (also written to summary.json)."""
         self.start(self.make_fluid())
-        finished = advance(lambda: self.state["t"], self._coupled_step, self.c["duration"],
-                           self.outputs, after_step=self.after_step, max_steps=max_steps,
-                           longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
-                           before_landing=self.checkpoint_before_landing)
+        steps = self.coupled_steps([self], max_steps)
+        self._loop0 = time.perf_counter()
+        try:
+            finished = advance(lambda: self.state["t"], steps, self.c["duration"],
+                               self.outputs, after_step=lambda: self.after_step(steps.row),
+                               max_steps=max_steps, longest_step=steps.longest_step,
+                               before_landing=self.checkpoint_before_landing)
+        finally:
+            steps.close()
         return self.finish(finished)
+
+    def coupled_steps(self, members, max_steps: int | None = None) -> CoupledSteps:
+        """The step function for ``members`` (this run first) in this run's fluid, as
+        the case's ``member_threads`` and ``fluid_ahead`` ask."""
+        c = self.c
+        return CoupledSteps(self.fluid, members, member_threads=c["member_threads"],
+                            fluid_ahead=c["fluid_ahead"], t_end=c["duration"],
+                            longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
+                            max_steps=max_steps,
+                            fluid_outputs=[out for m in members for out in m.outputs
+                                           if out.name in ("checkpoint", "snapshot")])
 
     def start(self, fluid, spin_up: bool = True, stats_open: bool = False) -> None:
         """Set up the run on ``fluid``: resume from a checkpoint or insert the particles
@@ -403,18 +429,10 @@ class CoupledRun:
                  f"output {summary['timers_s']['output']:.1f})")
         return summary
 
-    def _coupled_step(self, max_dt: float) -> None:
-        """One fluid step of at most ``max_dt``: advance the fluid, sample it at the
-        particles, inject the drag, run n_sub LAMMPS steps (module docstring)."""
-        before = self.before_fluid_step()
-        t0 = time.perf_counter()
-        dt = self.fluid.step(max_dt=max_dt)
-        self.timers["fluid"] += time.perf_counter() - t0
-        self.after_fluid_step(dt, before)
-
-    def before_fluid_step(self):
+    def before_fluid_step(self, fluid_busy: bool = False):
         """The particles' side before the fluid steps: positions and, for linear u_f, the
-        fluid velocity at the start of the step."""
+        fluid velocity at the start of the step (``fluid_busy``: the fluid is already
+        computing the next step, so it cannot be sampled at the start of this one)."""
         t0 = time.perf_counter()
         linear = self.c["time_interpolation"] == "linear"
         x, d = self._particle_positions(self.state)
@@ -426,17 +444,14 @@ class CoupledRun:
             # time derivative and the particle's motion through it (second order in dt)
             u_start = self.particles.fluid_velocity_at_step_start()
             if u_start is None:
+                if fluid_busy:
+                    raise RuntimeError("the fluid ran ahead of a member that has no fluid "
+                                       "velocity from the previous step")
                 sampler = self._sampler()
                 sampler.prepare(x, d)
                 u_start = sampler.sample(self.fluid.velocity())
         self.timers["sampling"] += time.perf_counter() - t0
         return x, d, u_start
-
-    def after_fluid_step(self, dt: float, before) -> None:
-        """The particles' side after the fluid stepped by ``dt``: sample, inject, run n_sub
-        LAMMPS steps."""
-        self.prepare_substeps(dt, before)
-        self.run_substeps(dt)
 
     def prepare_substeps(self, dt: float, before) -> None:
         """Sample the stepped fluid at the particles and inject it (collective over the
@@ -473,22 +488,23 @@ class CoupledRun:
         self.particles.advance(n_sub, linear=c["time_interpolation"] == "linear", log=log)
         st["t"] += dt
         st["fluid_steps"] += 1
+        self.last_dt = dt
         self.timers["lammps"] += time.perf_counter() - t3
 
-    def after_step(self, row: dict | None = None) -> None:
-        """Statistics every stats_every fluid steps (``row``: computed already, by an
-        ensemble for all its members), a progress line every progress_every."""
-        from ..fluid import statistics
+    def after_step(self, row: dict | None) -> None:
+        """Statistics every stats_every fluid steps (``row``: the fluid statistics taken by
+        :class:`~coupler.runs.stepping.CoupledSteps` when they fell due, for all members),
+        a progress line every progress_every."""
         st, c = self.state, self.c
         t0 = time.perf_counter()
         if self.stats is not None and st["fluid_steps"] % c["stats_every"] == 0:
-            self.stats.append(row if row is not None else statistics(self.fluid))
+            self.stats.append(row)
         if st["fluid_steps"] % c["progress_every"] == 0:
             fr = self._frame_numbers()
             self._overlap_history(fr)
             self.last_n_f = fr["N_f"]
             self.progress.report(st["t"], st["fluid_steps"],
-                                 f"dt = {self.fluid.dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
+                                 f"dt = {self.last_dt:.3e}  N_f = {fr['N_f']:6d}  overlap p99 "
                                  f"{fr['overlap_p99']:.2%} max {fr['overlap_max']:.2%}")
         self.timers["output"] += time.perf_counter() - t0
 

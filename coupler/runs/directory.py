@@ -31,7 +31,8 @@ from ..config import CaseError
 CONTROL_KEYS = {
     "case": {"name", "description", "reference"},
     "coupling": {"duration", "dump_every", "stats_every", "snapshot_every",
-                 "checkpoint_every", "progress_every", "threads", "member_threads"},
+                 "checkpoint_every", "progress_every", "threads", "member_threads",
+                 "fluid_ahead"},
     "run": {"t_end", "t_average_start", "stats_every", "checkpoint_every", "snapshot_every",
             "threads", "mean_window"},
 }

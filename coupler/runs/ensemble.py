@@ -16,7 +16,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 from ..atomic_files import write_text_atomic
 from ..config import dump_case
@@ -78,32 +77,11 @@ class EnsembleRun:
         self.log(f"ensemble of {len(names)} members in one fluid: {', '.join(names)}"
                  + (f"; resumed at t = {first.state['t']:.6g}" if self.resume else ""))
         c = first.c
-
-        threads = min(c["member_threads"], len(self.members))
-        pool = ThreadPoolExecutor(threads) if threads > 1 else None
-
-        def step(max_dt: float) -> None:
-            befores = [m.before_fluid_step() for m in self.members]
-            t0 = time.perf_counter()
-            dt = fluid.step(max_dt=max_dt)
-            spent = time.perf_counter() - t0
-            for m, before in zip(self.members, befores):
-                m.timers["fluid"] += spent       # each member's cost as if run alone
-                m.prepare_substeps(dt, before)   # collective on the fluid's communicator
-            if pool is None:
-                for m in self.members:
-                    m.run_substeps(dt)
-            else:       # LAMMPS releases the GIL; each member on its own communicator
-                for future in [pool.submit(m.run_substeps, dt) for m in self.members]:
-                    future.result()
+        steps = first.coupled_steps(self.members, max_steps)
 
         def after_step() -> None:
-            from ..fluid import statistics
-            row = None
-            if first.stats is not None and first.state["fluid_steps"] % c["stats_every"] == 0:
-                row = statistics(fluid)
             for m in self.members:
-                m.after_step(row)
+                m.after_step(steps.row)
             st = first.state
             if st["fluid_steps"] % c["progress_every"] == 0:
                 n_f = ", ".join(f"{m.name} {m.last_n_f}" for m in self.members)
@@ -111,16 +89,20 @@ class EnsembleRun:
                          f"  N_f: {n_f}  wall {time.perf_counter() - wall0:.0f} s")
 
         outputs = [out for m in self.members for out in m.outputs]
-        finished = advance(lambda: first.state["t"], step, c["duration"], outputs,
-                           after_step=after_step, max_steps=max_steps,
-                           longest_step=fluid.dt_fixed or fluid.dt_max,
-                           before_landing=lambda: [m.checkpoint_before_landing()
-                                                   for m in self.members])
-        if pool is not None:
-            pool.shutdown()
+        loop0 = time.perf_counter()
+        try:
+            finished = advance(lambda: first.state["t"], steps, c["duration"], outputs,
+                               after_step=after_step, max_steps=max_steps,
+                               longest_step=steps.longest_step,
+                               before_landing=lambda: [m.checkpoint_before_landing()
+                                                       for m in self.members])
+        finally:
+            steps.close()
+        loop_s = time.perf_counter() - loop0
         summaries = {m.name: m.finish(finished) for m in self.members}
         summary = {"t_end": first.state["t"], "fluid_steps": first.state["fluid_steps"],
-                   "wall_s": time.perf_counter() - wall0, "members": summaries}
+                   "wall_s": time.perf_counter() - wall0, "loop_s": loop_s,
+                   "members": summaries}
         on_root(self.comm, write_text_atomic, os.path.join(self.out, "summary.json"),
                 json.dumps(summary, indent=1, default=str) + "\n")
         self.log(f"done: t = {summary['t_end']:.6g}, N_f: "

@@ -94,13 +94,15 @@ def test_an_ensemble_under_two_ranks(tmp_path, mpirun, child_env):
         assert np.abs(a - b).max() < 1e-9
 
 
-def test_members_in_concurrent_threads_give_the_same_runs(tmp_path):
+@pytest.mark.parametrize("threading", ["member_threads = 2", "member_threads = 2\nfluid_ahead = true"])
+def test_members_in_concurrent_threads_give_the_same_runs(tmp_path, threading):
     """[coupling] member_threads = 2: the members' LAMMPS steps run in two threads (each
-    instance on its own communicator); every bit of every member is as in one thread."""
+    instance on its own communicator), and with fluid_ahead the fluid steps in a third
+    meanwhile; every bit of every member is as in one thread."""
     ens = ensemble_case(tmp_path, duration=3.0)
     assert run(ens, "--out", tmp_path / "one") == 0
     with open(ens) as fh:
-        text = fh.read().replace("[coupling]\n", "[coupling]\nmember_threads = 2\n")
+        text = fh.read().replace("[coupling]\n", f"[coupling]\n{threading}\n")
     threaded = tmp_path / "threaded.toml"
     threaded.write_text(text)
     assert run(threaded, "--out", tmp_path / "two") == 0

@@ -86,6 +86,38 @@ def test_checkpoints_and_interruptions_leave_the_trajectory_bit_for_bit(tmp_path
     assert log.count("Created orthogonal box") == 1 and log.count("Reading restart file") == 1
 
 
+def test_the_fluid_ahead_of_the_particles_changes_no_bit(tmp_path):
+    """[coupling] fluid_ahead = true: the fluid computes its next step in a thread while
+    LAMMPS takes the particles' substeps. With checkpoints every 0.5, a stop at fluid step
+    17 and a resume, and an extension from t = 3 to 6 (each keeps the fluid in step at an
+    output, a stop or the landing), every bit is as in the plain run, and the fluid did
+    run ahead on most steps."""
+    ref = turbulent_case(tmp_path, "ref")
+    assert coupler_run(ref, "--out", tmp_path / "ref") == 0
+    a = final_state(tmp_path / "ref")
+    for name, duration, every in (("ahead", 6.0, 0.5), ("short", 3.0, 0.0)):
+        path = turbulent_case(tmp_path, name, checkpoint_every=every, duration=duration)
+        with open(path) as fh:
+            text = fh.read().replace("[coupling]\n", "[coupling]\nfluid_ahead = true\n")
+        with open(path, "w") as fh:
+            fh.write(text)
+    ahead, short = tmp_path / "ahead.toml", tmp_path / "short.toml"
+    assert coupler_run(ahead, "--out", tmp_path / "ahead") == 0
+    assert coupler_run(ahead, "--out", tmp_path / "cut", "--max-steps", 17) == 0
+    assert coupler_run(ahead, "--out", tmp_path / "cut", "--resume") == 0
+    assert coupler_run(short, "--out", tmp_path / "ext") == 0
+    assert coupler_run(short, "--out", tmp_path / "ext", "--extend", 6.0) == 0
+    for other in ("ahead", "cut", "ext"):
+        b = final_state(tmp_path / other)
+        assert np.array_equal(a, b), f"{other}: max difference {np.abs(a - b).max():.3e}"
+    summary = json.loads((tmp_path / "ahead" / "summary.json").read_text())
+    assert json.loads((tmp_path / "ref" / "summary.json").read_text())["fluid_ahead_steps"] == 0
+    assert summary["fluid_ahead_steps"] > 0.5 * summary["fluid_steps"]
+    stats = [np.loadtxt(tmp_path / d / "fluid_stats.csv", delimiter=",", skiprows=1)
+             for d in ("ref", "ahead")]
+    assert np.array_equal(*stats)          # taken before the fluid moved on
+
+
 # ---- ownership -------------------------------------------------------------------------------
 
 def test_a_fresh_run_never_writes_into_another_runs_directory(tmp_path):
