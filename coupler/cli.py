@@ -15,6 +15,7 @@ COMMAND_MODULES = (
     "coupler.commands.check",
     "coupler.commands.analyse",
     "coupler.commands.compare",
+    "coupler.commands.results",
     "coupler.commands.model",
     "coupler.commands.turbulence",
     "coupler.commands.run",

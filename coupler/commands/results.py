@@ -1,0 +1,85 @@
+"""``coupler results``: the campaign's compact results and the reproduction report.
+
+``collect`` analyses runs (where needed) and copies their compact statistics into the
+results folder; ``report`` regenerates docs/reproduction.md's tables and figures from
+that folder alone (:mod:`coupler.reproduction`)."""
+from __future__ import annotations
+
+import os
+import sys
+
+
+def register(sub) -> None:
+    p = sub.add_parser("results", help="collect runs' compact statistics; regenerate the "
+                                       "reproduction report",
+                       description="The reproduction campaign's results folder and report "
+                                   "(docs/reproduction.md).")
+    actions = p.add_subparsers(dest="action", metavar="ACTION")
+    c = actions.add_parser("collect", help="analyse runs and copy their compact statistics "
+                                           "into the results folder",
+                           description="For every realisation of each run (an ensemble's "
+                                       "members, or the run): `coupler analyse` unless an "
+                                       "analysis newer than the dumps exists, then frames.csv, "
+                                       "transitions.csv, big_growth.csv, size_distribution.csv,"
+                                       " alignment.csv and summary.json into RESULTS/<label>/"
+                                       "<realisation>/.")
+    c.add_argument("runs", nargs="+", metavar="RUN", help="run directories")
+    c.add_argument("--results", default="results", metavar="DIR",
+                   help="results folder (default ./results)")
+    c.add_argument("--label", action="append", default=[],
+                   help="name of each run in the results folder (default: its directory name)")
+    c.add_argument("--case", help="the paper's case (Flo1 ... Flo15; default: from the case name)")
+    c.add_argument("--role", choices=("campaign", "ladder", "context"), default="campaign",
+                   help="what the run is for: the claims are judged on campaign runs only; "
+                        "ladder runs compare fidelity rungs, context runs are kept for "
+                        "reference (default campaign)")
+    c.add_argument("--quiet", action="store_true", help="no progress bars")
+    c.set_defaults(func=collect)
+    r = actions.add_parser("report", help="regenerate docs/reproduction.md from the results",
+                           description="Evaluate every claim of the paper on the results "
+                                       "folder and rewrite the generated blocks of the "
+                                       "document, and its figures in reproduction/ beside it.")
+    r.add_argument("--results", default="results", metavar="DIR",
+                   help="results folder (default ./results)")
+    r.add_argument("--doc", default=os.path.join("docs", "reproduction.md"),
+                   help="the document to update (default docs/reproduction.md)")
+    r.add_argument("--no-figures", action="store_true", help="tables only")
+    r.set_defaults(func=report)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+
+def collect(args) -> int:
+    from coupler.reproduction.collect import collect_run
+    if args.label and len(args.label) != len(args.runs):
+        print(f"coupler results collect: {len(args.label)} --label for {len(args.runs)} runs",
+              file=sys.stderr)
+        return 2
+    labels = args.label or [None] * len(args.runs)
+    for run, label in zip(args.runs, labels):
+        try:
+            summaries = collect_run(run, args.results, label=label, paper_case=args.case,
+                                    quiet=args.quiet, role=args.role)
+        except (FileNotFoundError, ValueError, RuntimeError) as err:
+            print(f"coupler results collect: {err}", file=sys.stderr)
+            return 2
+        for s in summaries:
+            st = s["stage"]
+            print(f"{s['run']}/{s['realisation']} ({s['paper_case']}): t = {s['t_reached']:.6g}"
+                  f" of {s['duration']:g}, N_f,eq {st['N_f_eq']:.0f}, t_eq {st['t_eq']:.0f}, "
+                  f"{'plateau' if st['reached'] else 'no plateau yet'}")
+    return 0
+
+
+def report(args) -> int:
+    from coupler.reproduction.report import write_report
+    for path, what in ((args.results, "results folder"), (args.doc, "document")):
+        if not os.path.exists(path):
+            print(f"coupler results report: {path}: no such {what}", file=sys.stderr)
+            return 2
+    try:
+        written = write_report(args.results, args.doc, figures=not args.no_figures)
+    except ValueError as err:
+        print(f"coupler results report: {err}", file=sys.stderr)
+        return 2
+    print("wrote " + ", ".join(written))
+    return 0

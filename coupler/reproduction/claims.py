@@ -1,0 +1,533 @@
+"""The findings of the paper's sections 4 and 5, and how each is judged on our results.
+
+Every :class:`Claim` carries the paper's statement (section and figure labels as in the
+paper), the cases it concerns and an ``evaluate`` function that measures the same
+statistic on the realisations of :func:`coupler.reproduction.results.load_results` and
+returns an :class:`Outcome`: our value with its seed spread, and a verdict.
+
+Verdicts. ``reproduced``, ``partly``, ``not``, or ``pending`` (the case has not been run
+at the campaign rung, or its N_f has not reached a plateau yet: the value shown is then
+provisional, from the last third of the run). A value the paper gives as "about x" (read
+off a figure of one realisation) is reproduced when ours lies within the larger of twice
+the seed spread and 25% of x, partly within 50%, otherwise not. A trend across a sweep
+is reproduced when the case means are ordered as the paper says and neighbours differ by
+more than their combined spread, partly when ordered but within the spread, not when a
+pair is reversed by more than the spread.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..models.paper_cases import FLOCCULATION
+from .results import Realisation, Spread, spread
+
+VERDICTS = ("reproduced", "partly", "not", "pending")
+SWEEPS = {"cohesion": ["Flo1", "Flo2", "Flo3", "Flo4", "Flo5"],
+          "shear rate": ["Flo6", "Flo7", "Flo8", "Flo9"],
+          "Stokes": ["Flo10", "Flo11", "Flo12", "Flo13"],
+          "Flo14, Flo15": ["Flo14", "Flo15"]}
+#: The paper's parameters of each case (tab:flocculation cases).
+PARAM = {name: {"rho_s": v[2], "St": v[3], "Co": v[4], "G": v[5]}
+         for name, v in FLOCCULATION.items()}
+RELATIVE_TOL, PARTLY_TOL = 0.25, 0.5
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Our value (text, with seed spread), the verdict, and a note on how it was judged."""
+
+    ours: str
+    verdict: str
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One finding of the paper."""
+
+    id: str
+    section: str
+    refs: str
+    cases: str
+    statement: str
+    paper: str
+    evaluate: Callable[[dict], Outcome]
+
+
+# ---- statistics of one realisation --------------------------------------------------------
+def t_eq(r: Realisation) -> float:
+    return float(r.summary["stage"]["t_eq"])
+
+
+def n_f_eq(r: Realisation) -> float:
+    return float(r.summary["stage"]["N_f_eq"])
+
+
+def window_mean(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.frames_mean(column)
+
+
+def over_eta(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.frames_mean(column) / r.eta
+
+
+def transitions_mean(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.transitions_mean(column)
+
+
+def big_growth_mean(r: Realisation) -> float:
+    """Mean duration (T0) of the finished episodes of continuous growth of big flocs that
+    start in the equilibrium window (censored ones, cut by the run's end, left out)."""
+    g = r.big_growth
+    if not g or g["duration"].size == 0:
+        return float("nan")
+    m = r.in_window(g["start"]) & (g["censored"] == 0)
+    return float(g["duration"][m].mean()) if m.any() else float("nan")
+
+
+def size_decay(r: Realisation) -> tuple[float, float, bool]:
+    """The equilibrium size distribution: decay rate of ln(pdf) per unit D_f/D_p (least
+    squares over the occupied bins), its R^2, and whether the smallest bin holds the peak."""
+    s = r.sizes
+    if not s or s["count"].size < 3:
+        return float("nan"), float("nan"), False
+    ok = s["count"] > 0
+    x = 0.5 * (s["Df_over_Dp_lo"] + s["Df_over_Dp_hi"])[ok]
+    y = np.log(s["pdf"][ok])
+    slope, icpt = np.polyfit(x, y, 1)
+    res = y - (slope * x + icpt)
+    r2 = 1.0 - res @ res / np.sum((y - y.mean()) ** 2)
+    return float(-slope), float(r2), bool(np.argmax(s["pdf"]) == 0)
+
+
+def mean_abs_cos(r: Realisation, size_class: str, pair: str) -> tuple[float, int]:
+    """Mean |cos| of an alignment pair in a size class (uniform directions: 0.5) and the
+    number of samples of the class."""
+    a = r.alignment
+    if not a:
+        return float("nan"), 0
+    m = (a["size_class"] == size_class) & (a["pair"] == pair)
+    if not m.any():
+        return float("nan"), 0
+    lo, hi, pdf = a["abs_cos_lo"][m], a["abs_cos_hi"][m], a["pdf"][m]
+    n = int(a["samples"][m][0])
+    total = np.sum(pdf * (hi - lo))
+    return (float(np.sum(pdf * (hi - lo) * 0.5 * (lo + hi)) / total) if total > 0
+            else float("nan")), n
+
+
+# ---- judging ---------------------------------------------------------------------------------
+def _pending_run(cases) -> Outcome:
+    return Outcome("-", "pending", f"not run yet ({', '.join(cases)})")
+
+
+def _provisional(s: Spread, verdict: str, note: str = "") -> Outcome:
+    if s.final:
+        return Outcome(str(s), verdict, note)
+    return Outcome(str(s), "pending",
+                   "no plateau yet; provisional value (last third of the run)"
+                   + (f"; it would be '{verdict}'" if verdict != "pending" else "")
+                   + (f"; {note}" if note else ""))
+
+
+def approx_verdict(s: Spread, paper: float) -> str:
+    """Reproduced within max(2 sd, 25%), partly within 50%, else not (module docstring)."""
+    if s.n == 0 or not np.isfinite(s.mean):
+        return "pending"
+    d = abs(s.mean - paper)
+    if d <= max(2.0 * s.sd, RELATIVE_TOL * abs(paper)):
+        return "reproduced"
+    return "partly" if d <= PARTLY_TOL * abs(paper) else "not"
+
+
+def approx(case: str, stat, paper: float) -> Callable[[dict], Outcome]:
+    """"About ``paper``" in ``case``."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        s = spread([stat(r) for r in rs], rs)
+        return _provisional(s, approx_verdict(s, paper))
+    return evaluate
+
+
+def condition(case: str, stat, test: Callable[[float], bool], rule: str):
+    """A bound or inequality on one statistic of ``case``: reproduced when every
+    realisation satisfies ``test``, not when none does, partly otherwise."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        values = [stat(r) for r in rs]
+        s = spread(values, rs)
+        hits = sum(bool(test(v)) for v in values if np.isfinite(v))
+        verdict = "reproduced" if hits == s.n else ("not" if hits == 0 else "partly")
+        return _provisional(s, verdict, rule)
+    return evaluate
+
+
+def trend(cases: list[str], param: str, stat, sign: int, label: str = ""):
+    """``stat`` grows with the case parameter ``param`` (``sign`` +1) or falls (-1)
+    across ``cases`` (module docstring for the verdict)."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if len(have) < 2:
+            return _pending_run([c for c in cases if c not in have] or cases)
+        have.sort(key=lambda c: PARAM[c][param])
+        spreads = [spread([stat(r) for r in data[c]], data[c]) for c in have]
+        ordered, resolved, reversed_ = True, True, False
+        for a, b in zip(spreads, spreads[1:]):
+            diff = sign * (b.mean - a.mean)
+            tol = np.hypot(a.sd, b.sd)
+            ordered &= diff > 0
+            resolved &= diff > tol
+            reversed_ |= diff < -tol
+        verdict = ("not" if reversed_ else "reproduced" if ordered and resolved
+                   else "partly")
+        ours = "; ".join(f"{c} {s}" for c, s in zip(have, spreads))
+        final = all(s.final for s in spreads)
+        missing = [c for c in cases if c not in have]
+        if not final or missing:
+            why = []
+            if missing:
+                why.append(f"not run yet: {', '.join(missing)}")
+            if not final:
+                why.append("no plateau yet in some cases")
+            return Outcome(ours, "pending", "; ".join(why) + f"; so far it would be '{verdict}'")
+        return Outcome(ours, verdict, label)
+    return evaluate
+
+
+def not_judged(reason: str) -> Callable[[dict], Outcome]:
+    """A finding no statistic of ours tests (an anecdote, an interpretation)."""
+    return lambda data: Outcome("-", "pending", reason)
+
+
+def plateau(case: str):
+    """N_f falls from N and levels off at N_f,eq."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        s_n, s_t = spread([n_f_eq(r) for r in rs], rs), spread([t_eq(r) for r in rs], rs)
+        reached = sum(r.reached for r in rs)
+        ours = f"N_f,eq {s_n}, t_eq {s_t}; plateau in {reached} of {len(rs)}"
+        if reached == len(rs):
+            return Outcome(ours, "reproduced")
+        drifts = ", ".join(f"{100 * r.summary['stage']['drift']:.1f}%" for r in rs)
+        return Outcome(ours, "pending", f"N_f still drifts across the last third ({drifts}) "
+                                        f"at t = {min(r.t_end for r in rs):.0f}")
+    return evaluate
+
+
+def rise_and_fall(case: str):
+    """The counts of flocs with N_p = 2 and 3 peak, then decline."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        notes, ok = [], 0
+        for r in rs:
+            t = r.frames["time"]
+            good = True
+            for col in ("N_f_2", "N_f_3"):
+                k = int(np.argmax(r.frames[col]))
+                good &= 0 < k < t.size - 1 and r.frames[col][-1] < 0.7 * r.frames[col][k]
+                notes.append(f"{col[4:]}: peak {r.frames[col][k]:.0f} at t = {t[k]:.0f}, "
+                             f"last {r.frames[col][-1]:.0f}")
+            ok += good
+        verdict = "reproduced" if ok == len(rs) else ("not" if ok == 0 else "partly")
+        return Outcome(notes[0] + "; " + notes[1] + f" ({rs[0].name})", verdict,
+                       f"{ok} of {len(rs)} realisations peak and fall below 70% of the peak")
+    return evaluate
+
+
+def ad_vs_br(case: str):
+    """theta_ad differs from theta_br in the equilibrium stage."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        diffs, sig = [], 0
+        for r in rs:
+            m = r.in_window(r.transitions["t_start"])
+            d = r.transitions["theta_ad"][m] - r.transitions["theta_br"][m]
+            diffs.append(d.mean())
+            sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
+        s = spread(diffs, rs)
+        verdict = "reproduced" if sig == len(rs) else ("not" if sig == 0 else "partly")
+        return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
+                                        "standard errors of the interval mean")
+    return evaluate
+
+
+def psd_shape(cases: list[str]):
+    """Peak in the smallest bin, exponential decay in D_f."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        parts, good, total, final = [], 0, 0, True
+        for c in have:
+            rates = [size_decay(r) for r in data[c]]
+            total += len(rates)
+            good += sum(peak and r2 >= 0.9 for _, r2, peak in rates)
+            final &= all(r.reached for r in data[c])
+            parts.append(f"{c}: decay {spread([x[0] for x in rates], data[c])} per D_p, "
+                         f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}")
+        verdict = "reproduced" if good == total else ("not" if good == 0 else "partly")
+        s = Spread(0.0, 0.0, total, final and len(have) == len(cases))
+        out = Outcome("; ".join(parts), verdict, "peak in the first bin and ln(pdf) linear "
+                                                 "in D_f/D_p with R^2 >= 0.9")
+        return out if s.final else Outcome(out.ours, "pending",
+                                           f"{'not all cases run' if len(have) < len(cases) else 'no plateau yet'}; "
+                                           f"so far '{verdict}'")
+    return evaluate
+
+
+def alignment(case: str, size_class: str, pair: str, aligned: bool):
+    """Mean |cos| of an alignment pair in a size class: aligned when above 0.6, no
+    preference between 0.4 and 0.6 (uniform directions give 0.5)."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        vals = [mean_abs_cos(r, size_class, pair) for r in rs]
+        n = sum(v[1] for v in vals)
+        if n == 0:
+            return Outcome("no flocs in the class", "not",
+                           "every elongated floc of two or more spheres has D_f >= 2 D_p, "
+                           "which is 0.89 eta in Flo9: the class is empty by definition")
+        s = spread([v[0] for v in vals], rs)
+        hit = s.mean > 0.6 if aligned else 0.4 <= s.mean <= 0.6
+        verdict = "reproduced" if hit else "not"
+        return Outcome(f"mean |cos| {s}, {n} samples", verdict,
+                       "pooled over the whole run, as in the paper")
+    return evaluate
+
+
+def k2_power_law(cases: list[str]):
+    """n_f = (D_f/D_p)^k_2 fits each case (k_1 = 1), and its k_2 against eq:fitting_k2."""
+    def evaluate(data):
+        from ..models.calibration import fit_k2
+        from ..models.fractal import k2_from_st_co_g
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        parts, good, total = [], 0, 0
+        for c in have:
+            # a single sphere has D_f = D_p; clip the rounding of the recorded diameters
+            fits = [fit_k2(np.maximum(r.frames["D_f_mean"] / r.d_p, 1.0), r.frames["n_f_mean"])
+                    for r in data[c]]
+            total += len(fits)
+            good += sum(f.r_squared >= 0.9 for f in fits)
+            law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
+            parts.append(f"{c}: k_2 {spread([f.k2 for f in fits], data[c])}, R^2 "
+                         f"{min(f.r_squared for f in fits):.2f}; eq:fitting_k2 gives {law:.3g}")
+        verdict = "reproduced" if good == total else ("not" if good == 0 else "partly")
+        if len(have) < len(cases):
+            return Outcome("; ".join(parts), "pending",
+                           f"{len(have)} of {len(cases)} cases run; so far '{verdict}' "
+                           "(R^2 >= 0.9 in every realisation)")
+        return Outcome("; ".join(parts), verdict, "R^2 >= 0.9 in every realisation")
+    return evaluate
+
+
+def gro_over_shr(cases: list[str]):
+    """theta_id,gro much larger than theta_id,shr (ratio at least 3)."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        c = have[0]
+        rs = data[c]
+        s = spread([r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr")
+                    for r in rs], rs)
+        verdict = "reproduced" if s.mean >= 3 else ("partly" if s.mean > 1 else "not")
+        out = _provisional(s, verdict, f"ratio theta_id,gro / theta_id,shr in {c} (single "
+                                       "particles that stay single count as gro, as the "
+                                       "paper defines it)")
+        return out
+    return evaluate
+
+
+G, ST, CO = SWEEPS["shear rate"], SWEEPS["Stokes"], SWEEPS["cohesion"]
+EQ = "sec. 4.2 (Two stages of flocculation: development and equilibrium)"
+SIZE = "sec. 4.3 (Temporal evolution of the size of flocs)"
+PSD = "sec. 4.4 (Floc size distribution)"
+DEF = "sec. 4.5 (Deformation of flocs)"
+ORI = "sec. 4.5, orientation of elongated flocs"
+CON = "sec. 4.6 (Constraint on flocs)"
+MOD = "sec. 5 (A new flocculation model with variable fractal dimension)"
+
+CLAIMS: list[Claim] = [
+    Claim("nf_plateau", EQ, "fig:Nf_t", "Flo9",
+          "N_f falls fast from 10,000, then levels off at a constant N_f,eq: a flocculation "
+          "stage, then an equilibrium stage of aggregation-breakage balance", "qualitative",
+          plateau("Flo9")),
+    Claim("np23_rise_fall", EQ, "fig:Nf_t_varying_Nplocal", "Flo9",
+          "the numbers of flocs with N_p = 2 and 3 grow quickly, peak, then decline as larger "
+          "flocs form", "qualitative", rise_and_fall("Flo9")),
+    Claim("np_dist_drift", EQ, "fig:Nf_t_varying_Nplocal", "Flo9",
+          "near the end of the flocculation stage the N_p distribution is still changing "
+          "slowly", "qualitative", not_judged("not judged: no threshold separates 'slowly'")),
+    Claim("theta_id_majority", EQ, "fig:PDF_Nplocal, eq:PDF flocs 1", "Flo9",
+          "after a transient, theta_id, theta_ad, theta_br are statistically steady; over "
+          "Delta T = 3 most flocs keep their identity", "theta_id > 0.5",
+          condition("Flo9", transitions_mean("theta_id"), lambda v: v > 0.5,
+                    "theta_id over the equilibrium window")),
+    Claim("theta_ad_ne_br", EQ, "fig:PDF_Nplocal", "Flo9",
+          "at equilibrium theta_ad differs from theta_br although N_f is constant",
+          "theta_ad != theta_br", ad_vs_br("Flo9")),
+    Claim("single_floc_cycle", SIZE, "fig:typical_maintain_floc_evolution", "Flo10",
+          "one floc of 7 particles compacts over t = 200-210 and is stretched near t = 240",
+          "anecdote", not_judged("not judged: an anecdote of one floc")),
+    Claim("G_t_eq", SIZE, "fig:Nplocal_t_varying_G", "Flo6-9",
+          "the smaller G, the longer the transient", "t_eq falls with G",
+          trend(G, "G", t_eq, -1)),
+    Claim("G_N_f_eq", SIZE, "fig:Nplocal_t_varying_G", "Flo6-9",
+          "the smaller G, the fewer flocs with more particles at equilibrium",
+          "N_f,eq grows with G", trend(G, "G", n_f_eq, +1)),
+    Claim("G_D_f", SIZE, "fig:Df_t_varying_G, fig:Dg_t_varying_G", "Flo6-9",
+          "D_f and D_g at equilibrium increase as G decreases", "D_f,eq falls with G",
+          trend(G, "G", window_mean("D_f_mean"), -1)),
+    Claim("G_below_eta", SIZE, "fig:Df_t_varying_G", "Flo6-9",
+          "D_f and D_g stay below eta in all four cases", "max_t D_f/eta < 1",
+          condition("Flo9", lambda r: np.nanmax(r.frames["D_f_mean"]) / r.eta,
+                    lambda v: v < 1.0, "largest mean D_f/eta over the run, Flo9 (the other "
+                                       "three not run yet)")),
+    Claim("G_n_f_lar", SIZE, "fig:nnf_more_t_varying_G", "Flo6-9",
+          "n_f,lar increases as G decreases (more compact flocs in weaker turbulence)",
+          "n_f,lar falls with G", trend(G, "G", window_mean("n_f_lar_mean"), -1)),
+    Claim("early_exp_fit", SIZE, "eq:fitting_Df, fig:ExpDecay_Fit", "Flo6-9",
+          "the early D_f(t) is closely fitted by b_1 (e^{b_2 t} - 1) + D_p", "close fit",
+          condition("Flo9", lambda r: float(r.summary["fit"].get("r2", np.nan)),
+                    lambda v: v >= 0.95, "R^2 of the fit up to t_eq >= 0.95 (Flo9; the "
+                                         "paper shows Flo6)")),
+    Claim("G_rate_crossover", SIZE, "fig:Df_speed_t_varying_G", "Flo6-9",
+          "for t < 5 stronger turbulence grows faster; later the order reverses",
+          "crossover near t = 5", not_judged("not judged yet: needs Flo6-8")),
+    Claim("St_size", SIZE, "fig:Nplocal_t_varying_St, fig:Df_t_varying_St", "Flo10-13",
+          "N_p,eq and D_f,eq increase as St decreases", "D_f,eq falls with St",
+          trend(ST, "St", window_mean("D_f_mean"), -1)),
+    Claim("St_rate", SIZE, "fig:Df_speed_t_varying_St", "Flo10-13",
+          "at first intermediate St of O(1) grows fastest; the order changes for t > 20",
+          "crossover t > 20", not_judged("not judged yet: needs Flo10-13")),
+    Claim("St_t_eq", SIZE, "fig:Df_speed_t_varying_St", "Flo10-13",
+          "small St gives a later onset of equilibrium", "t_eq falls with St",
+          trend(ST, "St", t_eq, -1)),
+    Claim("St_n_f_lar", SIZE, "fig:nnf_more_t_varying_St", "Flo10-13",
+          "smaller St gives more compact flocs", "n_f,lar falls with St",
+          trend(ST, "St", window_mean("n_f_lar_mean"), -1)),
+    Claim("Co_slow", SIZE, "fig:temporal evolution of floc Co", "Flo1-5",
+          "equilibrium takes longer at small St and G; Flo5 has none by t = 20,000",
+          "no plateau in Flo5 by t = 20,000", not_judged("not judged yet: needs Flo1-5")),
+    Claim("Co_N_p", SIZE, "fig:Nplocal_t_varying_Co", "Flo1-5",
+          "higher Co gives larger N_p in all phases", "N_p grows with Co",
+          trend(CO, "Co", window_mean("N_p_mean"), +1)),
+    Claim("Co_transient_inversion", SIZE, "fig:Df_t_varying_Co, fig:nnf_t_varying_Co",
+          "Flo4, Flo5", "in the transient Flo4 has larger D_f than Flo5 with fewer particles "
+          "per floc, because Flo5's flocs are more compact", "qualitative",
+          not_judged("not judged yet: needs Flo4 and Flo5")),
+    Claim("Co_size", SIZE, "fig:temporal evolution of floc Co", "Flo1-4",
+          "higher Co gives larger flocs with more particles at equilibrium",
+          "D_f,eq grows with Co", trend(CO[:4], "Co", window_mean("D_f_mean"), +1)),
+    Claim("psd_shape", PSD, "fig:floc_size_distribution_varying_G_log", "Flo6-9",
+          "for every G the size distribution peaks in the smallest bin and decays "
+          "exponentially with D_f", "qualitative", psd_shape(G)),
+    Claim("psd_G_decay", PSD, "fig:floc_size_distribution_varying_G_log", "Flo6-9",
+          "the decay is fastest in the strongest turbulence (Flo6)", "decay rate grows with G",
+          trend(G, "G", lambda r: size_decay(r)[0], +1)),
+    Claim("psd_Co", PSD, "fig:floc_size_distribution_varying_Co_log", "Flo1-4",
+          "larger Co lowers the peak, moves it to larger flocs and slows the decay",
+          "decay rate falls with Co", trend(CO[:4], "Co", lambda r: size_decay(r)[0], -1)),
+    Claim("gro_much_larger_shr", DEF, "eq:PDF flocs 2, fig:PDF_Re2e3_Ds5.5e4", "Flo6",
+          "theta_id,gro is consistently much larger than theta_id,shr: turbulence stretches "
+          "flocs before it breaks them", "theta_id,gro >> theta_id,shr",
+          gro_over_shr(["Flo6", "Flo9"])),
+    Claim("gro_shr_G", DEF, "fig:theta_mai_gro_varing_G", "Flo6-9",
+          "larger G raises theta_id,gro and lowers theta_id,shr", "theta_id,gro grows with G",
+          trend(G, "G", transitions_mean("theta_id_gro"), +1)),
+    Claim("gro_shr_St", DEF, "fig:theta_mai_gro_varing_St", "Flo10-13",
+          "larger St raises theta_id,gro and lowers theta_id,shr",
+          "theta_id,gro grows with St", trend(ST, "St", transitions_mean("theta_id_gro"), +1)),
+    Claim("gro_shr_Co", DEF, "fig:theta_mai_gro_varing_Co", "Flo1-5",
+          "smaller Co raises theta_id,gro and lowers theta_id,shr",
+          "theta_id,gro falls with Co", trend(CO, "Co", transitions_mean("theta_id_gro"), -1)),
+    Claim("omega_e2", ORI, "fig:Flo9_0.8eta_1.2eta", "Flo9",
+          "the modified vorticity is always aligned with e_2", "aligned",
+          alignment("Flo9", "medium", "eomega_e2", True)),
+    Claim("medium_e2", ORI, "fig:Flo9_0.8eta_1.2eta", "Flo9",
+          "flocs of 0.8-1.2 eta align with e_2 (and with the vorticity)", "aligned",
+          alignment("Flo9", "medium", "xf_e2", True)),
+    Claim("small_e1", ORI, "fig:Flo9_0.4eta_0.8eta", "Flo9",
+          "flocs below 0.8 eta align with the extensional direction e_1", "aligned",
+          alignment("Flo9", "small", "xf_e1", True)),
+    Claim("large_none", ORI, "(not shown)", "Flo9",
+          "flocs above 1.2 eta have no preferred alignment", "no preference",
+          alignment("Flo9", "large", "xf_e1", False)),
+    Claim("floc_eL1", ORI, "fig:Flo9_All_Linear_Flocs_Aligement", "Flo9",
+          "elongated flocs line up perfectly with e_L1 (as the paper defines B, exactly so "
+          "by construction)", "aligned", alignment("Flo9", "medium", "xf_eL1", True)),
+    Claim("omega_eL1", ORI, "fig:Flo9_Vorticity_Aligement", "Flo9",
+          "the modified vorticity aligns strongly with e_L1", "aligned",
+          alignment("Flo9", "medium", "eomega_eL1", True)),
+    Claim("mean_D_f_below_eta", CON, "fig:Re5e3_Ds5e4_Dfmax", "Flo9",
+          "the mean D_f stays below eta at all times", "mean D_f/eta < 1",
+          condition("Flo9", lambda r: np.nanmax(r.frames["D_f_mean"]) / r.eta,
+                    lambda v: v < 1.0, "largest mean D_f/eta over the run")),
+    Claim("D_f_max_several_eta", CON, "fig:Re5e3_Ds5e4_Dfmax", "Flo9",
+          "at any time the largest floc is several eta across", "D_f,max/eta >= 2",
+          condition("Flo9", over_eta("D_f_max"), lambda v: v >= 2.0,
+                    "D_f,max/eta, equilibrium window mean")),
+    Claim("theta_big", CON, "fig:Re5e3_Ds5e4_theta_big", "Flo9",
+          "about 20% of the flocs are larger than eta", "0.2",
+          approx("Flo9", window_mean("theta_big"), 0.2)),
+    Claim("theta_big_id_shr", CON, "fig:Re5e3_Ds5e4_theta_big", "Flo9",
+          "a substantial share of the big flocs compact while keeping their identity",
+          "0.1", approx("Flo9", transitions_mean("theta_big_id_shr"), 0.1)),
+    Claim("big_br_ratio", CON, "fig:Re5e3_Ds5e4_theta_ratio", "Flo9",
+          "about 60% of the breaking flocs are big", "0.6",
+          approx("Flo9", lambda r: r.transitions_ratio("theta_big_br", "theta_br"), 0.6)),
+    Claim("big_gro_ratio", CON, "fig:Re5e3_Ds5e4_theta_ratio", "Flo9",
+          "only about 20% of the stretching, identity-keeping flocs are big", "0.2",
+          approx("Flo9", lambda r: r.transitions_ratio("theta_big_id_gro", "theta_id_gro"),
+                 0.2)),
+    Claim("dt_big_gro", CON, "fig:Re5e3_Ds5e4_grow_flocs_continue_time", "Flo9",
+          "big flocs keep growing only briefly: mean Delta t_big,gro about 4.8", "4.8",
+          approx("Flo9", big_growth_mean, 4.8)),
+    Claim("dt_big_gro_Flo14", CON, "fig:Re5e3_Ds1e6_grow_flocs_continue_time", "Flo14, Flo9",
+          "Delta t_big,gro is shorter in Flo14 than in Flo9", "Flo14 < Flo9",
+          not_judged("not judged yet: needs Flo14")),
+    Claim("dt_big_gro_Flo15", CON, "fig:Re5e3_Ds1e7_grow_flocs_continue_time", "Flo15",
+          "Delta t_big,gro about 20.5 in Flo15 (eta < D_p)", "20.5",
+          approx("Flo15", big_growth_mean, 20.5)),
+    Claim("k2_power_law", MOD, "eq:power_nf_Df, fig:typical_fitting_Df_nf", "Flo1-15",
+          "n_f = k_1 (D_f/D_p)^k_2 with k_1 = 1 fits every case; k_2 depends on St, Co, G",
+          "good fit", k2_power_law(list(FLOCCULATION))),
+    Claim("k2_law", MOD, "eq:fitting_k2", "Flo1-15",
+          "k_2 = 0.44 St^-0.018 Co^0.096 G^-1.5 over the 15 cases", "R^2 = 0.97",
+          not_judged("not judged yet: the refit needs the 15 cases "
+                     "(coupler model refit-k2 on the results' k_2 table)")),
+    Claim("k2_char_law", MOD, "eq:fitting_k2_char", "Flo1-15",
+          "k_2 = St_char^-1.9 Co_char^0.1 / 1.3e5", "R^2 = 0.86",
+          not_judged("not judged yet: needs the 15 cases")),
+    Claim("a3", MOD, "eq:fitting_nf", "Flo1-15",
+          "with a_3 = 1 eq:fitting_nf matches the simulations within 30%", "a_3 = 1",
+          not_judged("not judged yet: needs the 15 cases")),
+    Claim("a1_a2_present", MOD, "fig:Comparsion_Df, tab:model list", "Flo4",
+          "the present model fitted to Flo4's D_f(t): a_1 = 8, a_2 = 0.5 (a_3 = 1)",
+          "a_1 = 8, a_2 = 0.5", not_judged("not judged yet: needs Flo4 "
+                                           "(coupler model calibrate on its frames.csv)")),
+    Claim("a1_a2_combined", MOD, "fig:Comparsion_Df, tab:model list", "Flo4",
+          "the combined model fitted to Flo4: a_1 = 2, a_2 = 0.5, k_1 = 1",
+          "a_1 = 2, a_2 = 0.5", not_judged("not judged yet: needs Flo4")),
+]
+
+
+def evaluate_all(data: dict) -> list[tuple[Claim, Outcome]]:
+    """Every claim judged on ``data`` (:func:`coupler.reproduction.results.load_results`)."""
+    return [(c, c.evaluate(data)) for c in CLAIMS]

@@ -1,0 +1,171 @@
+"""docs/reproduction.md's tables and figures, regenerated from the results folder alone.
+
+:func:`write_report` evaluates every claim of :mod:`coupler.reproduction.claims`, and
+replaces the generated blocks of the document (between ``<!-- BEGIN name -->`` and
+``<!-- END name -->``): ``runs`` (what was run, how far, at what cost), ``equilibrium``
+(the equilibrium values per case with seed spread), ``claims`` (the claims table) and
+``verdicts`` (their count). The figures go next to the document, into ``reproduction/``:
+one per sweep with the cases as lines and their seed spread shaded, and the equilibrium
+size distributions.
+"""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+from ..analysis.ensemble_stats import combine, plot_comparison
+from .claims import SWEEPS, VERDICTS, evaluate_all
+from .results import Realisation, load_all, load_results, rung_key, spread
+
+BLOCKS = ("runs", "equilibrium", "claims", "verdicts")
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def runs_table(realisations: list[Realisation]) -> str:
+    """Per run and rung: case, realisations, time reached, plateaus, wall time."""
+    runs: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        runs.setdefault((r.summary["run"], rung_key(r)), []).append(r)
+    lines = ["| run | role | case | grid, sampling, u_f in time, contacts | realisations | "
+             "t reached / planned (T0) | plateau | wall time (h) | wall to t_eq (h) |"
+             " wall per 1000 T0 and realisation (h) |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for (name, _), rs in sorted(runs.items()):
+        s = rs[0].summary
+        rung = s["rung"]
+        t = min(float(r.summary["t_reached"] or r.t_end) for r in rs)
+        wall = s.get("wall_s")
+        wall_h = f"{wall / 3600:.2f}" if wall else "-"
+        per = (f"{wall / 3600 / (t / 1000) / len(rs):.2f}" if wall and t > 0 else "-")
+        at_eq = [r.wall_at(float(r.summary["stage"]["t_eq"])) for r in rs if r.reached]
+        at_eq = f"{max(at_eq) / 3600:.2f}" if at_eq and all(map(np.isfinite, at_eq)) else "-"
+        several = sum(key[0] == name for key in runs) > 1   # members at different rungs
+        names = (" (" + ", ".join(r.summary["realisation"] for r in rs) + ")") if several else ""
+        lines.append(f"| {name}{names} | {s.get('role', 'campaign')} | {s['paper_case']} | {rung['grid']}^3, {rung['sampling']}, "
+                     f"{rung['time_interpolation']}, {rung['contact']} | {len(rs)} | "
+                     f"{t:.0f} / {s['duration']:.0f}{'' if s['finished'] else ' (running)'} | "
+                     f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} |")
+    return "\n".join(lines)
+
+
+def equilibrium_table(data: dict) -> str:
+    """Per case: the equilibrium (or provisional, last-third) values, seed mean +- sd."""
+    cols = [("N_f,eq", lambda r: r.summary["stage"]["N_f_eq"]),
+            ("t_eq", lambda r: r.summary["stage"]["t_eq"]),
+            ("mean D_f/eta", lambda r: r.frames_mean("D_f_mean") / r.eta),
+            ("mean D_f/D_p", lambda r: r.frames_mean("D_f_mean") / r.d_p),
+            ("n_f,lar", lambda r: r.frames_mean("n_f_lar_mean")),
+            ("theta_big", lambda r: r.frames_mean("theta_big")),
+            ("overlap p99 / D_p", lambda r: r.frames_mean("overlap_p99"))]
+    lines = ["| case | window | " + " | ".join(c for c, _ in cols) + " |",
+             "|---|---|" + "---|" * len(cols)]
+    for case in sorted(data, key=lambda c: int(c[3:])):
+        rs = data[case]
+        windows = "equilibrium" if all(r.reached for r in rs) else (
+            f"provisional: last third, t = {min(r.window[0] for r in rs):.0f}-"
+            f"{min(r.t_end for r in rs):.0f}")
+        lines.append(f"| {case} | {windows} | "
+                     + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
+    return "\n".join(lines)
+
+
+def claims_table(outcomes) -> str:
+    lines = ["| # | finding | where | cases | the paper | paper's value | ours (mean ± sd "
+             "(realisations)) | verdict | how judged |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for i, (c, o) in enumerate(outcomes, 1):
+        lines.append(f"| {i} | `{c.id}` | {_cell(c.section)}; {_cell(c.refs)} | {c.cases} | "
+                     f"{_cell(c.statement)} | {_cell(c.paper)} | {_cell(o.ours)} | "
+                     f"**{o.verdict}** | {_cell(o.note)} |")
+    return "\n".join(lines)
+
+
+def verdict_counts(outcomes) -> str:
+    counts = {v: sum(o.verdict == v for _, o in outcomes) for v in VERDICTS}
+    return (f"{len(outcomes)} findings: " + ", ".join(f"{n} {v}" for v, n in counts.items())
+            + ".")
+
+
+def sweep_figures(data: dict, fig_dir: str) -> list[str]:
+    """reproduction/<sweep>.png for every sweep with a case run; reproduction/
+    size_distributions.png."""
+    os.makedirs(fig_dir, exist_ok=True)
+    written = []
+    for sweep, cases in SWEEPS.items():
+        have = {c: [r.path for r in data[c]] for c in cases if data.get(c)}
+        if not have:
+            continue
+        slug = re.sub(r"[^a-z0-9]+", "_", sweep.lower()).strip("_")
+        written.append(plot_comparison({c: combine(p) for c, p in have.items()},
+                                       os.path.join(fig_dir, f"sweep_{slug}.png")))
+    if data:
+        written.append(_size_figure(data, os.path.join(fig_dir, "size_distributions.png")))
+    return written
+
+
+def _size_figure(data: dict, path: str) -> str:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    for case in sorted(data, key=lambda c: int(c[3:])):
+        for i, r in enumerate(data[case]):
+            s = r.sizes
+            if not s:
+                continue
+            x = 0.5 * (s["Df_over_Dp_lo"] + s["Df_over_Dp_hi"])
+            ok = s["count"] > 0
+            ax.semilogy(x[ok], s["pdf"][ok], "o-", ms=3, lw=1,
+                        label=case if i == 0 else None,
+                        color=f"C{sorted(data, key=lambda c: int(c[3:])).index(case)}",
+                        alpha=0.8)
+    ax.set(xlabel=r"$D_f/D_p$", ylabel="PDF (per unit $D_f/D_p$)",
+           title="size distributions over t >= t_eq (provisional without a plateau),\n"
+                 "one line per realisation")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def replace_block(text: str, name: str, body: str, path: str) -> str:
+    """``text`` with the block ``name`` replaced by ``body``."""
+    pattern = re.compile(rf"(<!-- BEGIN {name} -->\n).*?(<!-- END {name} -->)", re.S)
+    if not pattern.search(text):
+        raise ValueError(f"{path}: no block '<!-- BEGIN {name} -->' ... "
+                         f"'<!-- END {name} -->' to fill")
+    return pattern.sub(lambda m: m.group(1) + body.rstrip() + "\n" + m.group(2), text)
+
+
+def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -> str:
+    """The document text with its generated blocks filled from ``results_dir``."""
+    data = load_results(results_dir)
+    outcomes = evaluate_all(data)
+    blocks = {"runs": runs_table(load_all(results_dir)), "equilibrium": equilibrium_table(data),
+              "claims": claims_table(outcomes), "verdicts": verdict_counts(outcomes)}
+    for name in BLOCKS:
+        doc_text = replace_block(doc_text, name, blocks[name], doc_path)
+    return doc_text
+
+
+def write_report(results_dir: str, doc_path: str, figures: bool = True) -> list[str]:
+    """Rewrite the generated blocks of ``doc_path`` (and the figures beside it) from
+    ``results_dir``; returns the files written."""
+    with open(doc_path) as fh:
+        text = fh.read()
+    new = render(results_dir, text, doc_path)
+    with open(doc_path + ".tmp", "w") as fh:
+        fh.write(new)
+    os.replace(doc_path + ".tmp", doc_path)
+    written = [doc_path]
+    if figures:
+        data = load_results(results_dir)
+        written += sweep_figures(data, os.path.join(os.path.dirname(doc_path) or ".",
+                                                    "reproduction"))
+    return written
+

@@ -1,0 +1,189 @@
+"""Reading the results folder: the realisations of every paper case and the statistics
+the claims are judged on (window means over the equilibrium stage, seed mean and spread).
+
+The equilibrium window of a realisation is ``[t_eq, t_end]`` when its N_f has reached a
+plateau (:func:`coupler.analysis.stages.equilibrium_stage`); otherwise it is the last third
+of the run, and everything measured in it is provisional.
+"""
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import os
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .collect import FILES
+
+
+def _table(path: str) -> dict[str, np.ndarray]:
+    """A CSV file as float columns (non-numeric columns kept as strings)."""
+    if not os.path.isfile(path):
+        return {}
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    out = {}
+    for key in (rows[0].keys() if rows else []):
+        col = [r[key] for r in rows]
+        try:
+            out[key] = np.array([float(v) if v != "" else np.nan for v in col])
+        except ValueError:
+            out[key] = np.array(col)
+    return out
+
+
+@dataclass
+class Realisation:
+    """One particle system's compact results (``RESULTS/<run>/<name>/``)."""
+
+    path: str
+    summary: dict
+    frames: dict = field(repr=False)
+    transitions: dict = field(repr=False)
+    big_growth: dict = field(repr=False)
+    sizes: dict = field(repr=False)
+    alignment: dict = field(repr=False)
+    progress: dict = field(repr=False)
+
+    @classmethod
+    def load(cls, path: str) -> "Realisation":
+        with open(os.path.join(path, "summary.json")) as fh:
+            summary = json.load(fh)
+        return cls(path, summary, _table(os.path.join(path, "frames.csv")),
+                   _table(os.path.join(path, "transitions.csv")),
+                   _table(os.path.join(path, "big_growth.csv")),
+                   _table(os.path.join(path, "size_distribution.csv")),
+                   _table(os.path.join(path, "alignment.csv")),
+                   _table(os.path.join(path, "progress.csv")))
+
+    def wall_at(self, t: float) -> float:
+        """Wall time (s) of the run when it reached ``t`` (from its progress lines; NaN
+        outside them)."""
+        p = self.progress
+        if not p or p["time"].size == 0 or not np.isfinite(t) or t > p["time"][-1]:
+            return float("nan")
+        return float(np.interp(t, p["time"], p["wall_s"]))
+
+    @property
+    def case(self) -> str:
+        return self.summary["paper_case"]
+
+    @property
+    def name(self) -> str:
+        return f"{self.summary['run']}/{self.summary['realisation']}"
+
+    @property
+    def eta(self) -> float:
+        return float(self.summary["eta"])
+
+    @property
+    def d_p(self) -> float:
+        return float(self.summary["d_p"])
+
+    @property
+    def reached(self) -> bool:
+        """Has N_f reached its plateau (equilibrium stage)?"""
+        return bool(self.summary["stage"].get("reached"))
+
+    @property
+    def t_end(self) -> float:
+        return float(self.frames["time"][-1])
+
+    @property
+    def window(self) -> tuple[float, float]:
+        """The equilibrium window (T0): from t_eq when reached, else the last third."""
+        st = self.summary["stage"]
+        start = float(st["t_eq"]) if self.reached else float(st["window_start"])
+        return start, self.t_end
+
+    def in_window(self, times) -> np.ndarray:
+        t0, t1 = self.window
+        times = np.asarray(times, float)
+        return (times >= t0 - 1e-9) & (times <= t1 + 1e-9)
+
+    def frames_mean(self, column: str) -> float:
+        """Mean of a frames.csv column over the equilibrium window."""
+        m = self.in_window(self.frames["time"])
+        with warnings.catch_warnings():        # a column without values (n_f,lar): NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return float(np.nanmean(self.frames[column][m]))
+
+    def transitions_mean(self, column: str) -> float:
+        """Mean of a transitions.csv column over the intervals that start in the window."""
+        m = self.in_window(self.transitions["t_start"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return float(np.nanmean(self.transitions[column][m]))
+
+    def transitions_ratio(self, num: str, den: str) -> float:
+        """Window sum of ``num`` over window sum of ``den`` (fractions of N_f)."""
+        m = self.in_window(self.transitions["t_start"])
+        d = np.nansum(self.transitions[den][m])
+        return float(np.nansum(self.transitions[num][m]) / d) if d > 0 else float("nan")
+
+
+@dataclass(frozen=True)
+class Spread:
+    """Mean, sample standard deviation over the realisations and their number; ``final``:
+    every realisation at equilibrium."""
+
+    mean: float
+    sd: float
+    n: int
+    final: bool
+
+    def __str__(self) -> str:
+        if self.n == 0 or not np.isfinite(self.mean):
+            return "-"
+        text = _num(self.mean) + (f" ± {_num(self.sd)}" if self.n > 1 else "")
+        return text + f" ({self.n})"
+
+
+def _num(v: float) -> str:
+    return f"{v:.0f}" if abs(v) >= 100 else f"{v:.3g}"
+
+
+def spread(values, realisations) -> Spread:
+    """:class:`Spread` of per-realisation values (NaN ones left out)."""
+    v = np.array([x for x in values if np.isfinite(x)], float)
+    final = bool(realisations) and all(r.reached for r in realisations)
+    if v.size == 0:
+        return Spread(float("nan"), float("nan"), 0, final)
+    return Spread(float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size),
+                  final)
+
+
+def load_all(results_dir: str) -> list[Realisation]:
+    """Every realisation under ``results_dir`` (``<run>/<realisation>/summary.json``)."""
+    out = []
+    for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
+        directory = os.path.dirname(path)
+        missing = [f for f in FILES if f != "alignment.csv"
+                   and not os.path.isfile(os.path.join(directory, f))]
+        if missing:
+            raise ValueError(f"{directory}: missing {', '.join(missing)}")
+        out.append(Realisation.load(directory))
+    return out
+
+
+def rung_key(r: Realisation) -> str:
+    return json.dumps(r.summary["rung"], sort_keys=True)
+
+
+def load_results(results_dir: str) -> dict[str, list[Realisation]]:
+    """The campaign's realisations under ``results_dir`` by paper case (role "campaign":
+    fidelity comparisons and reference runs do not count); a case run at several fidelity
+    rungs keeps the rung with most realisations (ties: the finer grid, then u_f linear in
+    time, the default)."""
+    found: dict[str, dict[str, list[Realisation]]] = {}
+    for r in load_all(results_dir):
+        if r.summary.get("role", "campaign") != "campaign":
+            continue
+        found.setdefault(r.case, {}).setdefault(rung_key(r), []).append(r)
+    return {case: max(rungs.values(), key=lambda g: (
+                len(g), g[0].summary["rung"]["grid"] or 0,
+                g[0].summary["rung"]["time_interpolation"] == "linear"))
+            for case, rungs in found.items()}

@@ -1,0 +1,216 @@
+"""The reproduction report: compact results of runs, the paper's claims judged on them, and
+docs/reproduction.md regenerated from the results folder."""
+import csv
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from coupler.cli import main
+from coupler.reproduction.claims import CLAIMS, Outcome, approx_verdict, evaluate_all
+from coupler.reproduction.collect import paper_case_of, progress_table
+from coupler.reproduction.report import render, replace_block
+from coupler.reproduction.results import Spread, load_results
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BLOCKS = "".join(f"<!-- BEGIN {b} -->\n<!-- END {b} -->\n"
+                 for b in ("runs", "equilibrium", "verdicts", "claims"))
+ETA, D_P = 0.018, 0.008
+
+
+def _csv(path, header, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
+                t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None):
+    """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
+    ``d_f``; theta_big is ``theta_big`` from then on; 1 frame per T0."""
+    rng = rng or np.random.default_rng(0)
+    d = results / run / name
+    d.mkdir(parents=True)
+    t = np.arange(0.0, t_end + 1)
+    ramp = np.minimum(t / 100.0, 1.0)
+    n_f = 10000 - (10000 - n_f_eq) * ramp
+    df = D_P + (d_f - D_P) * ramp
+    n2 = 3000 * np.sin(np.pi * np.minimum(t / 150.0, 1.0)) + 50
+    _csv(d / "frames.csv", ["time", "N_f", "N_f_2", "N_f_3", "N_p_mean", "D_f_mean",
+                            "n_f_mean", "n_f_lar_mean", "D_f_max", "theta_big", "overlap_p99"],
+         [[ti, n, n2i, 0.5 * n2i, 10000 / n, dfi, (dfi / D_P) ** 0.1, 1.5, 3 * ETA,
+           theta_big * r, 0.005] for ti, n, n2i, dfi, r in zip(t, n_f, n2, df, ramp)])
+    ts = np.arange(0.0, t_end - 3, 3.0)
+    _csv(d / "transitions.csv", ["t_start", "t_end", "theta_id", "theta_ad", "theta_br",
+                                 "theta_id_gro", "theta_id_shr", "theta_big_id_shr",
+                                 "theta_big_br", "theta_big_id_gro"],
+         [[a, a + 3, 0.9, 0.05 + 0.001 * rng.standard_normal(), 0.03, 0.8, 0.1, 0.1, 0.018,
+           0.16] for a in ts])
+    _csv(d / "big_growth.csv", ["start", "end", "duration", "reason", "censored"],
+         [[a, a + 4.8, 4.8, "small", 0] for a in ts[::5]])
+    edges = 1.0 + 0.7 * np.arange(8)
+    pdf = np.exp(-1.5 * (edges[:-1] - 1.0))
+    _csv(d / "size_distribution.csv", ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
+         [[edges[i], edges[i + 1], 100, pdf[i]] for i in range(7)])
+    _csv(d / "progress.csv", ["time", "fluid_step", "wall_s"],
+         [[ti, int(20 * ti), 2.0 * ti] for ti in t[::10]])
+    stage = {"reached": reached, "N_f_eq": n_f_eq, "t_eq": 100.0,
+             "window_start": 2 * t_end / 3, "drift": 0.0 if reached else -0.2}
+    summary = {"paper_case": case, "run": run, "realisation": name, "role": role,
+               "members_in_run": 3, "rung": {"grid": rung_grid, "sampling": "trilinear",
+                                             "time_interpolation": "linear",
+                                             "contact": "rigid", "lubrication": "stable",
+                                             "n_sub": None},
+               "duration": t_end, "t_reached": t_end, "finished": True, "wall_s": 2 * t_end,
+               "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage, "fit": {"r2": 0.99},
+               "big_growth_mean_duration": 4.8}
+    (d / "summary.json").write_text(json.dumps(summary))
+    return d
+
+
+def outcome(results, claim_id) -> Outcome:
+    data = load_results(str(results))
+    return dict((c.id, o) for c, o in evaluate_all(data))[claim_id]
+
+
+def test_about_x_is_reproduced_within_a_quarter_or_two_seed_spreads():
+    assert approx_verdict(Spread(0.24, 0.0, 3, True), 0.2) == "reproduced"
+    assert approx_verdict(Spread(0.26, 0.0, 3, True), 0.2) == "partly"
+    assert approx_verdict(Spread(0.31, 0.0, 3, True), 0.2) == "not"
+    assert approx_verdict(Spread(0.29, 0.05, 3, True), 0.2) == "reproduced"   # 2 sd = 0.1
+    assert approx_verdict(Spread(float("nan"), 0.0, 0, True), 0.2) == "pending"
+
+
+def test_a_plateau_value_is_judged_only_at_equilibrium(tmp_path):
+    for i, tb in enumerate((0.19, 0.21, 0.20)):
+        realisation(tmp_path / "res", "Flo9_seeds", f"seed{i}", "Flo9", theta_big=tb)
+    o = outcome(tmp_path / "res", "theta_big")
+    assert o.verdict == "reproduced" and o.ours.startswith("0.2 ± 0.01 (3)")
+    assert outcome(tmp_path / "res", "nf_plateau").verdict == "reproduced"
+    assert outcome(tmp_path / "res", "dt_big_gro").verdict == "reproduced"
+
+    for i in range(3):
+        realisation(tmp_path / "big", "Flo9_seeds", f"seed{i}", "Flo9", theta_big=0.45)
+    assert outcome(tmp_path / "big", "theta_big").verdict == "not"
+
+    realisation(tmp_path / "running", "Flo9_seeds", "seed1", "Flo9", reached=False)
+    o = outcome(tmp_path / "running", "theta_big")
+    assert o.verdict == "pending" and "would be 'reproduced'" in o.note
+    assert outcome(tmp_path / "running", "nf_plateau").verdict == "pending"
+
+
+@pytest.mark.parametrize("sizes,verdict", [
+    ((0.010, 0.011, 0.012, 0.013), "reproduced"),     # D_f grows as G falls (Flo6 -> Flo9)
+    ((0.013, 0.012, 0.011, 0.010), "not"),
+    ((0.0110, 0.01101, 0.01102, 0.01103), "partly"),  # ordered, within the seed spread
+])
+def test_a_sweep_trend(tmp_path, sizes, verdict):
+    rng = np.random.default_rng(1)
+    for case, d_f in zip(("Flo6", "Flo7", "Flo8", "Flo9"), sizes):
+        for i, jitter in enumerate((-1, 0, 1)):
+            realisation(tmp_path, f"{case}_seeds", f"seed{i}", case, d_f=d_f + 2e-5 * jitter,
+                        rng=rng)
+    assert outcome(tmp_path, "G_D_f").verdict == verdict
+
+
+def test_a_sweep_with_cases_missing_is_pending(tmp_path):
+    for case in ("Flo6", "Flo9"):
+        realisation(tmp_path, f"{case}_seeds", "seed1", case)
+    o = outcome(tmp_path, "G_D_f")
+    assert o.verdict == "pending" and "Flo7, Flo8" in o.note
+
+
+def test_only_campaign_runs_count_and_the_best_rung_is_kept(tmp_path):
+    realisation(tmp_path, "ladder", "held", "Flo9", theta_big=0.9, role="ladder")
+    realisation(tmp_path, "coarse", "seed1", "Flo9", theta_big=0.9, rung_grid=48)
+    for i in range(2):
+        realisation(tmp_path, "seeds", f"seed{i}", "Flo9", theta_big=0.2)
+    data = load_results(str(tmp_path))
+    assert [r.name for r in data["Flo9"]] == ["seeds/seed0", "seeds/seed1"]
+    assert outcome(tmp_path, "theta_big").verdict == "reproduced"
+
+
+def test_every_claim_is_judged_without_any_run(tmp_path):
+    (tmp_path / "empty").mkdir()
+    results = evaluate_all(load_results(str(tmp_path / "empty")))
+    assert len(results) == len(CLAIMS) and {o.verdict for _, o in results} == {"pending"}
+    assert len({c.id for c in CLAIMS}) == len(CLAIMS)
+
+
+def test_paper_cases_from_names_and_progress_over_segments(tmp_path):
+    assert paper_case_of("Flo9_64_seeds") == "Flo9"
+    assert paper_case_of("Flo11_seed2") == "Flo11"
+    assert paper_case_of("flo10_13_64_seeds") == "Flo10"
+    assert paper_case_of("seed1") is None
+    log = tmp_path / "coupler.log"
+    log.write_text("t =    10.000 / 100  step     200  N_f =  9000  wall 0:01:40  ETA 0:15:00\n"
+                   "t =    20.000 / 100  step     400  N_f =  8000  wall 0:03:20  ETA 0:13:20\n"
+                   "resumed from ckpt at t = 20\n"
+                   "t =    30.000 / 100  step     600  N_f =  7000  wall 0:01:00  ETA 0:07:00\n")
+    assert progress_table(str(log)) == [(10.0, 200, 100.0), (20.0, 400, 200.0),
+                                        (30.0, 600, 260.0)]
+
+
+def test_the_report_fills_every_block_and_names_what_is_missing(tmp_path):
+    for i in range(2):
+        realisation(tmp_path / "res", "Flo9_seeds", f"seed{i}", "Flo9")
+    text = render(str(tmp_path / "res"), "# doc\n" + BLOCKS)
+    assert "| Flo9_seeds | campaign | Flo9 | 64^3, trilinear, linear, rigid | 2 |" in text
+    assert "findings:" in text and "`theta_big`" in text
+    with pytest.raises(ValueError, match="BEGIN claims"):
+        replace_block("no blocks here", "claims", "x", "doc.md")
+    os.remove(tmp_path / "res" / "Flo9_seeds" / "seed0" / "frames.csv")
+    with pytest.raises(ValueError, match="missing frames.csv"):
+        load_results(str(tmp_path / "res"))
+    (tmp_path / "doc.md").write_text(BLOCKS)
+    assert main(["results", "report", "--results", str(tmp_path / "res"),
+                 "--doc", str(tmp_path / "doc.md")]) == 2
+    assert main(["results", "report", "--results", str(tmp_path / "nowhere"),
+                 "--doc", str(tmp_path / "doc.md")]) == 2
+
+
+def test_collect_a_coupled_run_and_report_it(tmp_path):
+    """A short coupled run of 2000 Flo9-like particles in 16^3 turbulence: collected into a
+    results folder (analysed on the way), then reported with figures."""
+    case = tmp_path / "Flo9_small.toml"
+    case.write_text('[case]\nname = "Flo9_small"\n'
+                    "[fluid]\nRe = 5000.0\nD_s = 50000.0\ngrid = 16\nseed = 3\n"
+                    'init = "random"\ninit_urms = 0.03\ndt_max = 1.0\n'
+                    "[particles]\nN = 2000\nrho_s = 2.65\nCo = 1.2e-6\n"
+                    "[coupling]\nduration = 12.0\ndump_every = 1.0\nspinup = 1.0\n"
+                    "checkpoint_every = 0.0\nprogress_every = 20\n")
+    assert main(["run", "--quiet", str(case), "--out", str(tmp_path / "run")]) == 0
+    assert main(["results", "collect", str(tmp_path / "run"), "--results",
+                 str(tmp_path / "results"), "--quiet"]) == 0
+    d = tmp_path / "results" / "run" / "run"
+    assert sorted(os.listdir(d)) == sorted(["alignment.csv", "big_growth.csv", "frames.csv",
+                                            "progress.csv", "size_distribution.csv",
+                                            "summary.json", "transitions.csv"])
+    s = json.loads((d / "summary.json").read_text())
+    assert (s["paper_case"], s["finished"], s["t_reached"]) == ("Flo9", True, 12.0)
+    assert s["rung"]["grid"] == 16 and s["eta"] > 0 and s["wall_s"] > 0
+    with open(d / "frames.csv") as fh:
+        assert sum(1 for _ in fh) == 14                   # header + t = 0 ... 12
+    with open(d / "progress.csv") as fh:
+        assert sum(1 for _ in fh) > 1
+    shutil.copy(os.path.join(REPO, "docs", "reproduction.md"), tmp_path / "doc.md")
+    assert main(["results", "report", "--results", str(tmp_path / "results"),
+                 "--doc", str(tmp_path / "doc.md")]) == 0
+    assert (tmp_path / "reproduction" / "sweep_shear_rate.png").stat().st_size > 10000
+    assert "| run | campaign | Flo9 | 16^3" in (tmp_path / "doc.md").read_text()
+    assert main(["results", "collect", str(tmp_path / "run"), "--results",
+                 str(tmp_path / "results"), "--case", "Flo99"]) == 2
+    assert main(["results", "collect", str(tmp_path / "nowhere"), "--results",
+                 str(tmp_path / "results")]) == 2
+
+
+def test_the_reproduction_page_is_up_to_date_with_the_results_folder():
+    """docs/reproduction.md is what `coupler results report` makes of results/."""
+    doc = os.path.join(REPO, "docs", "reproduction.md")
+    with open(doc) as fh:
+        text = fh.read()
+    assert render(os.path.join(REPO, "results"), text, doc) == text, (
+        "docs/reproduction.md is stale: run `python -m coupler results report`")
