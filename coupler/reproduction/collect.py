@@ -42,9 +42,12 @@ _PROGRESS = re.compile(r"^t =\s*([-\d.eE+]+) / \S+\s+step\s+(\d+).*\bwall (\d+):
 
 
 def progress_table(log_path: str) -> list[tuple[float, int, float]]:
-    """``(t, fluid step, wall s)`` of every progress line of a run's coupler.log, the wall
-    time summed over the segments (each resumed segment's clock restarts at 0; the time
-    between a segment's last line and its stop is not known and not counted)."""
+    """``(t, fluid step, wall s)`` of the progress lines of a run's coupler.log, the wall
+    time summed over the segments: each resumed segment's clock restarts at 0 and its
+    steps from the checkpoint on replace the lines the stopped segment had written past it
+    (the time between a segment's last line and its stop is not known and not counted). A
+    line whose step is less than half the last one starts the run afresh (a directory
+    reused by an older version): the lines before it are dropped."""
     rows, offset, last = [], 0.0, 0.0
     if not os.path.isfile(log_path):
         return rows
@@ -53,11 +56,16 @@ def progress_table(log_path: str) -> list[tuple[float, int, float]]:
             m = _PROGRESS.match(line)
             if not m:
                 continue
+            t, step = float(m.group(1)), int(m.group(2))
             wall = int(m.group(3)) * 3600 + int(m.group(4)) * 60 + int(m.group(5))
+            if rows and step < 0.5 * rows[-1][1]:
+                rows, offset, last = [], 0.0, 0.0
             if wall < last:
                 offset += last
             last = wall
-            rows.append((float(m.group(1)), int(m.group(2)), offset + wall))
+            while rows and rows[-1][0] >= t:
+                rows.pop()
+            rows.append((t, step, offset + wall))
     return rows
 
 
@@ -186,9 +194,12 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
 
 
 def _stale(analysis_dir: str, run_dir: str) -> bool:
-    """No analysis yet, or a dump newer than it (the run went on)."""
+    """No analysis yet, one from an older version without some table, or a dump newer than
+    it (the run went on)."""
     h5 = os.path.join(analysis_dir, "analysis.h5")
-    if not os.path.isfile(h5):
+    tables = ("frames.csv", "transitions.csv", "big_growth.csv")
+    if not os.path.isfile(h5) or not all(os.path.isfile(os.path.join(analysis_dir, f))
+                                         for f in tables):
         return True
     dumps = glob.glob(os.path.join(run_dir, "dumps", "dump.*"))
     return bool(dumps) and max(os.path.getmtime(d) for d in dumps) > os.path.getmtime(h5)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..analysis.ensemble_stats import combine, plot_comparison
 from .claims import SWEEPS, VERDICTS, evaluate_all
+from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, load_all, load_results, rung_key, spread
 
 BLOCKS = ("runs", "equilibrium", "claims", "verdicts")
@@ -38,7 +39,11 @@ def runs_table(realisations: list[Realisation]) -> str:
         s = rs[0].summary
         rung = s["rung"]
         t = min(float(r.summary["t_reached"] or r.t_end) for r in rs)
-        wall = s.get("wall_s")
+        # summary.json of runs made before the run layer covered only the last segment;
+        # the progress lines sum them all
+        logged = rs[0].progress["wall_s"][-1] if rs[0].progress else None
+        wall = max([w for w in (s.get("wall_s"), logged) if w and np.isfinite(w)],
+                   default=None)
         wall_h = f"{wall / 3600:.2f}" if wall else "-"
         per = (f"{wall / 3600 / (t / 1000) / len(rs):.2f}" if wall and t > 0 else "-")
         at_eq = [r.wall_at(float(r.summary["stage"]["t_eq"])) for r in rs if r.reached]
@@ -52,8 +57,9 @@ def runs_table(realisations: list[Realisation]) -> str:
     return "\n".join(lines)
 
 
-def equilibrium_table(data: dict) -> str:
-    """Per case: the equilibrium (or provisional, last-third) values, seed mean +- sd."""
+def equilibrium_table(realisations: list[Realisation]) -> str:
+    """Per case and run: the equilibrium (or provisional, last-third) values, seed mean
+    +- sd; the campaign's rows first, then the ladder's and the context runs'."""
     cols = [("N_f,eq", lambda r: r.summary["stage"]["N_f_eq"]),
             ("t_eq", lambda r: r.summary["stage"]["t_eq"]),
             ("mean D_f/eta", lambda r: r.frames_mean("D_f_mean") / r.eta),
@@ -61,14 +67,23 @@ def equilibrium_table(data: dict) -> str:
             ("n_f,lar", lambda r: r.frames_mean("n_f_lar_mean")),
             ("theta_big", lambda r: r.frames_mean("theta_big")),
             ("overlap p99 / D_p", lambda r: r.frames_mean("overlap_p99"))]
-    lines = ["| case | window | " + " | ".join(c for c, _ in cols) + " |",
-             "|---|---|" + "---|" * len(cols)]
-    for case in sorted(data, key=lambda c: int(c[3:])):
-        rs = data[case]
+    groups: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        key = (ROLE_ORDER.index(r.summary.get("role", "campaign")), int(r.case[3:]),
+               r.summary["run"], rung_key(r))
+        groups.setdefault(key, []).append(r)
+    lines = ["| case | run (role) | window | " + " | ".join(c for c, _ in cols) + " |",
+             "|---|---|---|" + "---|" * len(cols)]
+    for key in sorted(groups):
+        rs = groups[key]
+        s = rs[0].summary
         windows = "equilibrium" if all(r.reached for r in rs) else (
             f"provisional: last third, t = {min(r.window[0] for r in rs):.0f}-"
             f"{min(r.t_end for r in rs):.0f}")
-        lines.append(f"| {case} | {windows} | "
+        names = [r.summary["realisation"] for r in rs]
+        who = s["run"] + (f" ({', '.join(names)})" if s.get("role", "campaign") != "campaign"
+                          and names != ["run"] else "")
+        lines.append(f"| {s['paper_case']} | {who} ({s.get('role', 'campaign')}) | {windows} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
     return "\n".join(lines)
 
@@ -146,7 +161,8 @@ def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -
     """The document text with its generated blocks filled from ``results_dir``."""
     data = load_results(results_dir)
     outcomes = evaluate_all(data)
-    blocks = {"runs": runs_table(load_all(results_dir)), "equilibrium": equilibrium_table(data),
+    everything = load_all(results_dir)
+    blocks = {"runs": runs_table(everything), "equilibrium": equilibrium_table(everything),
               "claims": claims_table(outcomes), "verdicts": verdict_counts(outcomes)}
     for name in BLOCKS:
         doc_text = replace_block(doc_text, name, blocks[name], doc_path)
