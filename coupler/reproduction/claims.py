@@ -458,7 +458,9 @@ CLAIMS: list[Claim] = [
           "smaller Co raises theta_id,gro and lowers theta_id,shr",
           "theta_id,gro falls with Co", trend(CO, "Co", transitions_mean("theta_id_gro"), -1)),
     Claim("omega_e2", ORI, "fig:Flo9_0.8eta_1.2eta", "Flo9",
-          "the modified vorticity is always aligned with e_2", "aligned",
+          "the modified vorticity is always aligned with e_2 (exactly so by construction: "
+          "the paper's A = a b^T has rank one, its vorticity lies along a x b, which is the "
+          "null eigenvector e_2 of its symmetric part)", "aligned",
           alignment("Flo9", "medium", "eomega_e2", True)),
     Claim("medium_e2", ORI, "fig:Flo9_0.8eta_1.2eta", "Flo9",
           "flocs of 0.8-1.2 eta align with e_2 (and with the vorticity)", "aligned",

@@ -20,7 +20,7 @@ from .claims import SWEEPS, VERDICTS, evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, load_all, load_results, rung_key, spread
 
-BLOCKS = ("runs", "equilibrium", "claims", "verdicts")
+BLOCKS = ("runs", "equilibrium", "models", "claims", "verdicts")
 
 
 def _cell(text: str) -> str:
@@ -85,6 +85,64 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
                           and names != ["run"] else "")
         lines.append(f"| {s['paper_case']} | {who} ({s.get('role', 'campaign')}) | {windows} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
+    return "\n".join(lines)
+
+
+def _calibrations(r: Realisation) -> dict:
+    """The section-5 models calibrated on one realisation (coupler model calibrate), and
+    the paper's Flo4 coefficients applied to it unchanged."""
+    from ..models.calibration import calibrate, r_squared
+    from ..models.fractal import k2_from_characteristic, k2_from_st_co_g
+    from ..models.paper_cases import paper_case
+    from ..models.variable_nf import present_model
+    params = paper_case(r.case)
+    frames = {k: r.frames[k] for k in ("time", "N_p_mean", "D_f_mean", "n_f_mean")}
+    frames["D_f_mean"] = np.maximum(frames["D_f_mean"], r.d_p)   # rounding of single spheres
+    present = calibrate(frames, params, "present")
+    combined = calibrate(frames, params, "combined")
+    paper = present_model(params, frames["time"], clip_to_compact=True)
+    return {"k2": present.k2_fit.k2, "k2_r2": present.k2_fit.r_squared,
+            "k2_law": float(k2_from_st_co_g(params.St, params.Co, params.G)),
+            "k2_char": float(k2_from_characteristic(params.St_char, params.Co_char)),
+            "a1": present.coefficients["a1"], "a2": present.coefficients["a2"],
+            "a3": present.coefficients["a3"], "present_r2": present.r_squared["D_f_mean"],
+            "c_a1": combined.coefficients["a1"], "c_a2": combined.coefficients["a2"],
+            "combined_r2": combined.r_squared["D_f_mean"],
+            "paper_r2": r_squared(frames["D_f_mean"], paper.D_f)}
+
+
+def models_table(realisations: list[Realisation]) -> str:
+    """Per case and run (not the ladder's): k_2 fitted and from the paper's two laws; the
+    present and combined models calibrated on our D_f(t) against the paper's Flo4
+    coefficients; how well the paper's coefficients reproduce our D_f(t)."""
+    groups: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        role = r.summary.get("role", "campaign")
+        if role == "ladder":
+            continue
+        groups.setdefault((ROLE_ORDER.index(role), int(r.case[3:]), r.summary["run"]),
+                          []).append(r)
+    lines = ["| case | run (role) | k_2 fitted (R^2) | k_2 of eq:fitting_k2 / "
+             "eq:fitting_k2_char | present model a_1, a_2, a_3 (R^2 of D_f) | combined model "
+             "a_1, a_2 (R^2 of D_f) | paper's a_1 = 8, a_2 = 0.5, a_3 = 1: R^2 of D_f |",
+             "|---|---|---|---|---|---|---|",
+             "| Flo4 | the paper | - | - | 8, 0.5, 1 | 2, 0.5 | - |"]
+    for key in sorted(groups):
+        rs = groups[key]
+        s = rs[0].summary
+        try:
+            cal = [_calibrations(r) for r in rs]
+        except (ValueError, RuntimeError) as err:    # too few flocs to fit, say
+            lines.append(f"| {s['paper_case']} | {s['run']} ({s.get('role', 'campaign')}) | "
+                         f"no calibration: {_cell(err)} | | | | |")
+            continue
+        sp = {k: spread([c[k] for c in cal], rs) for k in cal[0]}
+        lines.append(f"| {s['paper_case']} | {s['run']} ({s.get('role', 'campaign')}) | "
+                     f"{sp['k2']} (R^2 {min(c['k2_r2'] for c in cal):.2f}) | "
+                     f"{cal[0]['k2_law']:.3g} / {cal[0]['k2_char']:.3g} | "
+                     f"{sp['a1']}, {sp['a2']}, {sp['a3']} ({min(c['present_r2'] for c in cal):.3f})"
+                     f" | {sp['c_a1']}, {sp['c_a2']} ({min(c['combined_r2'] for c in cal):.3f}) | "
+                     f"{sp['paper_r2']} |")
     return "\n".join(lines)
 
 
@@ -163,6 +221,7 @@ def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -
     outcomes = evaluate_all(data)
     everything = load_all(results_dir)
     blocks = {"runs": runs_table(everything), "equilibrium": equilibrium_table(everything),
+              "models": models_table(everything),
               "claims": claims_table(outcomes), "verdicts": verdict_counts(outcomes)}
     for name in BLOCKS:
         doc_text = replace_block(doc_text, name, blocks[name], doc_path)
