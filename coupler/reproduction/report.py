@@ -20,7 +20,7 @@ from .claims import SWEEPS, VERDICTS, evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, load_all, load_results, rung_key, spread
 
-BLOCKS = ("runs", "equilibrium", "models", "claims", "verdicts")
+BLOCKS = ("runs", "equilibrium", "constraint", "models", "claims", "verdicts")
 
 
 def _cell(text: str) -> str:
@@ -85,6 +85,39 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
                           and names != ["run"] else "")
         lines.append(f"| {s['paper_case']} | {who} ({s.get('role', 'campaign')}) | {windows} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
+    return "\n".join(lines)
+
+
+def constraint_table(realisations: list[Realisation]) -> str:
+    """The paper's section-4.6 statistics (Flo9) per run and role, over each run's window,
+    with the paper's values in the first row."""
+    from .claims import big_growth_mean
+    cols = [("mean D_f/eta", "< 1", lambda r: r.frames_mean("D_f_mean") / r.eta),
+            ("theta_big", "~0.2", lambda r: r.frames_mean("theta_big")),
+            ("theta_big,id,shr", "~0.1", lambda r: r.transitions_mean("theta_big_id_shr")),
+            ("theta_big,br / theta_br", "~0.6",
+             lambda r: r.transitions_ratio("theta_big_br", "theta_br")),
+            ("theta_big,id,gro / theta_id,gro", "~0.2",
+             lambda r: r.transitions_ratio("theta_big_id_gro", "theta_id_gro")),
+            ("mean Delta t_big,gro", "~4.8", big_growth_mean),
+            ("theta_id,gro / theta_id,shr", ">> 1",
+             lambda r: r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr"))]
+    groups: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        role = r.summary.get("role", "campaign")
+        if r.case == "Flo9" and role != "ladder":
+            groups.setdefault((ROLE_ORDER.index(role), r.summary["run"]), []).append(r)
+    lines = ["| run (role) | contacts | window | " + " | ".join(c for c, _, _ in cols) + " |",
+             "|---|---|---|" + "---|" * len(cols),
+             "| the paper | soft | equilibrium | " + " | ".join(p for _, p, _ in cols) + " |"]
+    for key in sorted(groups):
+        rs = groups[key]
+        s = rs[0].summary
+        window = "equilibrium" if all(r.reached for r in rs) else (
+            f"last third, t = {min(r.window[0] for r in rs):.0f}-{min(r.t_end for r in rs):.0f}")
+        lines.append(f"| {s['run']} ({s.get('role', 'campaign')}) | {s['rung']['contact']} | "
+                     f"{window} | "
+                     + " | ".join(str(spread([f(r) for r in rs], rs)) for _, _, f in cols) + " |")
     return "\n".join(lines)
 
 
@@ -221,7 +254,7 @@ def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -
     outcomes = evaluate_all(data)
     everything = load_all(results_dir)
     blocks = {"runs": runs_table(everything), "equilibrium": equilibrium_table(everything),
-              "models": models_table(everything),
+              "models": models_table(everything), "constraint": constraint_table(everything),
               "claims": claims_table(outcomes), "verdicts": verdict_counts(outcomes)}
     for name in BLOCKS:
         doc_text = replace_block(doc_text, name, blocks[name], doc_path)

@@ -16,7 +16,7 @@ from coupler.reproduction.results import Spread, load_results
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BLOCKS = "".join(f"<!-- BEGIN {b} -->\n<!-- END {b} -->\n"
-                 for b in ("runs", "equilibrium", "models", "verdicts", "claims"))
+                 for b in ("runs", "equilibrium", "constraint", "models", "verdicts", "claims"))
 ETA, D_P = 0.018, 0.008
 
 
