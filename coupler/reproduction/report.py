@@ -20,7 +20,7 @@ from .claims import SWEEPS, VERDICTS, evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, load_all, load_results, rung_key, spread
 
-BLOCKS = ("runs", "equilibrium", "constraint", "models", "claims", "verdicts")
+BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
 
 
 def _cell(text: str) -> str:
@@ -118,6 +118,68 @@ def constraint_table(realisations: list[Realisation]) -> str:
         lines.append(f"| {s['run']} ({s.get('role', 'campaign')}) | {s['rung']['contact']} | "
                      f"{window} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, _, f in cols) + " |")
+    return "\n".join(lines)
+
+
+LADDER_STATS = (("N_f", "N_f"), ("mean D_f", "D_f_mean"), ("n_f,lar", "n_f_lar_mean"),
+                ("theta_big", "theta_big"))
+
+
+def rung_label(rung: dict) -> str:
+    return (f"{rung['grid']}^3 {rung['sampling']}, u_f {rung['time_interpolation']}, "
+            f"{rung['contact']} contacts" + (f", n_sub {rung['n_sub']}" if rung.get("n_sub")
+                                             else ""))
+
+
+def ladder_table(realisations: list[Realisation]) -> str:
+    """Fidelity rungs within one run (members in one fluid): each rung's window means
+    against the run's reference rung (the most members; ties: u_f linear). A rung is
+    adequate where every difference is within twice the combined seed spread, which needs
+    at least three realisations per rung at equilibrium; otherwise pending."""
+    runs: dict[str, dict[str, list[Realisation]]] = {}
+    for r in realisations:
+        runs.setdefault(r.summary["run"], {}).setdefault(rung_key(r), []).append(r)
+    lines = ["| run | rung | realisations | window | "
+             + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS) + " | verdict |",
+             "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|"]
+    for run, rungs in sorted(runs.items()):
+        if len(rungs) < 2:
+            continue
+        ref_key = max(rungs, key=lambda k: (len(rungs[k]), rungs[k][0].summary["rung"][
+            "time_interpolation"] == "linear"))
+        # one window for every rung of the run: the latest start, the earliest end
+        t0 = max(r.window[0] for rs in rungs.values() for r in rs)
+        t1 = min(r.t_end for rs in rungs.values() for r in rs)
+
+        def means(rs, col):
+            vals = []
+            for r in rs:
+                m = (r.frames["time"] >= t0 - 1e-9) & (r.frames["time"] <= t1 + 1e-9)
+                vals.append(float(np.nanmean(r.frames[col][m])) if m.any() else np.nan)
+            return spread(vals, rs)
+
+        ref = {col: means(rungs[ref_key], col) for _, col in LADDER_STATS}
+        for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
+            rs = rungs[key]
+            cells, adequate, known = [], True, True
+            for _, col in LADDER_STATS:
+                m = means(rs, col)
+                if key == ref_key:
+                    cells.append(f"{m} (reference)")
+                    continue
+                diff = m.mean - ref[col].mean
+                tol = 2.0 * np.hypot(m.sd, ref[col].sd)
+                known &= m.n >= 3 and ref[col].n >= 3 and m.final and ref[col].final
+                adequate &= abs(diff) <= tol
+                rel = diff / ref[col].mean if ref[col].mean else np.nan
+                cells.append(f"{m} ({100 * rel:+.1f}%)")
+            verdict = ("reference" if key == ref_key else
+                       ("adequate" if adequate else "differs") if known else
+                       "pending (fewer than 3 realisations per rung at equilibrium)")
+            lines.append(f"| {run} | {rung_label(rs[0].summary['rung'])} | {len(rs)} | "
+                         f"t = {t0:.0f}-{t1:.0f} | " + " | ".join(cells) + f" | {verdict} |")
+    if len(lines) == 2:
+        lines.append("| (no run with several rungs yet) |" + " |" * (len(LADDER_STATS) + 3))
     return "\n".join(lines)
 
 
@@ -255,6 +317,7 @@ def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -
     everything = load_all(results_dir)
     blocks = {"runs": runs_table(everything), "equilibrium": equilibrium_table(everything),
               "models": models_table(everything), "constraint": constraint_table(everything),
+              "ladder": ladder_table(everything),
               "claims": claims_table(outcomes), "verdicts": verdict_counts(outcomes)}
     for name in BLOCKS:
         doc_text = replace_block(doc_text, name, blocks[name], doc_path)

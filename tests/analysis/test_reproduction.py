@@ -16,7 +16,7 @@ from coupler.reproduction.results import Spread, load_results
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BLOCKS = "".join(f"<!-- BEGIN {b} -->\n<!-- END {b} -->\n"
-                 for b in ("runs", "equilibrium", "constraint", "models", "verdicts", "claims"))
+                 for b in ("runs", "equilibrium", "constraint", "ladder", "models", "verdicts", "claims"))
 ETA, D_P = 0.018, 0.008
 
 
@@ -28,7 +28,8 @@ def _csv(path, header, rows):
 
 
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
-                t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None):
+                t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
+                interp="linear"):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``; theta_big is ``theta_big`` from then on; 1 frame per T0."""
     rng = rng or np.random.default_rng(0)
@@ -61,7 +62,7 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
              "window_start": 2 * t_end / 3, "drift": 0.0 if reached else -0.2}
     summary = {"paper_case": case, "run": run, "realisation": name, "role": role,
                "members_in_run": 3, "rung": {"grid": rung_grid, "sampling": "trilinear",
-                                             "time_interpolation": "linear",
+                                             "time_interpolation": interp,
                                              "contact": "rigid", "lubrication": "stable",
                                              "n_sub": None},
                "duration": t_end, "t_reached": t_end, "finished": True, "wall_s": 2 * t_end,
@@ -131,6 +132,20 @@ def test_only_campaign_runs_count_and_the_best_rung_is_kept(tmp_path):
     data = load_results(str(tmp_path))
     assert [r.name for r in data["Flo9"]] == ["seeds/seed0", "seeds/seed1"]
     assert outcome(tmp_path, "theta_big").verdict == "reproduced"
+
+
+@pytest.mark.parametrize("offset,verdict", [(0.0, "adequate"), (80.0, "differs")])
+def test_a_rung_is_adequate_only_within_the_seed_spread(tmp_path, offset, verdict):
+    from coupler.reproduction.report import ladder_table
+    from coupler.reproduction.results import load_all
+    for i, jitter in enumerate((-10.0, 0.0, 10.0)):
+        realisation(tmp_path, "ladder", f"linear{i}", "Flo9", n_f_eq=1000 + jitter)
+        realisation(tmp_path, "ladder", f"held{i}", "Flo9", n_f_eq=1000 + jitter + offset,
+                    interp="held")
+    table = ladder_table(load_all(str(tmp_path)))
+    held = next(line for line in table.splitlines() if "u_f held" in line)
+    assert held.endswith(f"| {verdict} |")
+    assert "reference |" in next(line for line in table.splitlines() if "u_f linear" in line)
 
 
 def test_every_claim_is_judged_without_any_run(tmp_path):
