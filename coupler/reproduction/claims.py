@@ -133,6 +133,11 @@ def _provisional(s: Spread, verdict: str, note: str = "") -> Outcome:
                    + (f"; {note}" if note else ""))
 
 
+def share_verdict(hits: int, total: int) -> str:
+    """Reproduced when every realisation shows it, not when none does, else partly."""
+    return "reproduced" if hits == total else ("not" if hits == 0 else "partly")
+
+
 def approx_verdict(s: Spread, paper: float) -> str:
     """Reproduced within max(2 sd, 25%), partly within 50%, else not (module docstring)."""
     if s.n == 0 or not np.isfinite(s.mean):
@@ -164,7 +169,7 @@ def condition(case: str, stat, test: Callable[[float], bool], rule: str):
         values = [stat(r) for r in rs]
         s = spread(values, rs)
         hits = sum(bool(test(v)) for v in values if np.isfinite(v))
-        verdict = "reproduced" if hits == s.n else ("not" if hits == 0 else "partly")
+        verdict = share_verdict(hits, s.n)
         return _provisional(s, verdict, rule)
     return evaluate
 
@@ -239,7 +244,7 @@ def rise_and_fall(case: str):
                 notes.append(f"{col[4:]}: peak {r.frames[col][k]:.0f} at t = {t[k]:.0f}, "
                              f"last {r.frames[col][-1]:.0f}")
             ok += good
-        verdict = "reproduced" if ok == len(rs) else ("not" if ok == 0 else "partly")
+        verdict = share_verdict(ok, len(rs))
         return Outcome(notes[0] + "; " + notes[1] + f" ({rs[0].name})", verdict,
                        f"{ok} of {len(rs)} realisations peak and fall below 70% of the peak")
     return evaluate
@@ -258,7 +263,7 @@ def ad_vs_br(case: str):
             diffs.append(d.mean())
             sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
         s = spread(diffs, rs)
-        verdict = "reproduced" if sig == len(rs) else ("not" if sig == 0 else "partly")
+        verdict = share_verdict(sig, len(rs))
         return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
                                         "standard errors of the interval mean")
     return evaluate
@@ -278,7 +283,7 @@ def psd_shape(cases: list[str]):
             final &= all(r.reached for r in data[c])
             parts.append(f"{c}: decay {spread([x[0] for x in rates], data[c])} per D_p, "
                          f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}")
-        verdict = "reproduced" if good == total else ("not" if good == 0 else "partly")
+        verdict = share_verdict(good, total)
         s = Spread(0.0, 0.0, total, final and len(have) == len(cases))
         out = Outcome("; ".join(parts), verdict, "peak in the first bin and ln(pdf) linear "
                                                  "in D_f/D_p with R^2 >= 0.9")
@@ -327,7 +332,7 @@ def k2_power_law(cases: list[str]):
             law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
             parts.append(f"{c}: k_2 {spread([f.k2 for f in fits], data[c])}, R^2 "
                          f"{min(f.r_squared for f in fits):.2f}; eq:fitting_k2 gives {law:.3g}")
-        verdict = "reproduced" if good == total else ("not" if good == 0 else "partly")
+        verdict = share_verdict(good, total)
         if len(have) < len(cases):
             return Outcome("; ".join(parts), "pending",
                            f"{len(have)} of {len(cases)} cases run; so far '{verdict}' "
