@@ -94,6 +94,26 @@ def test_an_ensemble_under_two_ranks(tmp_path, mpirun, child_env):
         assert np.abs(a - b).max() < 1e-9
 
 
+@pytest.mark.mpi
+def test_threads_under_two_ranks(tmp_path, mpirun, child_env):
+    """Under mpirun -np 2, members in two threads and the fluid a step ahead in a third
+    (each on a communicator of its own, MPI_THREAD_MULTIPLE) give every bit of the plain
+    two-rank run."""
+    ens = ensemble_case(tmp_path, duration=2.0)
+    with open(ens) as fh:
+        text = fh.read().replace("[coupling]\n",
+                                 "[coupling]\nmember_threads = 2\nfluid_ahead = true\n")
+    threaded = tmp_path / "threaded.toml"
+    threaded.write_text(text)
+    for case, out in ((ens, "plain"), (threaded, "threads")):
+        subprocess.run([mpirun, "-np", "2", sys.executable, "-m", "coupler", "run", str(case),
+                        "--out", str(tmp_path / out), "--quiet"], check=True, env=child_env,
+                       cwd=tmp_path, timeout=600)
+    for name in ("a", "b"):
+        assert np.array_equal(final_state(tmp_path / "plain" / "members" / name),
+                              final_state(tmp_path / "threads" / "members" / name))
+
+
 @pytest.mark.parametrize("threading", ["member_threads = 2", "member_threads = 2\nfluid_ahead = true"])
 def test_members_in_concurrent_threads_give_the_same_runs(tmp_path, threading):
     """[coupling] member_threads = 2: the members' LAMMPS steps run in two threads (each
