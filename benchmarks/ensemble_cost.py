@@ -14,13 +14,18 @@ the step loop (set-up excluded), and the ratios against one member in one thread
 
 With ``--from-run RUN`` it times the three threadings on a real ensemble instead: each
 resumes a copy of RUN's newest checkpoint (dumps left behind) for ``--steps`` fluid steps,
-so the members are as dense as that run is by then.
+so the members are as dense as that run is by then; ``--n-sub`` continues them with
+another number of particle steps per fluid step, ``--threadings`` picks the threadings,
+and under ``mpirun -np P`` every rank runs the same copies.
 
     .venv/bin/python benchmarks/ensemble_cost.py --from-run runs/Flo9_64_seeds --steps 40
+    .venv/bin/mpirun -np 2 .venv/bin/python benchmarks/ensemble_cost.py \
+        --from-run runs/Flo9_64_seeds/members/seed1 --threadings serial --n-sub 10
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import shutil
@@ -82,26 +87,54 @@ def with_threading(case_text: str, member_threads: int, fluid_ahead: str) -> str
                                          f"fluid_ahead = {fluid_ahead}\n", 1)
 
 
-def time_run(run_dir: str, steps: int) -> None:
-    """The threadings on copies of ``run_dir`` resumed for ``steps`` fluid steps."""
+def _set_substeps(run_dir: str, n_sub: int) -> None:
+    """Make the newest checkpoint of a run copy continue with ``n_sub`` particle steps per
+    fluid step (the run's physics then differ from its start: for timing only)."""
+    ckpt = os.path.join(run_dir, "checkpoints")
+    with open(os.path.join(ckpt, "latest")) as fh:
+        path = os.path.join(ckpt, fh.read().strip(), "state.json")
+    with open(path) as fh:
+        state = json.load(fh)
+    state["n_sub"] = n_sub
+    with open(path, "w") as fh:
+        json.dump(state, fh)
+
+
+def time_run(run_dir: str, steps: int, threadings, n_sub: int | None = None) -> None:
+    """The ``threadings`` on copies of ``run_dir`` resumed for ``steps`` fluid steps (with
+    ``n_sub`` substeps instead of the run's, if given). Under mpirun every rank runs the
+    same copy; rank 0 makes it."""
+    comm = MPI.COMM_WORLD
     with open(os.path.join(run_dir, "case.toml")) as fh:
         case_text = fh.read()
-    print(f"{run_dir}: {'threading':>15} {'wall s/step':>12} {'ratio':>6}")
+    if comm.rank == 0:
+        print(f"{run_dir} ({comm.size} rank(s){f', n_sub {n_sub}' if n_sub else ''}): "
+              f"{'threading':>15} {'wall s/step':>12} {'ratio':>6}")
     base = None
-    with tempfile.TemporaryDirectory() as tmp:
+    tmp = comm.bcast(tempfile.mkdtemp() if comm.rank == 0 else None)
+    try:
         for label, threads, ahead in THREADINGS:
+            if label not in threadings:
+                continue
             copy = os.path.join(tmp, label)
-            shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("dumps"))
             path = os.path.join(tmp, label + ".toml")
-            with open(path, "w") as fh:
-                fh.write(with_threading(case_text, threads, ahead))
-            summary = run_case(path, copy, MPI.COMM_WORLD, resume=True, quiet=True,
-                               max_steps=steps)
+            if comm.rank == 0:
+                shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("dumps"))
+                if n_sub:
+                    _set_substeps(copy, n_sub)
+                with open(path, "w") as fh:
+                    fh.write(with_threading(case_text, threads, ahead))
+            comm.Barrier()
+            summary = run_case(path, copy, comm, resume=True, quiet=True, max_steps=steps)
             wall = summary["loop_s"] / steps
             base = base or wall
-            print(f"{'':>{len(run_dir) + 1}} {label:>15} {wall:>12.4f} {wall / base:>6.2f}",
-                  flush=True)
-            shutil.rmtree(copy)
+            if comm.rank == 0:
+                print(f"{'':>{len(run_dir) + 1}} {label:>15} {wall:>12.4f} "
+                      f"{wall / base:>6.2f}", flush=True)
+    finally:
+        comm.Barrier()
+        if comm.rank == 0:
+            shutil.rmtree(tmp)
 
 
 def main() -> None:
@@ -110,9 +143,13 @@ def main() -> None:
     ap.add_argument("--members", type=int, default=4)
     ap.add_argument("--steps", type=int, default=10)
     ap.add_argument("--from-run", metavar="RUN", help="time an existing ensemble run instead")
+    ap.add_argument("--threadings", nargs="+", choices=[t[0] for t in THREADINGS],
+                    default=[t[0] for t in THREADINGS], help="with --from-run: which to time")
+    ap.add_argument("--n-sub", type=int, help="with --from-run: continue with this many "
+                                              "particle steps per fluid step")
     args = ap.parse_args()
     if args.from_run:
-        time_run(args.from_run, args.steps)
+        time_run(args.from_run, args.steps, args.threadings, args.n_sub)
         return
     print(f"{'grid':>5} {'members':>8} {'threading':>15} {'fluid s/step':>13} "
           f"{'particles s/step':>17} {'wall s/step':>12} {'wall ratio':>11}")
