@@ -45,6 +45,29 @@ def register(sub) -> None:
                    help="the document to update (default docs/reproduction.md)")
     r.add_argument("--no-figures", action="store_true", help="tables only")
     r.set_defaults(func=report)
+    k = actions.add_parser("campaign", help="run the campaign plan: resume or start each "
+                                            "unfinished run, collect each finished one",
+                           description="Take the runs of the plan in order: a finished run "
+                                       "is collected (when its results are older) and "
+                                       "skipped; the first unfinished one is resumed from "
+                                       "its last checkpoint (or started) in RUNS/<case "
+                                       "name>, run to its end and collected, and so on. "
+                                       "Killed at any moment, it continues there when "
+                                       "started again. Works under mpirun.")
+    k.add_argument("plan", nargs="?", default=os.path.join("results", "campaign.toml"),
+                   help="plan file (default results/campaign.toml)")
+    k.add_argument("--runs", default="runs", metavar="DIR",
+                   help="where the run directories are (default ./runs)")
+    k.add_argument("--results", default="results", metavar="DIR",
+                   help="results folder (default ./results)")
+    k.add_argument("--doc", default=os.path.join("docs", "reproduction.md"),
+                   help="the report regenerated after each collection (default "
+                        "docs/reproduction.md)")
+    k.add_argument("--no-report", action="store_true", help="do not regenerate the report")
+    k.add_argument("--status", action="store_true", help="say where each run stands; run "
+                                                         "nothing")
+    k.add_argument("--quiet", action="store_true", help="no progress lines")
+    k.set_defaults(func=campaign)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
@@ -82,4 +105,51 @@ def report(args) -> int:
         print(f"coupler results report: {err}", file=sys.stderr)
         return 2
     print("wrote " + ", ".join(written))
+    return 0
+
+
+def campaign(args) -> int:
+    from mpi4py import MPI
+
+    from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
+    from coupler.reproduction.report import write_report
+    try:
+        plan = load_plan(args.plan)
+    except ValueError as err:
+        print(f"coupler results campaign: {err}", file=sys.stderr)
+        return 2
+    comm = MPI.COMM_WORLD
+    if args.status:
+        for row in campaign_status(plan, args.runs, args.results):
+            where = ("not started" if row["t"] is None else
+                     "finished" if row["finished"] else f"at t = {row['t']:.6g}")
+            got = ("not collected" if row["collected"] is None
+                   else f"collected at t = {row['collected']:.6g}")
+            print(f"{row['name']:<28} {row['role']:<9} {where} (to t = {row['duration']:g});"
+                  f" {got}")
+        return 0
+    from coupler.config import CaseError
+    from coupler.coupling.preflight import PreflightError
+    from coupler.fluid import CheckpointError, FluidBlowUp
+    from coupler.runs.coupled import ParticleBlowUp
+
+    def regenerate() -> None:
+        write_report(args.results, args.doc)
+
+    report = regenerate if not args.no_report and os.path.isfile(args.doc) else None
+    try:
+        done = run_campaign(plan, args.runs, args.results, comm, quiet=args.quiet,
+                            report=report)
+    except (CaseError, PreflightError, CheckpointError, FileNotFoundError, ValueError) as err:
+        if comm.rank == 0:
+            print(f"coupler results campaign: {err}", file=sys.stderr)
+        return 2
+    except (FluidBlowUp, ParticleBlowUp) as err:
+        if comm.rank == 0:
+            print(f"coupler results campaign: blow-up: {err}. The run's last good checkpoint "
+                  "is kept; fix its case and start the campaign again.", file=sys.stderr)
+        return 3
+    if comm.rank == 0:
+        print("campaign: every run finished and collected" if done
+              else "campaign: stopped before its end")
     return 0

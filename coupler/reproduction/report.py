@@ -131,55 +131,72 @@ def rung_label(rung: dict) -> str:
                                              else ""))
 
 
+def _faithfulness(rung: dict) -> tuple:
+    """Order of rungs, most faithful last: finer grid, volume sampling, u_f linear, rigid
+    contacts, automatic substeps."""
+    return (rung["grid"] or 0, rung["sampling"] in ("volume", "auto"),
+            rung["time_interpolation"] == "linear", rung["contact"] == "rigid",
+            rung.get("n_sub") is None)
+
+
 def ladder_table(realisations: list[Realisation]) -> str:
-    """Fidelity rungs within one run (members in one fluid): each rung's window means
-    against the run's reference rung (the most members; ties: u_f linear). A rung is
-    adequate where every difference is within twice the combined seed spread, which needs
-    at least three realisations per rung at equilibrium; otherwise pending."""
-    runs: dict[str, dict[str, list[Realisation]]] = {}
+    """The fidelity rungs of each case against its most faithful rung in the results
+    (:func:`_faithfulness`; context runs left out). A rung's realisations come from one run
+    (the one with most of them), so they share a flow and a stage. Where every rung of the
+    comparison is at equilibrium, each is averaged over its own equilibrium window; else all
+    over the window of the shorter run (the longer one's frames at those times). A rung is
+    adequate where every difference is within twice the combined seed spread, with at least
+    three realisations per rung at equilibrium; otherwise pending."""
+    cases: dict[str, dict[str, dict[str, list[Realisation]]]] = {}
     for r in realisations:
-        runs.setdefault(r.summary["run"], {}).setdefault(rung_key(r), []).append(r)
-    lines = ["| run | rung | realisations | window | "
+        if r.summary.get("role", "campaign") == "context":
+            continue
+        cases.setdefault(r.case, {}).setdefault(rung_key(r), {}).setdefault(
+            r.summary["run"], []).append(r)
+    lines = ["| case | rung | run (realisations) | window | "
              + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS) + " | verdict |",
              "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|"]
-    for run, rungs in sorted(runs.items()):
+    for case in sorted(cases, key=lambda c: int(c[3:])):
+        rungs = {k: max(runs.values(), key=lambda rs: (len(rs), min(r.t_end for r in rs)))
+                 for k, runs in cases[case].items()}
         if len(rungs) < 2:
             continue
-        ref_key = max(rungs, key=lambda k: (len(rungs[k]), rungs[k][0].summary["rung"][
-            "time_interpolation"] == "linear"))
-        # one window for every rung of the run: the latest start, the earliest end
-        t0 = max(r.window[0] for rs in rungs.values() for r in rs)
-        t1 = min(r.t_end for rs in rungs.values() for r in rs)
-
-        def means(rs, col):
-            vals = []
-            for r in rs:
-                m = (r.frames["time"] >= t0 - 1e-9) & (r.frames["time"] <= t1 + 1e-9)
-                vals.append(float(np.nanmean(r.frames[col][m])) if m.any() else np.nan)
-            return spread(vals, rs)
-
-        ref = {col: means(rungs[ref_key], col) for _, col in LADDER_STATS}
+        ref_key = max(rungs, key=lambda k: _faithfulness(rungs[k][0].summary["rung"]))
         for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
+            pair = rungs[ref_key] + rungs[key]
+            final = all(r.reached for r in pair)
+            short = min(pair, key=lambda r: r.t_end)
+
+            def mean(rs, col):
+                vals = []
+                for r in rs:
+                    t0, t1 = r.window if final else short.window
+                    m = (r.frames["time"] >= t0 - 1e-9) & (r.frames["time"] <= t1 + 1e-9)
+                    vals.append(float(np.nanmean(r.frames[col][m])) if m.any() else np.nan)
+                return spread(vals, rs)
+
             rs = rungs[key]
-            cells, adequate, known = [], True, True
+            cells, adequate = [], True
             for _, col in LADDER_STATS:
-                m = means(rs, col)
+                m = mean(rs, col)
                 if key == ref_key:
                     cells.append(f"{m} (reference)")
                     continue
-                diff = m.mean - ref[col].mean
-                tol = 2.0 * np.hypot(m.sd, ref[col].sd)
-                known &= m.n >= 3 and ref[col].n >= 3 and m.final and ref[col].final
-                adequate &= abs(diff) <= tol
-                rel = diff / ref[col].mean if ref[col].mean else np.nan
-                cells.append(f"{m} ({100 * rel:+.1f}%)")
+                ref = mean(rungs[ref_key], col)
+                diff = m.mean - ref.mean
+                adequate &= abs(diff) <= 2.0 * np.hypot(m.sd, ref.sd)
+                cells.append(f"{m} ({100 * diff / ref.mean:+.1f}%)" if ref.mean else f"{m}")
+            known = final and len(rs) >= 3 and len(rungs[ref_key]) >= 3
             verdict = ("reference" if key == ref_key else
                        ("adequate" if adequate else "differs") if known else
                        "pending (fewer than 3 realisations per rung at equilibrium)")
-            lines.append(f"| {run} | {rung_label(rs[0].summary['rung'])} | {len(rs)} | "
-                         f"t = {t0:.0f}-{t1:.0f} | " + " | ".join(cells) + f" | {verdict} |")
+            window = ("equilibrium" if final else
+                      f"t = {short.window[0]:.0f}-{short.window[1]:.0f}")
+            lines.append(f"| {case} | {rung_label(rs[0].summary['rung'])} | "
+                         f"{rs[0].summary['run']} ({len(rs)}) | {window} | "
+                         + " | ".join(cells) + f" | {verdict} |")
     if len(lines) == 2:
-        lines.append("| (no run with several rungs yet) |" + " |" * (len(LADDER_STATS) + 3))
+        lines.append("| (no case with several rungs yet) |" + " |" * (len(LADDER_STATS) + 4))
     return "\n".join(lines)
 
 

@@ -3,6 +3,7 @@ docs/reproduction.md regenerated from the results folder."""
 import csv
 import json
 import os
+import re
 import shutil
 
 import numpy as np
@@ -229,3 +230,67 @@ def test_the_reproduction_page_is_up_to_date_with_the_results_folder():
         text = fh.read()
     assert render(os.path.join(REPO, "results"), text, doc) == text, (
         "docs/reproduction.md is stale: run `python -m coupler results report`")
+
+
+def _tiny_case(path, name, duration):
+    path.write_text(f'[case]\nname = "{name}"\n'
+                    "[fluid]\nRe = 5000.0\nD_s = 50000.0\ngrid = 16\nseed = 3\n"
+                    'init = "random"\ninit_urms = 0.03\ndt_max = 1.0\n'
+                    "[particles]\nN = 500\nrho_s = 2.65\nCo = 1.2e-6\n"
+                    f"[coupling]\nduration = {duration}\ndump_every = 1.0\nspinup = 0.5\n"
+                    "checkpoint_every = 1.0\nprogress_every = 5\n")
+
+
+def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_path):
+    from mpi4py import MPI
+
+    from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "results").mkdir()
+    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 4.0)
+    _tiny_case(tmp_path / "cases" / "Flo4_b.toml", "Flo4_b", 3.0)
+    plan_path = tmp_path / "results" / "campaign.toml"
+    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\n'
+                         '[[run]]\ncase = "cases/Flo4_b.toml"\nrole = "ladder"\n')
+    plan = load_plan(str(plan_path))
+    runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
+    world = MPI.COMM_WORLD
+    assert not run_campaign(plan, runs, results, world, quiet=True, max_steps=3)
+    first, second = campaign_status(plan, runs, results)
+    assert 0 < first["t"] < 4.0 and not first["finished"] and first["collected"] is None
+    assert second["t"] is None
+    assert run_campaign(plan, runs, results, world, quiet=True)
+    rows = campaign_status(plan, runs, results)
+    assert [(r["finished"], r["collected"]) for r in rows] == [(True, 4.0), (True, 3.0)]
+    summary = json.loads((tmp_path / "results" / "Flo4_b" / "run" / "summary.json").read_text())
+    assert (summary["paper_case"], summary["role"]) == ("Flo4", "ladder")
+    stamp = os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json")
+    assert run_campaign(plan, runs, results, world, quiet=True)     # nothing left to do
+    assert os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json") == stamp
+
+
+@pytest.mark.parametrize("text,message", [
+    ("", "no [[run]] entries"),
+    ('[[run]]\ncase = "cases/nowhere.toml"\n', "not found"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\nrole = "main"\n', "role 'main'"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\n[[run]]\ncase = "cases/Flo9_a.toml"\n',
+     "appears twice"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\nduration = 3\n', "needs case"),
+    ("[runs]\n", "unknown table"),
+])
+def test_a_bad_plan_is_refused_with_its_problem(tmp_path, text, message):
+    from coupler.reproduction.campaign import load_plan
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "results").mkdir()
+    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 4.0)
+    (tmp_path / "results" / "campaign.toml").write_text(text)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_plan(str(tmp_path / "results" / "campaign.toml"))
+    assert main(["results", "campaign", str(tmp_path / "results" / "campaign.toml"),
+                 "--status"]) == 2
+
+
+def test_the_campaign_plan_of_the_repository_loads():
+    from coupler.reproduction.campaign import load_plan
+    plan = load_plan(os.path.join(REPO, "results", "campaign.toml"))
+    assert plan[0].name == "Flo9_64_seeds" and {p.role for p in plan} == {"campaign", "ladder"}

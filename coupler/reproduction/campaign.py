@@ -1,0 +1,135 @@
+"""The campaign plan: the reproduction's runs in the order they are made, each continued
+from its last checkpoint until it is finished, then collected into the results folder.
+
+A plan (``results/campaign.toml``) lists runs::
+
+    [[run]]
+    case = "cases/Flo9_64_seeds.toml"   # relative to the plan's directory's parent
+    role = "campaign"                   # campaign | ladder | context (default campaign)
+
+:func:`run_campaign` takes them in order: a finished run is collected (if its results are
+older than it) and skipped, the first unfinished one is resumed (or started) in
+``RUNS/<case file stem>`` and run to its end, collected, and the next one follows. Killed at
+any moment, it continues where it stopped when started again, so a long campaign is split
+into as many sessions as it takes. :func:`campaign_status` says where each run stands.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+from dataclasses import dataclass
+
+from ..config import load_case
+from .collect import ROLES, _progress, collect_run
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of the plan: its case file, its directory and its role."""
+
+    case: str
+    name: str
+    role: str
+
+
+def load_plan(path: str) -> list[PlannedRun]:
+    """The runs of a plan file, case paths made absolute (relative ones are taken from the
+    repository root: the plan's directory's parent). Raises ValueError naming the problem."""
+    try:
+        with open(path, "rb") as fh:
+            plan = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such plan file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{path}: not TOML ({err})") from None
+    unknown = set(plan) - {"run"}
+    if unknown:
+        raise ValueError(f"{path}: unknown table(s) {', '.join(sorted(unknown))}; a plan "
+                         "holds [[run]] entries")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(path)))
+    runs, names = [], set()
+    for i, entry in enumerate(plan.get("run", []), 1):
+        extra = set(entry) - {"case", "role"}
+        if "case" not in entry or extra:
+            raise ValueError(f"{path}: run {i}: needs case = \"...\" (and optionally role); "
+                             f"got {', '.join(sorted(entry)) or 'nothing'}")
+        role = entry.get("role", "campaign")
+        if role not in ROLES:
+            raise ValueError(f"{path}: run {i}: role {role!r}, expected one of "
+                             f"{', '.join(ROLES)}")
+        case = entry["case"] if os.path.isabs(entry["case"]) else os.path.join(root,
+                                                                               entry["case"])
+        if not os.path.isfile(case):
+            raise ValueError(f"{path}: run {i}: case file {entry['case']} not found")
+        name = os.path.splitext(os.path.basename(case))[0]
+        if name in names:
+            raise ValueError(f"{path}: run {i}: {name} appears twice")
+        names.add(name)
+        runs.append(PlannedRun(case, name, role))
+    if not runs:
+        raise ValueError(f"{path}: no [[run]] entries")
+    return runs
+
+
+def _collected_time(results_dir: str, name: str) -> float | None:
+    """The time the run's results were collected at (the least over its realisations)."""
+    times = []
+    base = os.path.join(results_dir, name)
+    if not os.path.isdir(base):
+        return None
+    for real in sorted(os.listdir(base)):
+        path = os.path.join(base, real, "summary.json")
+        if os.path.isfile(path):
+            with open(path) as fh:
+                times.append(float(json.load(fh)["t_reached"]))
+    return min(times) if times else None
+
+
+def _where(run_dir: str) -> float | None:
+    """Particle time a run directory has reached (its summary or newest checkpoint)."""
+    if not os.path.isdir(run_dir):
+        return None
+    from .collect import realisations
+    directory = realisations(run_dir)[0][1]     # an ensemble's first member holds the clock
+    return _progress(directory).get("t")
+
+
+def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
+    """Per planned run: ``name, role, duration, t`` (None: not started), ``finished``,
+    ``collected`` (time of the collected results, or None)."""
+    rows = []
+    for p in plan:
+        duration = load_case(p.case)["coupling"]["duration"]
+        t = _where(os.path.join(runs_dir, p.name))
+        rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
+                     "finished": t is not None and t >= duration * (1 - 1e-9),
+                     "collected": _collected_time(results_dir, p.name)})
+    return rows
+
+
+def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
+                 quiet: bool = False, max_steps: int | None = None, report=None) -> bool:
+    """Run the plan (module docstring); returns True when every run is finished and
+    collected. ``max_steps``: stop the current run after that many fluid steps (then the
+    campaign is not finished). ``report``: called after each collection (for example to
+    regenerate docs/reproduction.md)."""
+    from ..runs.coupled import run_case
+    for p, status in zip(plan, campaign_status(plan, runs_dir, results_dir)):
+        out = os.path.join(runs_dir, p.name)
+        if not status["finished"]:
+            if comm.rank == 0 and not quiet:
+                print(f"campaign: {p.name} ({p.role}) "
+                      + (f"from t = {status['t']:.6g}" if status["t"] is not None
+                         else "from the start") + f" to t = {status['duration']:g}",
+                      flush=True)
+            run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps)
+            if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
+                return False                    # stopped early (max_steps)
+        if status["collected"] is None or status["collected"] < (_where(out) or 0.0) - 1e-9:
+            if comm.rank == 0:
+                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role)
+                if report is not None:
+                    report()
+            comm.Barrier()
+    return True
