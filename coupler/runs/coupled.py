@@ -85,6 +85,7 @@ class CoupledRun:
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
         self.spinup_s = 0.0
         self._loop0 = None             # start of a solo run's step loop (loop_s)
+        self.last_dt = float("nan")    # the last fluid step (T0), for the progress lines
         self.fluid_ahead_steps = 0     # counted by coupler.runs.stepping.CoupledSteps
         self.spinup_writers = ()       # the statistics files the spin-up feeds (set in start)
         self.load_fluid = True         # a resume loads the fluid (an ensemble's first member)
