@@ -97,9 +97,9 @@ def write_equilibrium(rows: list[dict], path: str) -> str:
     return path
 
 
-def plot_comparison(combined: dict, path: str) -> str:
+def plot_comparison(combined: dict, path: str, title: str | None = None) -> str:
     """compare.png: one panel per series, one line per case (the mean), its spread
-    (one standard deviation) shaded."""
+    (one standard deviation) shaded; ``title`` goes before the figure's explanation."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -116,7 +116,8 @@ def plot_comparison(combined: dict, path: str) -> str:
                     va="center", transform=ax.transAxes, fontsize=8, color="gray")
         ax.set(xlabel="$t$ ($T_0$)", ylabel=SERIES_LABELS[key])
     axs[0].legend(fontsize=7, title="case (realisations)", title_fontsize=7)
-    fig.suptitle("mean over the realisations, one standard deviation shaded", fontsize=9)
+    fig.suptitle((f"{title}: " if title else "")
+                 + "mean over the realisations, one standard deviation shaded", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

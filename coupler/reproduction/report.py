@@ -285,7 +285,9 @@ def sweep_figures(data: dict, fig_dir: str) -> list[str]:
             continue
         slug = re.sub(r"[^a-z0-9]+", "_", sweep.lower()).strip("_")
         written.append(plot_comparison({c: combine(p) for c, p in have.items()},
-                                       os.path.join(fig_dir, f"sweep_{slug}.png")))
+                                       os.path.join(fig_dir, f"sweep_{slug}.png"),
+                                       title=f"{sweep} sweep ({', '.join(cases)})"
+                                       if len(cases) > 2 else ", ".join(cases)))
     if data:
         written.append(_size_figure(data, os.path.join(fig_dir, "size_distributions.png")))
     return written
