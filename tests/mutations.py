@@ -97,6 +97,18 @@ MUTATIONS = (
              "sampler.prepare(x, d)",
              ("tests/coupling/test_coupled_turbulence_physics.py::"
               "test_small_stokes_number_particles_lag_by_tau_p_du_dt",)),
+    Mutation("fluid_ahead_past_checkpoints", "the fluid runs ahead also where a checkpoint "
+             "must save it at the particles' time: a resume from there starts the fluid a "
+             "step late", "coupler/runs/stepping.py",
+             "return not any(reached(t_next, out.next) for out in self.fluid_outputs)",
+             "return True",
+             ("tests/coupling/test_run_directory.py::"
+              "test_the_fluid_ahead_of_the_particles_changes_no_bit",)),
+    Mutation("claims_loose_tolerance", "an 'about x' of the paper counted as reproduced "
+             "within 75% instead of 25%", "coupler/reproduction/claims.py",
+             "RELATIVE_TOL, PARTLY_TOL = 0.25, 0.5", "RELATIVE_TOL, PARTLY_TOL = 0.75, 0.5",
+             ("tests/analysis/test_reproduction.py::"
+              "test_about_x_is_reproduced_within_a_quarter_or_two_seed_spreads",)),
     Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
              "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
              ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),

@@ -89,9 +89,10 @@ def test_checkpoints_and_interruptions_leave_the_trajectory_bit_for_bit(tmp_path
 def test_the_fluid_ahead_of_the_particles_changes_no_bit(tmp_path):
     """[coupling] fluid_ahead = true: the fluid computes its next step in a thread while
     LAMMPS takes the particles' substeps. With checkpoints every 0.5, a stop at fluid step
-    17 and a resume, and an extension from t = 3 to 6 (each keeps the fluid in step at an
-    output, a stop or the landing), every bit is as in the plain run, and the fluid did
-    run ahead on most steps."""
+    17 and a resume, a resume from a checkpoint taken mid-run (the newest one damaged), and
+    an extension from t = 3 to 6 (each keeps the fluid in step at an output, a stop or the
+    landing), every bit is as in the plain run, and the fluid did run ahead on most
+    steps."""
     ref = turbulent_case(tmp_path, "ref")
     assert coupler_run(ref, "--out", tmp_path / "ref") == 0
     a = final_state(tmp_path / "ref")
@@ -107,7 +108,14 @@ def test_the_fluid_ahead_of_the_particles_changes_no_bit(tmp_path):
     assert coupler_run(ahead, "--out", tmp_path / "cut", "--resume") == 0
     assert coupler_run(short, "--out", tmp_path / "ext") == 0
     assert coupler_run(short, "--out", tmp_path / "ext", "--extend", 6.0) == 0
-    for other in ("ahead", "cut", "ext"):
+    # a resume from a checkpoint taken mid-run (t ~ 3, where the fluid runs ahead on the
+    # steps around it): the newest (at the stop) damaged, the run goes on from the one before
+    assert coupler_run(ahead, "--out", tmp_path / "mid", "--max-steps", 20) == 0
+    ck = tmp_path / "mid" / "checkpoints"
+    with open(ck / (ck / "latest").read_text().strip() / "fluid.h5", "r+b") as fh:
+        fh.truncate(100)
+    assert coupler_run(ahead, "--out", tmp_path / "mid", "--resume") == 0
+    for other in ("ahead", "cut", "ext", "mid"):
         b = final_state(tmp_path / other)
         assert np.array_equal(a, b), f"{other}: max difference {np.abs(a - b).max():.3e}"
     summary = json.loads((tmp_path / "ahead" / "summary.json").read_text())
