@@ -84,7 +84,7 @@ class CoupledRun:
         # wall time of the particle phase by part; the fluid-only spin-up is kept apart
         self.timers = {k: 0.0 for k in ("fluid", "sampling", "injection", "lammps", "output")}
         self.spinup_s = 0.0
-        self._loop0 = None             # start of a solo run's step loop (loop_s)
+        self._loop0 = None             # start of a solo run's step loop (summary loop_s)
         self.last_dt = float("nan")    # the last fluid step (T0), for the progress lines
         self.fluid_ahead_steps = 0     # counted by coupler.runs.stepping.CoupledSteps
         self.spinup_writers = ()       # the statistics files the spin-up feeds (set in start)
@@ -311,8 +311,6 @@ class CoupledRun:
         now = {"wall_s": base.get("wall_s", 0.0) + time.perf_counter() - self.wall0,
                "spinup_s": base.get("spinup_s", 0.0) + self.spinup_s,
                "segments": base.get("segments", 0) + 1,
-               "loop_s": base.get("loop_s", 0.0) + (time.perf_counter() - self._loop0
-                                                    if self._loop0 is not None else 0.0),
                # fluid steps computed while the particles stepped (their time overlaps)
                "fluid_ahead_steps": base.get("fluid_ahead_steps", 0) + self.fluid_ahead_steps}
         now["timers_s"] = {k: base.get("timers_s", {}).get(k, 0.0) +
@@ -412,6 +410,9 @@ class CoupledRun:
         self._overlap_history(fr)
         n_f = fr["N_f"]
         summary = {"t_end": st["t"], "fluid_steps": st["fluid_steps"], "N_f": n_f,
+                   # this segment's step loop (a solo run; an ensemble gives its own)
+                   "loop_s": (time.perf_counter() - self._loop0 if self._loop0 is not None
+                              else None),
                    "N": self.p["N"], "T_c": st["T_c"], "n_sub": n_sub, "ranks": comm.size,
                    "overlap_final": {k: fr[k] for k in fr if k != "N_f"},
                    "overlap_p99_largest": st["overlap_p99_largest"],
