@@ -314,6 +314,25 @@ def alignment(case: str, size_class: str, pair: str, aligned: bool):
     return evaluate
 
 
+def co_rise(case: str):
+    """D_f and n_f rise together (their correlation over the frames at least 0.8)."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        corr = []
+        for r in rs:
+            d, n = r.frames["D_f_mean"], r.frames["n_f_mean"]
+            # no floc at all (constant series): no correlation to speak of
+            corr.append(float(np.corrcoef(d, n)[0, 1]) if d.std() > 0 and n.std() > 0
+                        else float("nan"))
+        s = spread(corr, rs)
+        return Outcome(f"correlation {s}", share_verdict(sum(c >= 0.8 for c in corr), len(rs))
+                       if s.n else "pending",
+                       f"correlation of mean D_f and mean n_f over the run, {case}")
+    return evaluate
+
+
 def k2_power_law(cases: list[str]):
     """n_f = (D_f/D_p)^k_2 fits each case (k_1 = 1), and its k_2 against eq:fitting_k2."""
     def evaluate(data):
@@ -440,12 +459,21 @@ CLAIMS: list[Claim] = [
     Claim("Co_size", SIZE, "fig:temporal evolution of floc Co", "Flo1-4",
           "higher Co gives larger flocs with more particles at equilibrium",
           "D_f,eq grows with Co", trend(CO[:4], "Co", window_mean("D_f_mean"), +1)),
+    Claim("summary_trends", SIZE, "sec. 4.3 figures", "Flo1-13",
+          "at equilibrium, weaker turbulence, lower St and higher Co all give larger, more "
+          "compact flocs", "qualitative",
+          not_judged("judged through its parts: G_D_f, G_n_f_lar, St_size, St_n_f_lar, "
+                     "Co_size")),
     Claim("psd_shape", PSD, "fig:floc_size_distribution_varying_G_log", "Flo6-9",
           "for every G the size distribution peaks in the smallest bin and decays "
           "exponentially with D_f", "qualitative", psd_shape(G)),
     Claim("psd_G_decay", PSD, "fig:floc_size_distribution_varying_G_log", "Flo6-9",
           "the decay is fastest in the strongest turbulence (Flo6)", "decay rate grows with G",
           trend(G, "G", lambda r: size_decay(r)[0], +1)),
+    Claim("psd_St", PSD, "(not shown)", "Flo10-13",
+          "the size distributions follow a similar trend with St", "decay rate grows with St",
+          trend(ST, "St", lambda r: size_decay(r)[0], +1,
+                "the paper gives no direction; taken as: larger St, faster decay")),
     Claim("psd_Co", PSD, "fig:floc_size_distribution_varying_Co_log", "Flo1-4",
           "larger Co lowers the peak, moves it to larger flocs and slows the decay",
           "decay rate falls with Co", trend(CO[:4], "Co", lambda r: size_decay(r)[0], -1)),
@@ -453,6 +481,10 @@ CLAIMS: list[Claim] = [
           "theta_id,gro is consistently much larger than theta_id,shr: turbulence stretches "
           "flocs before it breaks them", "theta_id,gro >> theta_id,shr",
           gro_over_shr(["Flo6", "Flo9"])),
+    Claim("stretch_then_break", DEF, "eq:PDF flocs 3", "Flo6",
+          "compact-to-elongated changes are much more common than the reverse, so elongated "
+          "flocs must eventually break: turbulence stretches flocs before it breaks them",
+          "interpretation", not_judged("an interpretation of gro_much_larger_shr")),
     Claim("gro_shr_G", DEF, "fig:theta_mai_gro_varing_G", "Flo6-9",
           "larger G raises theta_id,gro and lowers theta_id,shr", "theta_id,gro grows with G",
           trend(G, "G", transitions_mean("theta_id_gro"), +1)),
@@ -512,6 +544,9 @@ CLAIMS: list[Claim] = [
     Claim("dt_big_gro_Flo15", CON, "fig:Re5e3_Ds1e7_grow_flocs_continue_time", "Flo15",
           "Delta t_big,gro about 20.5 in Flo15 (eta < D_p)", "20.5",
           approx("Flo15", big_growth_mean, 20.5)),
+    Claim("D_f_n_f_rise", MOD, "sec. 4.3 figures", "Flo9",
+          "D_f and n_f both rise during flocculation and are constant at equilibrium: larger "
+          "flocs are more compact", "qualitative", co_rise("Flo9")),
     Claim("k2_power_law", MOD, "eq:power_nf_Df, fig:typical_fitting_Df_nf", "Flo1-15",
           "n_f = k_1 (D_f/D_p)^k_2 with k_1 = 1 fits every case; k_2 depends on St, Co, G",
           "good fit", k2_power_law(list(FLOCCULATION))),
@@ -529,6 +564,19 @@ CLAIMS: list[Claim] = [
           "the present model fitted to Flo4's D_f(t): a_1 = 8, a_2 = 0.5 (a_3 = 1)",
           "a_1 = 8, a_2 = 0.5", not_judged("not judged yet: needs Flo4 "
                                            "(coupler model calibrate on its frames.csv)")),
+    Claim("k2_Flo4_Flo5", MOD, "fig:typical_fitting_Df_nf, eq:k2_Khelifa", "Flo4, Flo5",
+          "n_f = 2 is reached at different D_f/D_p in Flo4 and Flo5, so one constant k_2 "
+          "(Khelifa and Hill) does not fit both", "qualitative",
+          not_judged("not judged yet: needs Flo4 and Flo5")),
+    Claim("maggi_a3", MOD, "fig:nf_models_comparison", "Maggi (2007) experiments",
+          "with a_3 = 4e-6 (G = 5/s) and 4e-5 (G = 40/s) the new n_f relation covers the "
+          "experiments", "a_3 = 4e-6, 4e-5",
+          not_judged("experimental data, not a simulation: `coupler model maggi` "
+                     "(docs/models.md) reproduces the conversion and the curves")),
+    Claim("a1_robust", MOD, "fig:new_model_comparsion", "Flo4",
+          "the present model's prediction is reasonably robust to a_1 = 2 ... 32",
+          "qualitative", not_judged("not judged yet: needs Flo4 (coupler model predict "
+                                    "--robustness)")),
     Claim("a1_a2_combined", MOD, "fig:Comparsion_Df, tab:model list", "Flo4",
           "the combined model fitted to Flo4: a_1 = 2, a_2 = 0.5, k_1 = 1",
           "a_1 = 2, a_2 = 0.5", not_judged("not judged yet: needs Flo4")),
