@@ -51,9 +51,10 @@ def write_tables(results, out_dir: str, flocs_csv: bool = False) -> list[str]:
         path = os.path.join(out_dir, "big_growth.csv")
         tmp = path + ".tmp"
         with open(tmp, "w") as f:
-            f.write("start,end,duration,reason,censored\n")
-            for row in zip(ep["start"], ep["end"], ep["duration"], ep["reason"], ep["censored"]):
-                f.write("%.10g,%.10g,%.10g,%s,%d\n" % row)
+            f.write("start,end,duration,reason,censored,growth,growth_censored\n")
+            for row in zip(ep["start"], ep["end"], ep["duration"], ep["reason"], ep["censored"],
+                           ep["growth"], ep["growth_censored"]):
+                f.write("%.10g,%.10g,%.10g,%s,%d,%.10g,%d\n" % row)
         os.replace(tmp, path)
         written.append(path)
     return written
@@ -90,6 +91,7 @@ def write_hdf5(results, path: str, attrs: dict) -> str:
             for k, v in results.big_growth.episodes.items():
                 g.create_dataset(k, data=v)
             g.attrs["mean_duration"] = results.big_growth.mean_duration
+            g.attrs["mean_growth"] = results.big_growth.mean_growth
             g.attrs["reasons"] = ",".join(BigFlocGrowth.REASONS)
         if results.alignment is not None:
             al = results.alignment

@@ -182,26 +182,31 @@ def _plot_transitions(tr, eta, out_dir) -> str:
 
 
 def _plot_big_growth(bg, out_dir) -> str:
-    """big_growth.png: the growth episodes of big flocs (paper section 4.6): their durations
-    Delta t_big,gro against their start, and the distribution of the completed ones."""
+    """big_growth.png: the episodes of big flocs (paper section 4.6): the time each kept
+    growing (Delta t_big,gro) against its start, and the distributions of that time and of
+    the time the floc stayed big and whole, for the completed episodes."""
     ep = bg.episodes
-    done = ~ep["censored"]
+    grown, done = ~ep["growth_censored"], ~ep["censored"]
     fig, axs = plt.subplots(1, 2, figsize=(9, 3.6))
     ax = axs[0]
-    ax.plot(ep["start"][done], ep["duration"][done], ".", ms=3, label="completed")
-    if (~done).any():
-        ax.plot(ep["start"][~done], ep["duration"][~done], "x", ms=3, c="gray",
+    ax.plot(ep["start"][grown], ep["growth"][grown], ".", ms=3, label="completed")
+    if (~grown).any():
+        ax.plot(ep["start"][~grown], ep["growth"][~grown], "x", ms=3, c="gray",
                 label="cut by the run's start or end")
     ax.set(xlabel=r"start of the episode ($T_0$)", ylabel=r"$\Delta t_{big,gro}$ ($T_0$)",
-           title=r"growth episodes of flocs with $D_f > \eta$")
+           title=r"continuous growth of flocs with $D_f > \eta$")
     ax.legend(fontsize=7)
     ax = axs[1]
-    if done.any():
-        ax.hist(ep["duration"][done], bins=30, density=True)
-        ax.axvline(bg.mean_duration, c="k", ls="--",
-                   label=f"mean {bg.mean_duration:.3g} ({int(done.sum())} episodes)")
+    for sel, values, mean, label in ((grown, ep["growth"], bg.mean_growth,
+                                      r"growing, $\Delta t_{big,gro}$"),
+                                     (done, ep["duration"], bg.mean_duration, "big and whole")):
+        if sel.any():
+            line = ax.hist(values[sel], bins=30, density=True, histtype="step",
+                           label=f"{label}: mean {mean:.3g} ({int(sel.sum())})")[2][0]
+            ax.axvline(mean, c=line.get_edgecolor(), ls="--")
+    if grown.any() or done.any():
         ax.legend(fontsize=7)
-    ax.set(xlabel=r"$\Delta t_{big,gro}$ ($T_0$)", ylabel="PDF", title="completed episodes")
+    ax.set(xlabel=r"duration ($T_0$)", ylabel="PDF", title="completed episodes")
     return _save(fig, out_dir, "big_growth.png")
 
 

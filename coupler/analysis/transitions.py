@@ -151,6 +151,7 @@ class FlocTransitions(AnalysisBase):
 class _Lineage:
     start: float
     censored_start: bool
+    growth: float | None = None     # duration of its continuous growth, once it stopped
 
 
 class BigFlocGrowth(AnalysisBase):
@@ -166,8 +167,15 @@ class BigFlocGrowth(AnalysisBase):
     running at the first frame or still running at the last are censored and excluded
     from the mean.
 
+    The paper calls it "the duration of the continuous growth": each episode therefore also
+    records ``growth``, the time from its start to the first frame at which the floc's D_f
+    is not larger than at the frame before (or at which the episode ends), the time it
+    kept growing. Its mean excludes the episodes censored at the start, and those still
+    growing at the last frame.
+
     Results: ``results.episodes`` dict of arrays ``start, end, duration, reason,
-    censored``; ``results.mean_duration`` over uncensored episodes (NaN if none).
+    censored, growth, growth_censored``; ``results.mean_duration`` and
+    ``results.mean_growth`` over the uncensored ones (NaN if none).
     """
 
     REASONS = ("small", "broken", "merged", "running")
@@ -188,8 +196,11 @@ class BigFlocGrowth(AnalysisBase):
         self._episodes = []
 
     def _close(self, lineage: _Lineage, end: float, reason: str, censored: bool = False):
+        growing = lineage.growth is None
+        growth = end - lineage.start if growing else lineage.growth
         self._episodes.append((lineage.start, end, end - lineage.start,
-                               self.REASONS.index(reason), censored or lineage.censored_start))
+                               self.REASONS.index(reason), censored or lineage.censored_start,
+                               growth, lineage.censored_start or (censored and growing)))
 
     def _single_frame(self):
         flocs = self.finder(self._ts)
@@ -211,6 +222,8 @@ class BigFlocGrowth(AnalysisBase):
                 elif g in active:
                     self._close(lin, t, "merged")
                 else:
+                    if lin.growth is None and not d_f_a[k] < flocs.d_f[g]:
+                        lin.growth = t - lin.start          # its D_f stopped growing here
                     active[g] = lin
             for g in np.flatnonzero(big):
                 if int(g) not in active:
@@ -222,10 +235,13 @@ class BigFlocGrowth(AnalysisBase):
     def _conclude(self):
         for lin in self._active.values():
             self._close(lin, self._t_last, "running", censored=True)
-        ep = np.array(self._episodes, dtype=float).reshape(-1, 5)
+        ep = np.array(self._episodes, dtype=float).reshape(-1, 7)
         self.results.episodes = {"start": ep[:, 0], "end": ep[:, 1], "duration": ep[:, 2],
                                  "reason": ep[:, 3].astype(np.int8),
-                                 "censored": ep[:, 4].astype(bool)}
+                                 "censored": ep[:, 4].astype(bool), "growth": ep[:, 5],
+                                 "growth_censored": ep[:, 6].astype(bool)}
         done = ~self.results.episodes["censored"]
         self.results.mean_duration = (float(ep[done, 2].mean()) if done.any() else np.nan)
+        grown = ~self.results.episodes["growth_censored"]
+        self.results.mean_growth = (float(ep[grown, 5].mean()) if grown.any() else np.nan)
         del self._prev, self._active, self._episodes

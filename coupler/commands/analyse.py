@@ -222,8 +222,11 @@ def analyse_one(paths, run_dir, out, args) -> int:
           f"early growth D_f = b1 (exp(b2 t) - 1) + D_p: b1 = {fit['b1']:.4g}, "
           f"b2 = {fit['b2']:.4g}, initial dD_f/dt = {fit['b1'] * fit['b2']:.4g} {fit['message']}")
     if res.big_growth is not None:
-        print(f"mean Delta t_big,gro = {res.big_growth.mean_duration:.4g} over "
-              f"{int(np.count_nonzero(~res.big_growth.episodes['censored']))} episodes")
+        ep = res.big_growth.episodes
+        print(f"big flocs: continuous growth Delta t_big,gro = {res.big_growth.mean_growth:.4g}"
+              f" (mean over {int(np.count_nonzero(~ep['growth_censored']))} episodes), "
+              f"big and whole for {res.big_growth.mean_duration:.4g} "
+              f"({int(np.count_nonzero(~ep['censored']))})")
     n_perc = int(np.max(res.statistics.frames["N_f_percolating"]))
     if n_perc:
         print(f"WARNING: up to {n_perc} floc(s) per frame connect to their own periodic "

@@ -79,8 +79,18 @@ def transitions_mean(column: str) -> Callable[[Realisation], float]:
 
 
 def big_growth_mean(r: Realisation) -> float:
-    """Mean duration (T0) of the finished episodes of continuous growth of big flocs that
-    start in the equilibrium window (censored ones, cut by the run's end, left out)."""
+    """Mean Delta t_big,gro (T0): how long the big flocs whose episodes start in the
+    equilibrium window kept growing (those still growing at the run's end left out)."""
+    g = r.big_growth
+    if not g or "growth" not in g or g["growth"].size == 0:
+        return float("nan")
+    m = r.in_window(g["start"]) & (g["growth_censored"] == 0)
+    return float(g["growth"][m].mean()) if m.any() else float("nan")
+
+
+def big_whole_mean(r: Realisation) -> float:
+    """Mean time (T0) the big flocs whose episodes start in the equilibrium window stayed
+    big and whole (episodes cut by the run's end left out)."""
     g = r.big_growth
     if not g or g["duration"].size == 0:
         return float("nan")

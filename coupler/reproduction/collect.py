@@ -149,8 +149,7 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
             align = {"pdf": g["pdf"][()], "edges": g["bin_edges"][()], "counts": g["counts"][()],
                      "pairs": g.attrs["pairs"].split(","),
                      "classes": g.attrs["size_classes"].split(",")}
-        big_mean = (float(h["big_growth"].attrs["mean_duration"]) if "big_growth" in h
-                    else float("nan"))
+        big = dict(h["big_growth"].attrs) if "big_growth" in h else {}
     edges = sd.get("edges", np.zeros(0))
     _write_csv(os.path.join(dest, "size_distribution.csv"),
                ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
@@ -186,7 +185,8 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
         "segments": progress.get("segments"),
         "eta": float(attrs["eta"]) if "eta" in attrs else None, "d_p": float(attrs["d_p"]),
         "dT": float(attrs["dT"]), "stage": stage, "fit": fit,
-        "big_growth_mean_duration": big_mean,
+        "big_growth_mean_growth": float(big.get("mean_growth", float("nan"))),
+        "big_growth_mean_duration": float(big.get("mean_duration", float("nan"))),
     }
     write_text_atomic(os.path.join(dest, "summary.json"),
                       json.dumps(summary, indent=1, default=_fmt) + "\n")
@@ -201,6 +201,9 @@ def _stale(analysis_dir: str, run_dir: str) -> bool:
     if not os.path.isfile(h5) or not all(os.path.isfile(os.path.join(analysis_dir, f))
                                          for f in tables):
         return True
+    with open(os.path.join(analysis_dir, "big_growth.csv")) as fh:
+        if "growth_censored" not in fh.readline():     # written before growth was recorded
+            return True
     dumps = glob.glob(os.path.join(run_dir, "dumps", "dump.*"))
     return bool(dumps) and max(os.path.getmtime(d) for d in dumps) > os.path.getmtime(h5)
 

@@ -100,6 +100,24 @@ def test_big_floc_growth_episode(tmp_path):
     assert BigFlocGrowth.REASONS[ep["reason"][done][0]] == "broken"
     assert res.mean_duration == 2.0
     assert ep["censored"].sum() == 1
+    # it grew until it broke; the censored one has not stopped growing
+    assert ep["growth"][done].tolist() == [2.0] and ep["growth_censored"].tolist() == [0, 1]
+    assert res.mean_growth == 2.0
+
+
+def test_big_floc_growth_ends_when_its_size_stops_growing(tmp_path):
+    """Big at t = 1, grows at t = 2, keeps its size at t = 3 and 4, breaks at t = 5:
+    Delta t_big,gro (continuous growth) = 3 - 1 = 2, big and whole for 5 - 1 = 4."""
+    n = 6
+    seq = [[[0, 1]], [[0, 1, 2]], [[0, 1, 2, 3]], [[0, 1, 2, 3]], [[0, 1, 2, 3]],
+           [[0, 1], [2, 3]]]
+    frames = [{"positions": layout(g, n), "time": float(k)} for k, g in enumerate(seq)]
+    u = open_dumps(str(write_dump(tmp_path / "grow.lammpstrj", frames)))
+    res = BigFlocGrowth(u, eta=2.5 * D).run().results
+    ep = res.episodes
+    assert ep["duration"].tolist() == [4.0] and ep["growth"].tolist() == [2.0]
+    assert not ep["censored"][0] and not ep["growth_censored"][0]
+    assert (res.mean_duration, res.mean_growth) == (4.0, 2.0)
 
 
 def test_big_floc_that_shrinks_below_eta_ends_its_episode(tmp_path):

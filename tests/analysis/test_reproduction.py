@@ -51,8 +51,9 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
                                  "theta_big_br", "theta_big_id_gro"],
          [[a, a + 3, 0.9, 0.05 + 0.001 * rng.standard_normal(), 0.03, 0.8, 0.1, 0.1, 0.018,
            0.16] for a in ts])
-    _csv(d / "big_growth.csv", ["start", "end", "duration", "reason", "censored"],
-         [[a, a + 4.8, 4.8, "small", 0] for a in ts[::5]])
+    _csv(d / "big_growth.csv", ["start", "end", "duration", "reason", "censored", "growth",
+                                "growth_censored"],
+         [[a, a + 9.0, 9.0, "small", 0, 4.8, 0] for a in ts[::5]])
     edges = 1.0 + 0.7 * np.arange(8)
     pdf = np.exp(-1.5 * (edges[:-1] - 1.0))
     _csv(d / "size_distribution.csv", ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
