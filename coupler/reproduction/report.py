@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 
 import numpy as np
 
@@ -275,9 +276,10 @@ def verdict_counts(outcomes) -> str:
             + ".")
 
 
-def sweep_figures(data: dict, fig_dir: str) -> list[str]:
-    """reproduction/<sweep>.png for every sweep with a case run; reproduction/
-    size_distributions.png."""
+def sweep_figures(data: dict, everything: list[Realisation], fig_dir: str) -> list[str]:
+    """reproduction/sweep_<sweep>.png for every sweep with a case in the campaign (``data``),
+    reproduction/size_distributions.png, and reproduction/flo9_against_paper.png from every
+    Flo9 run (``everything``)."""
     os.makedirs(fig_dir, exist_ok=True)
     written = []
     for sweep, cases in SWEEPS.items():
@@ -291,7 +293,80 @@ def sweep_figures(data: dict, fig_dir: str) -> list[str]:
                                        if len(cases) > 2 else ", ".join(cases)))
     if data:
         written.append(_size_figure(data, os.path.join(fig_dir, "size_distributions.png")))
+    flo9 = [r for r in everything if r.case == "Flo9"]
+    if flo9:
+        written.append(_flo9_figure(flo9, os.path.join(fig_dir, "flo9_against_paper.png")))
     return written
+
+
+def _windowed(t, y, width: float = 30.0):
+    """Running mean of ``y`` over ``width`` (T0) of its times (the transitions scatter)."""
+    out = np.full(y.size, np.nan)
+    for i, ti in enumerate(t):
+        m = np.abs(t - ti) <= width / 2
+        out[i] = np.nanmean(y[m])
+    return out
+
+
+def _flo9_figure(realisations: list[Realisation], path: str) -> str:
+    """flo9_against_paper.png: N_f, mean D_f/eta, theta_big and the big flocs' shares of
+    breakage and of stretching against time, for every Flo9 run of the results (the
+    campaign's seeds as mean and spread, others as lines), with the paper's values."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    runs: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        if r.summary.get("role") == "ladder":
+            continue
+        runs.setdefault((r.summary.get("role", "campaign"), r.summary["run"]), []).append(r)
+    panels = [
+        ("$N_f$", lambda r: (r.frames["time"], r.frames["N_f"]), None),
+        (r"$\overline{D}_f/\eta$", lambda r: (r.frames["time"], r.frames["D_f_mean"] / r.eta),
+         (1.0, "paper: below 1")),
+        (r"$\theta_{big}$", lambda r: (r.frames["time"], r.frames["theta_big"]),
+         (0.2, "paper: about 0.2")),
+        (r"$\theta_{big,br}/\theta_{br}$", lambda r: (
+            r.transitions["t_start"], _windowed(r.transitions["t_start"],
+                                                r.transitions["theta_big_br"]
+                                                / r.transitions["theta_br"])),
+         (0.6, "paper: about 0.6")),
+        (r"$\theta_{big,id,gro}/\theta_{id,gro}$", lambda r: (
+            r.transitions["t_start"], _windowed(r.transitions["t_start"],
+                                                r.transitions["theta_big_id_gro"]
+                                                / r.transitions["theta_id_gro"])),
+         (0.2, "paper: about 0.2"))]
+    fig, axs = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 3.6))
+    for ax, (label, series, paper) in zip(axs, panels):
+        for i, ((role, run), rs) in enumerate(sorted(runs.items())):
+            contact = rs[0].summary["rung"]["contact"]
+            name = f"{run} ({role}, {contact} contacts, {len(rs)})"
+            # early on no floc breaks or stretches: ratios 0/0, means of nothing (NaN)
+            with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                curves = [series(r) for r in rs]
+                n = min(c[0].size for c in curves)
+                t = curves[0][0][:n]
+                ys = np.array([c[1][:n] for c in curves])
+                mean = np.nanmean(ys, axis=0)
+                sd = np.nanstd(ys, axis=0, ddof=1) if len(rs) > 1 else None
+            line, = ax.plot(t, mean, lw=1.2 if role == "campaign" else 0.9,
+                            ls="-" if role == "campaign" else "--", label=name)
+            if sd is not None:
+                ax.fill_between(t, mean - sd, mean + sd, color=line.get_color(), alpha=0.25,
+                                lw=0)
+        if paper is not None:
+            ax.axhline(paper[0], c="k", lw=0.8, ls=":")
+            ax.annotate(paper[1], (0.02, paper[0]), xycoords=("axes fraction", "data"),
+                        xytext=(0, 3), textcoords="offset points", fontsize=7)
+        ax.set(xlabel="$t$ ($T_0$)", ylabel=label)
+    axs[0].legend(fontsize=6, title="run (role, contacts, realisations)", title_fontsize=6)
+    fig.suptitle("Flo9 against the paper's section 4.6 (running means over 30 T0 for the "
+                 "shares; the seeds' spread shaded)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _size_figure(data: dict, path: str) -> str:
@@ -355,8 +430,8 @@ def write_report(results_dir: str, doc_path: str, figures: bool = True) -> list[
     os.replace(doc_path + ".tmp", doc_path)
     written = [doc_path]
     if figures:
-        data = load_results(results_dir)
-        written += sweep_figures(data, os.path.join(os.path.dirname(doc_path) or ".",
-                                                    "reproduction"))
+        written += sweep_figures(load_results(results_dir), load_all(results_dir),
+                                 os.path.join(os.path.dirname(doc_path) or ".",
+                                              "reproduction"))
     return written
 
