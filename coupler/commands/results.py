@@ -66,6 +66,9 @@ def register(sub) -> None:
     k.add_argument("--no-report", action="store_true", help="do not regenerate the report")
     k.add_argument("--status", action="store_true", help="say where each run stands; run "
                                                          "nothing")
+    k.add_argument("--hours", type=float, default=None, metavar="H",
+                   help="stop after the first fluid step past H hours of wall time, with a "
+                        "checkpoint (a session's or job's time limit); start again to go on")
     k.add_argument("--quiet", action="store_true", help="no progress lines")
     k.set_defaults(func=campaign)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
@@ -139,7 +142,7 @@ def campaign(args) -> int:
     report = regenerate if not args.no_report and os.path.isfile(args.doc) else None
     try:
         done = run_campaign(plan, args.runs, args.results, comm, quiet=args.quiet,
-                            report=report)
+                            report=report, hours=args.hours)
     except (CaseError, PreflightError, CheckpointError, FileNotFoundError, ValueError) as err:
         if comm.rank == 0:
             print(f"coupler results campaign: {err}", file=sys.stderr)

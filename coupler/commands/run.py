@@ -29,6 +29,9 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress lines on screen")
     p.add_argument("--max-steps", type=int, default=None, metavar="N",
                    help="stop after N fluid steps (profiling, smoke tests); resumable")
+    p.add_argument("--max-hours", type=float, default=None, metavar="H",
+                   help="stop after the first fluid step past H hours of wall time, with a "
+                        "checkpoint (a job's time limit); resume with --resume")
     p.set_defaults(func=run)
 
 
@@ -44,7 +47,8 @@ def run(args) -> int:
     out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.case))[0])
     try:
         run_case(args.case, out, comm, resume=args.resume, quiet=args.quiet,
-                 max_steps=args.max_steps, overwrite=args.overwrite, extend=args.extend)
+                 max_steps=args.max_steps, overwrite=args.overwrite, extend=args.extend,
+                 max_hours=args.max_hours)
     except (CaseError, PreflightError, CheckpointError, FileNotFoundError) as exc:
         if comm.rank == 0:
             print(f"coupler run: {exc}", flush=True)

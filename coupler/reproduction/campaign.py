@@ -109,21 +109,34 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
 
 
 def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
-                 quiet: bool = False, max_steps: int | None = None, report=None) -> bool:
+                 quiet: bool = False, max_steps: int | None = None, report=None,
+                 hours: float | None = None) -> bool:
     """Run the plan (module docstring); returns True when every run is finished and
-    collected. ``max_steps``: stop the current run after that many fluid steps (then the
-    campaign is not finished). ``report``: called after each collection (for example to
-    regenerate docs/reproduction.md)."""
+    collected. ``max_steps``: stop the current run after that many fluid steps; ``hours``:
+    stop the campaign after the first fluid step past that wall time, with a checkpoint
+    (then the campaign is not finished). ``report``: called after each collection (for
+    example to regenerate docs/reproduction.md)."""
+    import time
+
     from ..runs.coupled import run_case
+    deadline = (comm.bcast(time.time() + 3600.0 * hours if comm.rank == 0 else None)
+                if hours is not None else None)
     for p, status in zip(plan, campaign_status(plan, runs_dir, results_dir)):
         out = os.path.join(runs_dir, p.name)
         if not status["finished"]:
+            left = None
+            if deadline is not None:
+                left = comm.bcast((deadline - time.time()) / 3600.0 if comm.rank == 0
+                                  else None)
+                if left <= 0:
+                    return False
             if comm.rank == 0 and not quiet:
                 print(f"campaign: {p.name} ({p.role}) "
                       + (f"from t = {status['t']:.6g}" if status["t"] is not None
                          else "from the start") + f" to t = {status['duration']:g}",
                       flush=True)
-            run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps)
+            run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
+                     max_hours=left)
             if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
                 return False                    # stopped early (max_steps)
         if status["collected"] is None or status["collected"] < (_where(out) or 0.0) - 1e-9:

@@ -331,29 +331,32 @@ class CoupledRun:
         return out
 
     # ------------------------------------------------------------------ main loop
-    def run(self, max_steps: int | None = None) -> dict:
-        """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps);
-        returns the summary (also written to summary.json)."""
+    def run(self, max_steps: int | None = None, deadline: float | None = None) -> dict:
+        """Run to the end of the particle phase (or for at most ``max_steps`` fluid steps,
+        or until the wall-clock ``deadline``, ``time.time()`` seconds); returns the summary
+        (also written to summary.json)."""
         self.start(self.make_fluid())
-        steps = self.coupled_steps([self], max_steps)
+        steps = self.coupled_steps([self], max_steps, deadline)
         self._loop0 = time.perf_counter()
         try:
             finished = advance(lambda: self.state["t"], steps, self.c["duration"],
                                self.outputs, after_step=lambda: self.after_step(steps.row),
                                max_steps=max_steps, longest_step=steps.longest_step,
-                               before_landing=self.checkpoint_before_landing)
+                               before_landing=self.checkpoint_before_landing,
+                               should_stop=lambda: steps.stop)
         finally:
             steps.close()
         return self.finish(finished)
 
-    def coupled_steps(self, members, max_steps: int | None = None) -> CoupledSteps:
+    def coupled_steps(self, members, max_steps: int | None = None,
+                      deadline: float | None = None) -> CoupledSteps:
         """The step function for ``members`` (this run first) in this run's fluid, as
         the case's ``member_threads`` and ``fluid_ahead`` ask."""
         c = self.c
         return CoupledSteps(self.fluid, members, member_threads=c["member_threads"],
                             fluid_ahead=c["fluid_ahead"], t_end=c["duration"],
                             longest_step=self.fluid.dt_fixed or self.fluid.dt_max,
-                            max_steps=max_steps,
+                            max_steps=max_steps, deadline=deadline,
                             fluid_outputs=[out for m in members for out in m.outputs
                                            if out.name in ("checkpoint", "snapshot")])
 
@@ -602,14 +605,21 @@ def _newest_time(path: str) -> float:
 
 def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False,
              max_steps: int | None = None, overwrite: bool = False,
-             extend: float | None = None) -> dict:
+             extend: float | None = None, max_hours: float | None = None) -> dict:
     """Validate the case file at ``path`` and run it in ``out_dir`` (the ``coupler run``
     command). A fresh run needs an empty (or new) directory, or ``overwrite``; ``resume``
     continues the run there if its physics equal the case's (a directory without a
     checkpoint starts afresh, as a requeued job expects); ``extend`` (T0) resumes a run and
-    runs it on to that particle time. Returns the summary (also in summary.json)."""
+    runs it on to that particle time; ``max_hours`` stops it after the first fluid step
+    past that wall time (with a checkpoint: resumable). Returns the summary (also in
+    summary.json)."""
     if max_steps is not None and max_steps < 1:
         raise RunDirError(f"--max-steps {max_steps}: must be at least 1")
+    if max_hours is not None and not max_hours > 0:
+        raise RunDirError(f"--max-hours {max_hours}: must be positive")
+    # one deadline for every rank (rank 0's clock)
+    deadline = (comm.bcast(time.time() + 3600.0 * max_hours if comm.rank == 0 else None)
+                if max_hours is not None else None)
     overrides = {"coupling": {"duration": extend}} if extend is not None else None
     case = load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
                            overrides=overrides)
@@ -669,7 +679,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     try:
         for w in warnings:
             run.log(w)
-        return run.run(max_steps)
+        return run.run(max_steps, deadline)
     finally:
         run.close()
         sys.stdout.flush()

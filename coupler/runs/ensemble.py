@@ -53,9 +53,10 @@ class EnsembleRun:
         if not self.quiet:
             print(msg, flush=True)
 
-    def run(self, max_steps: int | None = None) -> dict:
-        """Run every member to the duration (or ``max_steps`` fluid steps); returns the
-        ensemble summary (also in RUN/summary.json), with each member's."""
+    def run(self, max_steps: int | None = None, deadline: float | None = None) -> dict:
+        """Run every member to the duration (or ``max_steps`` fluid steps, or until the
+        wall-clock ``deadline``); returns the ensemble summary (also in RUN/summary.json),
+        with each member's."""
         wall0 = time.perf_counter()
         on_root(self.comm, write_text_atomic, os.path.join(self.out, "case.toml"),
                 dump_case(self.case))
@@ -77,7 +78,7 @@ class EnsembleRun:
         self.log(f"ensemble of {len(names)} members in one fluid: {', '.join(names)}"
                  + (f"; resumed at t = {first.state['t']:.6g}" if self.resume else ""))
         c = first.c
-        steps = first.coupled_steps(self.members, max_steps)
+        steps = first.coupled_steps(self.members, max_steps, deadline)
 
         def after_step() -> None:
             for m in self.members:
@@ -95,7 +96,8 @@ class EnsembleRun:
                                after_step=after_step, max_steps=max_steps,
                                longest_step=steps.longest_step,
                                before_landing=lambda: [m.checkpoint_before_landing()
-                                                       for m in self.members])
+                                                       for m in self.members],
+                               should_stop=lambda: steps.stop)
         finally:
             steps.close()
         loop_s = time.perf_counter() - loop0

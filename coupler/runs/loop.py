@@ -62,14 +62,16 @@ class Progress:
 def advance(clock: Callable[[], float], step: Callable[[float], None], t_end: float,
             outputs: list[Output] = (), after_step: Callable[[], None] | None = None,
             max_steps: int | None = None, longest_step: float | None = None,
-            before_landing: Callable[[], None] | None = None) -> bool:
+            before_landing: Callable[[], None] | None = None,
+            should_stop: Callable[[], bool] | None = None) -> bool:
     """Call ``step(max_dt)`` until ``clock()`` reaches ``t_end`` (``max_dt`` is the time
     left, so the last step lands on it) or ``max_steps`` steps are done; after each step
     call ``after_step()`` then write the outputs that fell due. Once the time left is at
     most ``longest_step`` (the largest step the source can take), ``before_landing()`` is
     called once: the only step that depends on ``t_end`` may follow, and a checkpoint
-    there lets a later extension retake it as a longer run would. Returns True when the
-    end time was reached."""
+    there lets a later extension retake it as a longer run would. ``should_stop()``, asked
+    after each step and its outputs, ends the loop early (a wall-time budget). Returns True
+    when the end time was reached."""
     steps_left = math.inf if max_steps is None else max_steps
     landing_called = False
     while not reached(clock(), t_end):
@@ -89,4 +91,6 @@ def advance(clock: Callable[[], float], step: Callable[[float], None], t_end: fl
             if reached(t, out.next):
                 out.write()
                 out.schedule(t)
+        if should_stop is not None and should_stop() and not reached(t, t_end):
+            return False
     return True

@@ -28,12 +28,14 @@ class CoupledSteps:
     its step computed ahead is collected), every member samples it and runs its substeps
     (in ``member_threads`` threads). ``t_end`` [T0], ``longest_step`` [T0] and
     ``max_steps`` are those given to ``advance``; ``fluid_outputs``: the outputs that read
-    the fluid state (checkpoints, snapshots). :attr:`row` holds the fluid statistics of
-    the step just taken when they fell due (else None)."""
+    the fluid state (checkpoints, snapshots); ``deadline`` (``time.time()`` seconds): the
+    wall-clock time after which :attr:`stop` turns True (then the loop ends after that
+    step and the run is left resumable). :attr:`row` holds the fluid statistics of the
+    step just taken when they fell due (else None)."""
 
     def __init__(self, fluid, members, *, member_threads: int = 1, fluid_ahead: bool = False,
                  t_end: float, longest_step: float, max_steps: int | None = None,
-                 fluid_outputs=()):
+                 fluid_outputs=(), deadline: float | None = None):
         self.members = list(members)
         threads = min(member_threads, len(self.members))
         if (threads > 1 or fluid_ahead) and fluid.comm.size > 1:
@@ -44,6 +46,8 @@ class CoupledSteps:
         self.fluid = fluid
         self.t_end, self.longest_step, self.max_steps = t_end, longest_step, max_steps
         self.fluid_outputs = list(fluid_outputs)
+        self.deadline = deadline    # time.time() after which the run stops (None: never)
+        self.stop = False           # decided before each step's fluid may run ahead
         self._members_pool = ThreadPoolExecutor(threads) if threads > 1 else None
         self._fluid_pool = ThreadPoolExecutor(1) if fluid_ahead else None
         self._ahead = None          # future of the fluid step computed ahead: (dt, seconds)
@@ -65,7 +69,7 @@ class CoupledSteps:
     def _may_run_ahead(self, t_next: float) -> bool:
         """Is a next step after ``t_next`` certain, and does nothing read the fluid at
         ``t_next`` after the particles' substeps?"""
-        if self._fluid_pool is None or reached(t_next, self.t_end):
+        if self._fluid_pool is None or self.stop or reached(t_next, self.t_end):
             return False
         if self.max_steps is not None and self.steps + 1 >= self.max_steps:
             return False
@@ -89,6 +93,10 @@ class CoupledSteps:
                 and (first.state["fluid_steps"] + 1) % first.c["stats_every"] == 0):
             self.row = statistics(self.fluid)
         t_next = first.state["t"] + dt        # as run_substeps will advance the clock
+        if self.deadline is not None:         # one decision for every rank, made before
+            from mpi4py import MPI            # the fluid could run past the stop
+            self.stop = bool(self.fluid.comm.allreduce(time.time() >= self.deadline,
+                                                        op=MPI.LOR))
         if self._may_run_ahead(t_next):
             self._ahead = self._fluid_pool.submit(self._fluid_step, self.t_end - t_next)
             for m in self.members:

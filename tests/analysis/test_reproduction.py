@@ -256,6 +256,8 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     plan = load_plan(str(plan_path))
     runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
     world = MPI.COMM_WORLD
+    assert not run_campaign(plan, runs, results, world, quiet=True, hours=1e-9)
+    assert campaign_status(plan, runs, results)[0]["t"] is None   # spent before it began
     assert not run_campaign(plan, runs, results, world, quiet=True, max_steps=3)
     first, second = campaign_status(plan, runs, results)
     assert 0 < first["t"] < 4.0 and not first["finished"] and first["collected"] is None

@@ -126,6 +126,25 @@ def test_the_fluid_ahead_of_the_particles_changes_no_bit(tmp_path):
     assert np.array_equal(*stats)          # taken before the fluid moved on
 
 
+def test_a_wall_time_budget_stops_with_a_checkpoint_and_the_resume_changes_no_bit(tmp_path):
+    """--max-hours: the run stops after the first fluid step past its budget (here at
+    once, with the fluid ahead of the particles), leaves a checkpoint, and its resume ends
+    as the uninterrupted run."""
+    ref = turbulent_case(tmp_path, "ref")
+    assert coupler_run(ref, "--out", tmp_path / "ref") == 0
+    path = turbulent_case(tmp_path, "budget")
+    with open(path) as fh:
+        text = fh.read().replace("[coupling]\n", "[coupling]\nfluid_ahead = true\n")
+    with open(path, "w") as fh:
+        fh.write(text)
+    assert coupler_run(path, "--out", tmp_path / "b", "--max-hours", 1e-9) == 0
+    first = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert first["fluid_steps"] == 1 and first["t_end"] < 6.0
+    assert coupler_run(path, "--out", tmp_path / "b", "--resume") == 0
+    assert np.array_equal(final_state(tmp_path / "ref"), final_state(tmp_path / "b"))
+    assert coupler_run(path, "--out", tmp_path / "c", "--max-hours", 0) == 2
+
+
 # ---- ownership -------------------------------------------------------------------------------
 
 def test_a_fresh_run_never_writes_into_another_runs_directory(tmp_path):
