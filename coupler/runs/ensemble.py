@@ -102,14 +102,18 @@ class EnsembleRun:
             steps.close()
         loop_s = time.perf_counter() - loop0
         summaries = {m.name: m.finish(finished) for m in self.members}
+        # wall_s: the whole run, every segment (the members keep the totals); loop_s and
+        # segment_wall_s: this segment
         summary = {"t_end": first.state["t"], "fluid_steps": first.state["fluid_steps"],
-                   "wall_s": time.perf_counter() - wall0, "loop_s": loop_s,
-                   "members": summaries}
+                   "wall_s": summaries[first.name]["wall_s"],
+                   "segment_wall_s": time.perf_counter() - wall0, "loop_s": loop_s,
+                   "segments": summaries[first.name]["segments"], "members": summaries}
         on_root(self.comm, write_text_atomic, os.path.join(self.out, "summary.json"),
                 json.dumps(summary, indent=1, default=str) + "\n")
         self.log(f"done: t = {summary['t_end']:.6g}, N_f: "
                  + ", ".join(f"{n} {s['N_f']}" for n, s in summaries.items())
-                 + f"; wall {summary['wall_s']:.1f} s for {len(summaries)} members")
+                 + f"; wall {summary['segment_wall_s']:.1f} s for {len(summaries)} members "
+                 f"({summary['wall_s']:.1f} s in {summary['segments']} segment(s))")
         return summary
 
     def close(self) -> None:

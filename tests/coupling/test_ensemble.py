@@ -1,4 +1,5 @@
 """Ensemble runs: members in one fluid equal the same particle systems run alone."""
+import json
 import subprocess
 import sys
 
@@ -55,6 +56,8 @@ def test_members_equal_solo_runs_bit_for_bit_also_when_resumed(tmp_path):
         assert [d.read_bytes() for d in dumps] == [
             (tmp_path / "ens" / "members" / name / "dumps" / d.name).read_bytes() for d in dumps]
     assert not np.array_equal(final_state(tmp_path / "a"), final_state(tmp_path / "b"))
+    summary = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    assert summary["segments"] == 2 and summary["wall_s"] > summary["segment_wall_s"]
 
 
 @pytest.mark.parametrize("members,message", [
