@@ -216,6 +216,21 @@ def trend(cases: list[str], param: str, stat, sign: int, label: str = ""):
     return evaluate
 
 
+def needs(cases: list[str], evaluate: Callable[[dict], Outcome]) -> Callable[[dict], Outcome]:
+    """``evaluate`` (judged on the cases at hand), pending until every one of ``cases``
+    is in the results."""
+    def wrapped(data):
+        out = evaluate(data)
+        missing = [c for c in cases if not data.get(c)]
+        if not missing:
+            return out
+        if out.verdict == "pending":
+            return Outcome(out.ours, "pending", f"{out.note}; not run yet: {', '.join(missing)}")
+        return Outcome(out.ours, "pending", f"not run yet: {', '.join(missing)}; so far "
+                                            f"'{out.verdict}' ({out.note})")
+    return wrapped
+
+
 def not_judged(reason: str) -> Callable[[dict], Outcome]:
     """A finding no statistic of ours tests (an anecdote, an interpretation)."""
     return lambda data: Outcome("-", "pending", reason)
@@ -430,17 +445,16 @@ CLAIMS: list[Claim] = [
           trend(G, "G", window_mean("D_f_mean"), -1)),
     Claim("G_below_eta", SIZE, "fig:Df_t_varying_G", "Flo6-9",
           "D_f and D_g stay below eta in all four cases", "max_t D_f/eta < 1",
-          condition("Flo9", lambda r: np.nanmax(r.frames["D_f_mean"]) / r.eta,
-                    lambda v: v < 1.0, "largest mean D_f/eta over the run, Flo9 (the other "
-                                       "three not run yet)")),
+          needs(G, condition("Flo9", lambda r: np.nanmax(r.frames["D_f_mean"]) / r.eta,
+                             lambda v: v < 1.0, "largest mean D_f/eta over the run, Flo9"))),
     Claim("G_n_f_lar", SIZE, "fig:nnf_more_t_varying_G", "Flo6-9",
           "n_f,lar increases as G decreases (more compact flocs in weaker turbulence)",
           "n_f,lar falls with G", trend(G, "G", window_mean("n_f_lar_mean"), -1)),
     Claim("early_exp_fit", SIZE, "eq:fitting_Df, fig:ExpDecay_Fit", "Flo6-9",
           "the early D_f(t) is closely fitted by b_1 (e^{b_2 t} - 1) + D_p", "close fit",
-          condition("Flo9", lambda r: float(r.summary["fit"].get("r2", np.nan)),
-                    lambda v: v >= 0.95, "R^2 of the fit up to t_eq >= 0.95 (Flo9; the "
-                                         "paper shows Flo6)")),
+          needs(G, condition("Flo9", lambda r: float(r.summary["fit"].get("r2", np.nan)),
+                             lambda v: v >= 0.95, "R^2 of the fit up to t_eq >= 0.95, Flo9; "
+                                                  "the paper shows Flo6"))),
     Claim("G_rate_crossover", SIZE, "fig:Df_speed_t_varying_G", "Flo6-9",
           "for t < 5 stronger turbulence grows faster; later the order reverses",
           "crossover near t = 5", not_judged("not judged yet: needs Flo6-8")),

@@ -297,3 +297,13 @@ def test_the_campaign_plan_of_the_repository_loads():
     from coupler.reproduction.campaign import load_plan
     plan = load_plan(os.path.join(REPO, "results", "campaign.toml"))
     assert plan[0].name == "Flo9_64_seeds" and {p.role for p in plan} == {"campaign", "ladder"}
+
+
+def test_a_sweep_finding_judged_on_one_case_waits_for_the_others(tmp_path):
+    for i in range(3):
+        realisation(tmp_path, "Flo9_seeds", f"seed{i}", "Flo9", d_f=0.012)   # below eta
+    o = outcome(tmp_path, "G_below_eta")
+    assert o.verdict == "pending" and "Flo6, Flo7, Flo8" in o.note and "'reproduced'" in o.note
+    for case in ("Flo6", "Flo7", "Flo8"):
+        realisation(tmp_path, f"{case}_seeds", "seed1", case)
+    assert outcome(tmp_path, "G_below_eta").verdict == "reproduced"
