@@ -187,7 +187,9 @@ def ladder_table(realisations: list[Realisation]) -> str:
                 ref = mean(rungs[ref_key], col)
                 diff = m.mean - ref.mean
                 adequate &= abs(diff) <= 2.0 * np.hypot(m.sd, ref.sd)
-                cells.append(f"{m} ({100 * diff / ref.mean:+.1f}%)" if ref.mean else f"{m}")
+                # against the reference over this comparison's window
+                cells.append(f"{m} ({100 * diff / ref.mean:+.1f}% of {ref.mean:.4g})"
+                             if ref.mean else f"{m}")
             known = final and len(rs) >= 3 and len(rungs[ref_key]) >= 3
             verdict = ("reference" if key == ref_key else
                        ("adequate" if adequate else "differs") if known else
