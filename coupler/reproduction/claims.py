@@ -16,6 +16,7 @@ pair is reversed by more than the spread.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable
 
@@ -158,30 +159,35 @@ def approx_verdict(s: Spread, paper: float) -> str:
     return "partly" if d <= PARTLY_TOL * abs(paper) else "not"
 
 
-def approx(case: str, stat, paper: float) -> Callable[[dict], Outcome]:
-    """"About ``paper``" in ``case``."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        s = spread([stat(r) for r in rs], rs)
-        return _provisional(s, approx_verdict(s, paper))
-    return evaluate
+def one_case(rule: Callable[..., Outcome]):
+    """A rule judged on one case's realisations, ``rule(rs, *args)``, as the factory
+    ``rule(case, *args)`` of its ``evaluate(data)``: pending while the case is not in the
+    results."""
+    @functools.wraps(rule)
+    def factory(case: str, *args):
+        def evaluate(data):
+            rs = data.get(case)
+            return rule(rs, *args) if rs else _pending_run([case])
+        return evaluate
+    return factory
 
 
-def condition(case: str, stat, test: Callable[[float], bool], rule: str):
-    """A bound or inequality on one statistic of ``case``: reproduced when every
+@one_case
+def approx(rs, stat, paper: float) -> Outcome:
+    """"About ``paper``" in the case (:func:`one_case`)."""
+    s = spread([stat(r) for r in rs], rs)
+    return _provisional(s, approx_verdict(s, paper))
+
+
+@one_case
+def condition(rs, stat, test: Callable[[float], bool], rule: str) -> Outcome:
+    """A bound or inequality on one statistic of the case: reproduced when every
     realisation satisfies ``test``, not when none does, partly otherwise."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        values = [stat(r) for r in rs]
-        s = spread(values, rs)
-        hits = sum(bool(test(v)) for v in values if np.isfinite(v))
-        verdict = share_verdict(hits, s.n)
-        return _provisional(s, verdict, rule)
-    return evaluate
+    values = [stat(r) for r in rs]
+    s = spread(values, rs)
+    hits = sum(bool(test(v)) for v in values if np.isfinite(v))
+    verdict = share_verdict(hits, s.n)
+    return _provisional(s, verdict, rule)
 
 
 def trend(cases: list[str], param: str, stat, sign: int, label: str = ""):
@@ -236,62 +242,50 @@ def not_judged(reason: str) -> Callable[[dict], Outcome]:
     return lambda data: Outcome("-", "pending", reason)
 
 
-def plateau(case: str):
+@one_case
+def plateau(rs) -> Outcome:
     """N_f falls from N and levels off at N_f,eq."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        s_n, s_t = spread([n_f_eq(r) for r in rs], rs), spread([t_eq(r) for r in rs], rs)
-        reached = sum(r.reached for r in rs)
-        ours = f"N_f,eq {s_n}, t_eq {s_t}; plateau in {reached} of {len(rs)}"
-        if reached == len(rs):
-            return Outcome(ours, "reproduced")
-        drifts = ", ".join(f"{100 * r.summary['stage']['drift']:.1f}%" for r in rs)
-        return Outcome(ours, "pending", f"N_f still drifts across the last third ({drifts}) "
-                                        f"at t = {min(r.t_end for r in rs):.0f}")
-    return evaluate
+    s_n, s_t = spread([n_f_eq(r) for r in rs], rs), spread([t_eq(r) for r in rs], rs)
+    reached = sum(r.reached for r in rs)
+    ours = f"N_f,eq {s_n}, t_eq {s_t}; plateau in {reached} of {len(rs)}"
+    if reached == len(rs):
+        return Outcome(ours, "reproduced")
+    drifts = ", ".join(f"{100 * r.summary['stage']['drift']:.1f}%" for r in rs)
+    return Outcome(ours, "pending", f"N_f still drifts across the last third ({drifts}) "
+                                    f"at t = {min(r.t_end for r in rs):.0f}")
 
 
-def rise_and_fall(case: str):
+@one_case
+def rise_and_fall(rs) -> Outcome:
     """The counts of flocs with N_p = 2 and 3 peak, then decline."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        notes, ok = [], 0
-        for r in rs:
-            t = r.frames["time"]
-            good = True
-            for col in ("N_f_2", "N_f_3"):
-                k = int(np.argmax(r.frames[col]))
-                good &= 0 < k < t.size - 1 and r.frames[col][-1] < 0.7 * r.frames[col][k]
-                notes.append(f"{col[4:]}: peak {r.frames[col][k]:.0f} at t = {t[k]:.0f}, "
-                             f"last {r.frames[col][-1]:.0f}")
-            ok += good
-        verdict = share_verdict(ok, len(rs))
-        return Outcome(notes[0] + "; " + notes[1] + f" ({rs[0].name})", verdict,
-                       f"{ok} of {len(rs)} realisations peak and fall below 70% of the peak")
-    return evaluate
+    notes, ok = [], 0
+    for r in rs:
+        t = r.frames["time"]
+        good = True
+        for col in ("N_f_2", "N_f_3"):
+            k = int(np.argmax(r.frames[col]))
+            good &= 0 < k < t.size - 1 and r.frames[col][-1] < 0.7 * r.frames[col][k]
+            notes.append(f"{col[4:]}: peak {r.frames[col][k]:.0f} at t = {t[k]:.0f}, "
+                         f"last {r.frames[col][-1]:.0f}")
+        ok += good
+    verdict = share_verdict(ok, len(rs))
+    return Outcome(notes[0] + "; " + notes[1] + f" ({rs[0].name})", verdict,
+                   f"{ok} of {len(rs)} realisations peak and fall below 70% of the peak")
 
 
-def ad_vs_br(case: str):
+@one_case
+def ad_vs_br(rs) -> Outcome:
     """theta_ad differs from theta_br in the equilibrium stage."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        diffs, sig = [], 0
-        for r in rs:
-            m = r.in_window(r.transitions["t_start"])
-            d = r.transitions["theta_ad"][m] - r.transitions["theta_br"][m]
-            diffs.append(d.mean())
-            sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
-        s = spread(diffs, rs)
-        verdict = share_verdict(sig, len(rs))
-        return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
-                                        "standard errors of the interval mean")
-    return evaluate
+    diffs, sig = [], 0
+    for r in rs:
+        m = r.in_window(r.transitions["t_start"])
+        d = r.transitions["theta_ad"][m] - r.transitions["theta_br"][m]
+        diffs.append(d.mean())
+        sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
+    s = spread(diffs, rs)
+    verdict = share_verdict(sig, len(rs))
+    return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
+                                    "standard errors of the interval mean")
 
 
 def psd_shape(cases: list[str]):
@@ -309,53 +303,44 @@ def psd_shape(cases: list[str]):
             parts.append(f"{c}: decay {spread([x[0] for x in rates], data[c])} per D_p, "
                          f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}")
         verdict = share_verdict(good, total)
-        s = Spread(0.0, 0.0, total, final and len(have) == len(cases))
-        out = Outcome("; ".join(parts), verdict, "peak in the first bin and ln(pdf) linear "
-                                                 "in D_f/D_p with R^2 >= 0.9")
-        return out if s.final else Outcome(out.ours, "pending",
-                                           f"{'not all cases run' if len(have) < len(cases) else 'no plateau yet'}; "
-                                           f"so far '{verdict}'")
+        if len(have) < len(cases) or not final:
+            why = "not all cases run" if len(have) < len(cases) else "no plateau yet"
+            return Outcome("; ".join(parts), "pending", f"{why}; so far '{verdict}'")
+        return Outcome("; ".join(parts), verdict, "peak in the first bin and ln(pdf) linear "
+                                                  "in D_f/D_p with R^2 >= 0.9")
     return evaluate
 
 
-def alignment(case: str, size_class: str, pair: str, aligned: bool):
+@one_case
+def alignment(rs, size_class: str, pair: str, aligned: bool) -> Outcome:
     """Mean |cos| of an alignment pair in a size class: aligned when above 0.6, no
     preference between 0.4 and 0.6 (uniform directions give 0.5)."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        vals = [mean_abs_cos(r, size_class, pair) for r in rs]
-        n = sum(v[1] for v in vals)
-        if n == 0:
-            return Outcome("no flocs in the class", "not",
-                           "every elongated floc of two or more spheres has D_f >= 2 D_p, "
-                           "which is 0.89 eta in Flo9: the class is empty by definition")
-        s = spread([v[0] for v in vals], rs)
-        hit = s.mean > 0.6 if aligned else 0.4 <= s.mean <= 0.6
-        verdict = "reproduced" if hit else "not"
-        return Outcome(f"mean |cos| {s}, {n} samples", verdict,
-                       "pooled over the whole run, as in the paper")
-    return evaluate
+    vals = [mean_abs_cos(r, size_class, pair) for r in rs]
+    n = sum(v[1] for v in vals)
+    if n == 0:
+        return Outcome("no flocs in the class", "not",
+                       "every elongated floc of two or more spheres has D_f >= 2 D_p, "
+                       "which is 0.89 eta in Flo9: the class is empty by definition")
+    s = spread([v[0] for v in vals], rs)
+    hit = s.mean > 0.6 if aligned else 0.4 <= s.mean <= 0.6
+    verdict = "reproduced" if hit else "not"
+    return Outcome(f"mean |cos| {s}, {n} samples", verdict,
+                   "pooled over the whole run, as in the paper")
 
 
-def co_rise(case: str):
+@one_case
+def co_rise(rs) -> Outcome:
     """D_f and n_f rise together (their correlation over the frames at least 0.8)."""
-    def evaluate(data):
-        rs = data.get(case)
-        if not rs:
-            return _pending_run([case])
-        corr = []
-        for r in rs:
-            d, n = r.frames["D_f_mean"], r.frames["n_f_mean"]
-            # no floc at all (constant series): no correlation to speak of
-            corr.append(float(np.corrcoef(d, n)[0, 1]) if d.std() > 0 and n.std() > 0
-                        else float("nan"))
-        s = spread(corr, rs)
-        return Outcome(f"correlation {s}", share_verdict(sum(c >= 0.8 for c in corr), len(rs))
-                       if s.n else "pending",
-                       f"correlation of mean D_f and mean n_f over the run, {case}")
-    return evaluate
+    corr = []
+    for r in rs:
+        d, n = r.frames["D_f_mean"], r.frames["n_f_mean"]
+        # no floc at all (constant series): no correlation to speak of
+        corr.append(float(np.corrcoef(d, n)[0, 1]) if d.std() > 0 and n.std() > 0
+                    else float("nan"))
+    s = spread(corr, rs)
+    return Outcome(f"correlation {s}", share_verdict(sum(c >= 0.8 for c in corr), len(rs))
+                   if s.n else "pending",
+                   f"correlation of mean D_f and mean n_f over the run, {rs[0].case}")
 
 
 def k2_power_law(cases: list[str]):

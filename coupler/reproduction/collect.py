@@ -31,9 +31,11 @@ import re
 import h5py
 import numpy as np
 
-from ..atomic_files import write_text_atomic
+from ..analysis.ensemble_stats import realisations as realisation_dirs
+from ..atomic_files import replace_atomically, write_text_atomic
 from ..config import load_case
 from ..models.paper_cases import FLOCCULATION
+from ..runs.directory import RunDirectory
 
 #: Files of a realisation in the results folder.
 FILES = ("frames.csv", "transitions.csv", "big_growth.csv", "size_distribution.csv",
@@ -72,11 +74,8 @@ def progress_table(log_path: str) -> list[tuple[float, int, float]]:
 def realisations(run_dir: str) -> list[tuple[str, str]]:
     """``(name, directory)`` of every realisation of a run: an ensemble's members, or the
     run itself (named ``run``)."""
-    members = sorted(d for d in glob.glob(os.path.join(run_dir, "members", "*"))
-                     if os.path.isdir(d))
-    if members:
-        return [(os.path.basename(d), d) for d in members]
-    return [("run", run_dir)]
+    return [("run" if d == run_dir else os.path.basename(d), d)
+            for d in realisation_dirs(run_dir)]
 
 
 def paper_case_of(name: str) -> str | None:
@@ -95,10 +94,9 @@ def _progress(run_dir: str) -> dict:
             s = json.load(fh)
         out = {"t": s["t_end"], "fluid_steps": s["fluid_steps"], "wall_s": s.get("wall_s"),
                "segments": s.get("segments")}
-    latest = os.path.join(run_dir, "checkpoints", "latest")
-    if os.path.isfile(latest):
-        with open(latest) as fh:
-            state_path = os.path.join(run_dir, "checkpoints", fh.read().strip(), "state.json")
+    newest = RunDirectory(run_dir).checkpoints()
+    if newest:
+        state_path = os.path.join(newest[0], "state.json")
         if os.path.isfile(state_path):
             with open(state_path) as fh:
                 st = json.load(fh)
@@ -110,11 +108,12 @@ def _progress(run_dir: str) -> dict:
 
 
 def _write_csv(path: str, header: list[str], rows) -> None:
-    with open(path + ".tmp", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(rows)
-    os.replace(path + ".tmp", path)
+    def write(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(rows)
+    replace_atomically(path, write)
 
 
 def _fmt(v) -> str:

@@ -17,9 +17,10 @@ import warnings
 import numpy as np
 
 from ..analysis.ensemble_stats import combine, plot_comparison
+from ..atomic_files import write_text_atomic
 from .claims import SWEEPS, VERDICTS, evaluate_all
 from .collect import ROLES as ROLE_ORDER
-from .results import Realisation, load_all, load_results, rung_key, spread
+from .results import Realisation, campaign_by_case, load_all, rung_key, spread
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
 
@@ -51,11 +52,32 @@ def runs_table(realisations: list[Realisation]) -> str:
         at_eq = f"{max(at_eq) / 3600:.2f}" if at_eq and all(map(np.isfinite, at_eq)) else "-"
         several = sum(key[0] == name for key in runs) > 1   # members at different rungs
         names = (" (" + ", ".join(r.summary["realisation"] for r in rs) + ")") if several else ""
-        lines.append(f"| {name}{names} | {s.get('role', 'campaign')} | {s['paper_case']} | {rung['grid']}^3, {rung['sampling']}, "
+        lines.append(f"| {name}{names} | {rs[0].role} | {s['paper_case']} | {rung['grid']}^3, {rung['sampling']}, "
                      f"{rung['time_interpolation']}, {rung['contact']} | {len(rs)} | "
                      f"{t:.0f} / {s['duration']:.0f}{'' if s['finished'] else ' (running)'} | "
                      f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} |")
     return "\n".join(lines)
+
+
+def _run_groups(realisations: list[Realisation], keep=lambda r: True,
+                by_rung: bool = False) -> list[list[Realisation]]:
+    """The realisations that ``keep`` accepts, grouped by run (and fidelity rung), in the
+    order campaign, ladder, context, then case number and run name."""
+    groups: dict[tuple, list[Realisation]] = {}
+    for r in realisations:
+        if keep(r):
+            key = (ROLE_ORDER.index(r.role), int(r.case[3:]), r.summary["run"],
+                   rung_key(r) if by_rung else "")
+            groups.setdefault(key, []).append(r)
+    return [groups[k] for k in sorted(groups)]
+
+
+def _window_label(rs: list[Realisation], provisional: str = "provisional: ") -> str:
+    """"equilibrium" when every realisation has its plateau, else the last-third window."""
+    if all(r.reached for r in rs):
+        return "equilibrium"
+    return (f"{provisional}last third, t = {min(r.window[0] for r in rs):.0f}-"
+            f"{min(r.t_end for r in rs):.0f}")
 
 
 def equilibrium_table(realisations: list[Realisation]) -> str:
@@ -68,23 +90,14 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
             ("n_f,lar", lambda r: r.frames_mean("n_f_lar_mean")),
             ("theta_big", lambda r: r.frames_mean("theta_big")),
             ("overlap p99 / D_p", lambda r: r.frames_mean("overlap_p99"))]
-    groups: dict[tuple, list[Realisation]] = {}
-    for r in realisations:
-        key = (ROLE_ORDER.index(r.summary.get("role", "campaign")), int(r.case[3:]),
-               r.summary["run"], rung_key(r))
-        groups.setdefault(key, []).append(r)
     lines = ["| case | run (role) | window | " + " | ".join(c for c, _ in cols) + " |",
              "|---|---|---|" + "---|" * len(cols)]
-    for key in sorted(groups):
-        rs = groups[key]
+    for rs in _run_groups(realisations, by_rung=True):
         s = rs[0].summary
-        windows = "equilibrium" if all(r.reached for r in rs) else (
-            f"provisional: last third, t = {min(r.window[0] for r in rs):.0f}-"
-            f"{min(r.t_end for r in rs):.0f}")
         names = [r.summary["realisation"] for r in rs]
-        who = s["run"] + (f" ({', '.join(names)})" if s.get("role", "campaign") != "campaign"
+        who = s["run"] + (f" ({', '.join(names)})" if rs[0].role != "campaign"
                           and names != ["run"] else "")
-        lines.append(f"| {s['paper_case']} | {who} ({s.get('role', 'campaign')}) | {windows} | "
+        lines.append(f"| {s['paper_case']} | {who} ({rs[0].role}) | {_window_label(rs)} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
     return "\n".join(lines)
 
@@ -104,21 +117,13 @@ def constraint_table(realisations: list[Realisation]) -> str:
             ("mean time big and whole", "-", big_whole_mean),
             ("theta_id,gro / theta_id,shr", ">> 1",
              lambda r: r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr"))]
-    groups: dict[tuple, list[Realisation]] = {}
-    for r in realisations:
-        role = r.summary.get("role", "campaign")
-        if r.case == "Flo9" and role != "ladder":
-            groups.setdefault((ROLE_ORDER.index(role), r.summary["run"]), []).append(r)
     lines = ["| run (role) | contacts | window | " + " | ".join(c for c, _, _ in cols) + " |",
              "|---|---|---|" + "---|" * len(cols),
              "| the paper | soft | equilibrium | " + " | ".join(p for _, p, _ in cols) + " |"]
-    for key in sorted(groups):
-        rs = groups[key]
+    for rs in _run_groups(realisations, lambda r: r.case == "Flo9" and r.role != "ladder"):
         s = rs[0].summary
-        window = "equilibrium" if all(r.reached for r in rs) else (
-            f"last third, t = {min(r.window[0] for r in rs):.0f}-{min(r.t_end for r in rs):.0f}")
-        lines.append(f"| {s['run']} ({s.get('role', 'campaign')}) | {s['rung']['contact']} | "
-                     f"{window} | "
+        lines.append(f"| {s['run']} ({rs[0].role}) | {s['rung']['contact']} | "
+                     f"{_window_label(rs, provisional='')} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, _, f in cols) + " |")
     return "\n".join(lines)
 
@@ -151,7 +156,7 @@ def ladder_table(realisations: list[Realisation]) -> str:
     three realisations per rung at equilibrium; otherwise pending."""
     cases: dict[str, dict[str, dict[str, list[Realisation]]]] = {}
     for r in realisations:
-        if r.summary.get("role", "campaign") == "context":
+        if r.role == "context":
             continue
         cases.setdefault(r.case, {}).setdefault(rung_key(r), {}).setdefault(
             r.summary["run"], []).append(r)
@@ -231,29 +236,21 @@ def models_table(realisations: list[Realisation]) -> str:
     """Per case and run (not the ladder's): k_2 fitted and from the paper's two laws; the
     present and combined models calibrated on our D_f(t) against the paper's Flo4
     coefficients; how well the paper's coefficients reproduce our D_f(t)."""
-    groups: dict[tuple, list[Realisation]] = {}
-    for r in realisations:
-        role = r.summary.get("role", "campaign")
-        if role == "ladder":
-            continue
-        groups.setdefault((ROLE_ORDER.index(role), int(r.case[3:]), r.summary["run"]),
-                          []).append(r)
     lines = ["| case | run (role) | k_2 fitted (R^2) | k_2 of eq:fitting_k2 / "
              "eq:fitting_k2_char | present model a_1, a_2, a_3 (R^2 of D_f) | combined model "
              "a_1, a_2 (R^2 of D_f) | paper's a_1 = 8, a_2 = 0.5, a_3 = 1: R^2 of D_f |",
              "|---|---|---|---|---|---|---|",
              "| Flo4 | the paper | - | - | 8, 0.5, 1 | 2, 0.5 | - |"]
-    for key in sorted(groups):
-        rs = groups[key]
+    for rs in _run_groups(realisations, lambda r: r.role != "ladder"):
         s = rs[0].summary
         try:
             cal = [_calibrations(r) for r in rs]
         except (ValueError, RuntimeError) as err:    # too few flocs to fit, say
-            lines.append(f"| {s['paper_case']} | {s['run']} ({s.get('role', 'campaign')}) | "
+            lines.append(f"| {s['paper_case']} | {s['run']} ({rs[0].role}) | "
                          f"no calibration: {_cell(err)} | | | | |")
             continue
         sp = {k: spread([c[k] for c in cal], rs) for k in cal[0]}
-        lines.append(f"| {s['paper_case']} | {s['run']} ({s.get('role', 'campaign')}) | "
+        lines.append(f"| {s['paper_case']} | {s['run']} ({rs[0].role}) | "
                      f"{sp['k2']} (R^2 {min(c['k2_r2'] for c in cal):.2f}) | "
                      f"{cal[0]['k2_law']:.3g} / {cal[0]['k2_char']:.3g} | "
                      f"{sp['a1']}, {sp['a2']}, {sp['a3']} ({min(c['present_r2'] for c in cal):.3f})"
@@ -319,9 +316,9 @@ def _flo9_figure(realisations: list[Realisation], path: str) -> str:
     import matplotlib.pyplot as plt
     runs: dict[tuple, list[Realisation]] = {}
     for r in realisations:
-        if r.summary.get("role") == "ladder":
+        if r.role == "ladder":
             continue
-        runs.setdefault((r.summary.get("role", "campaign"), r.summary["run"]), []).append(r)
+        runs.setdefault((r.role, r.summary["run"]), []).append(r)
     panels = [
         ("$N_f$", lambda r: (r.frames["time"], r.frames["N_f"]), None),
         (r"$\overline{D}_f/\eta$", lambda r: (r.frames["time"], r.frames["D_f_mean"] / r.eta),
@@ -407,11 +404,8 @@ def replace_block(text: str, name: str, body: str, path: str) -> str:
     return pattern.sub(lambda m: m.group(1) + body.rstrip() + "\n" + m.group(2), text)
 
 
-def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -> str:
-    """The document text with its generated blocks filled from ``results_dir``."""
-    data = load_results(results_dir)
-    outcomes = evaluate_all(data)
-    everything = load_all(results_dir)
+def _render(everything: list[Realisation], doc_text: str, doc_path: str) -> str:
+    outcomes = evaluate_all(campaign_by_case(everything))
     blocks = {"runs": runs_table(everything), "equilibrium": equilibrium_table(everything),
               "models": models_table(everything), "constraint": constraint_table(everything),
               "ladder": ladder_table(everything),
@@ -421,19 +415,21 @@ def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -
     return doc_text
 
 
+def render(results_dir: str, doc_text: str, doc_path: str = "reproduction.md") -> str:
+    """The document text with its generated blocks filled from ``results_dir``."""
+    return _render(load_all(results_dir), doc_text, doc_path)
+
+
 def write_report(results_dir: str, doc_path: str, figures: bool = True) -> list[str]:
     """Rewrite the generated blocks of ``doc_path`` (and the figures beside it) from
-    ``results_dir``; returns the files written."""
+    ``results_dir`` (read once); returns the files written."""
+    everything = load_all(results_dir)
     with open(doc_path) as fh:
         text = fh.read()
-    new = render(results_dir, text, doc_path)
-    with open(doc_path + ".tmp", "w") as fh:
-        fh.write(new)
-    os.replace(doc_path + ".tmp", doc_path)
+    write_text_atomic(doc_path, _render(everything, text, doc_path))
     written = [doc_path]
     if figures:
-        written += sweep_figures(load_results(results_dir), load_all(results_dir),
+        written += sweep_figures(campaign_by_case(everything), everything,
                                  os.path.join(os.path.dirname(doc_path) or ".",
                                               "reproduction"))
     return written
-

@@ -68,6 +68,11 @@ class Realisation:
         return float(np.interp(t, p["time"], p["wall_s"]))
 
     @property
+    def role(self) -> str:
+        """campaign, ladder or context (:data:`coupler.reproduction.collect.ROLES`)."""
+        return self.summary.get("role", "campaign")
+
+    @property
     def case(self) -> str:
         return self.summary["paper_case"]
 
@@ -173,17 +178,21 @@ def rung_key(r: Realisation) -> str:
     return json.dumps(r.summary["rung"], sort_keys=True)
 
 
-def load_results(results_dir: str) -> dict[str, list[Realisation]]:
-    """The campaign's realisations under ``results_dir`` by paper case (role "campaign":
-    fidelity comparisons and reference runs do not count); a case run at several fidelity
-    rungs keeps the rung with most realisations (ties: the finer grid, then u_f linear in
-    time, the default)."""
+def campaign_by_case(realisations: list[Realisation]) -> dict[str, list[Realisation]]:
+    """The campaign's realisations by paper case (role "campaign": fidelity comparisons
+    and reference runs do not count); a case run at several fidelity rungs keeps the rung
+    with most realisations (ties: the finer grid, then u_f linear in time, the default)."""
     found: dict[str, dict[str, list[Realisation]]] = {}
-    for r in load_all(results_dir):
-        if r.summary.get("role", "campaign") != "campaign":
+    for r in realisations:
+        if r.role != "campaign":
             continue
         found.setdefault(r.case, {}).setdefault(rung_key(r), []).append(r)
     return {case: max(rungs.values(), key=lambda g: (
                 len(g), g[0].summary["rung"]["grid"] or 0,
                 g[0].summary["rung"]["time_interpolation"] == "linear"))
             for case, rungs in found.items()}
+
+
+def load_results(results_dir: str) -> dict[str, list[Realisation]]:
+    """:func:`campaign_by_case` of everything under ``results_dir``."""
+    return campaign_by_case(load_all(results_dir))

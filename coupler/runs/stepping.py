@@ -19,6 +19,8 @@ from __future__ import annotations
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+from mpi4py import MPI
+
 from .schedule import reached
 
 
@@ -39,7 +41,6 @@ class CoupledSteps:
         self.members = list(members)
         threads = min(member_threads, len(self.members))
         if (threads > 1 or fluid_ahead) and fluid.comm.size > 1:
-            from mpi4py import MPI
             if MPI.Query_thread() < MPI.THREAD_MULTIPLE:
                 raise RuntimeError("member_threads > 1 and fluid_ahead need an MPI library "
                                    "initialised with MPI_THREAD_MULTIPLE under several ranks")
@@ -53,6 +54,8 @@ class CoupledSteps:
         self._ahead = None          # future of the fluid step computed ahead: (dt, seconds)
         self.steps = 0
         self.row = None
+        from ..fluid import statistics      # the fluid package loads FFTW: not at import
+        self._statistics = statistics
 
     def _fluid_step(self, max_dt: float) -> tuple[float, float]:
         t0 = time.perf_counter()
@@ -78,7 +81,6 @@ class CoupledSteps:
         return not any(reached(t_next, out.next) for out in self.fluid_outputs)
 
     def __call__(self, max_dt: float) -> None:
-        from ..fluid import statistics
         first = self.members[0]
         # the particles' side at t_n first: a member without a carried u(x_n, t_n) samples
         # the fluid at t_n, which only happens on a run's first step (nothing ahead yet)
@@ -91,10 +93,10 @@ class CoupledSteps:
         self.row = None
         if (first.stats is not None
                 and (first.state["fluid_steps"] + 1) % first.c["stats_every"] == 0):
-            self.row = statistics(self.fluid)
+            self.row = self._statistics(self.fluid)
         t_next = first.state["t"] + dt        # as run_substeps will advance the clock
         if self.deadline is not None:         # one decision for every rank, made before
-            from mpi4py import MPI            # the fluid could run past the stop
+            # the fluid could run past the stop
             self.stop = bool(self.fluid.comm.allreduce(time.time() >= self.deadline,
                                                         op=MPI.LOR))
         if self._may_run_ahead(t_next):
