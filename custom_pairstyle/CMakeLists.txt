@@ -43,3 +43,30 @@ target_link_libraries(flocplugin PRIVATE "${LAMMPS_LIBRARY}")
 set_target_properties(flocplugin PROPERTIES PREFIX "" OUTPUT_NAME flocplugin SUFFIX ".so"
   INSTALL_RPATH "$ORIGIN/../lammps")
 install(TARGETS flocplugin LIBRARY DESTINATION floc_plugin)
+
+# pair floc for LIGGGHTS 3.8 (optional second engine): built only where LIGGGHTS' development
+# headers and the OpenMPI headers it was compiled with are installed (Debian:
+# `apt-get install liggghts libliggghts-dev libopenmpi-dev`). The same sources, compiled with
+# -DFLOC_LIGGGHTS (floc_engine.h), plus the registration shim liggghts/floc_liggghts.cpp;
+# coupler/particles/liggghts_instance.py loads it. FLOC_LIGGGHTS=OFF skips it.
+option(FLOC_LIGGGHTS "build pair floc for LIGGGHTS when its headers are installed" ON)
+find_path(LIGGGHTS_INCLUDE_DIR library.h PATHS /usr/include/liggghts NO_DEFAULT_PATH)
+find_library(LIGGGHTS_LIBRARY liggghts)
+find_path(OPENMPI_INCLUDE_DIR mpi.h NO_DEFAULT_PATH PATHS
+  /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openmpi/include /usr/lib/x86_64-linux-gnu/openmpi/include
+  /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openmpi /usr/include/openmpi)
+if(FLOC_LIGGGHTS AND LIGGGHTS_INCLUDE_DIR AND LIGGGHTS_LIBRARY AND OPENMPI_INCLUDE_DIR)
+  message(STATUS "LIGGGHTS headers: ${LIGGGHTS_INCLUDE_DIR} (building floc_liggghts.so)")
+  add_library(floc_liggghts MODULE liggghts/floc_liggghts.cpp pair_floc.cpp
+    fix_floc_history.cpp fix_floc_resistance.cpp)
+  target_include_directories(floc_liggghts PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}"
+    "${LIGGGHTS_INCLUDE_DIR}" "${OPENMPI_INCLUDE_DIR}")
+  # OMPI_SKIP_MPICXX: LIGGGHTS uses MPI's C interface only (no libmpi_cxx at run time)
+  target_compile_definitions(floc_liggghts PRIVATE FLOC_LIGGGHTS OMPI_SKIP_MPICXX=1)
+  target_compile_options(floc_liggghts PRIVATE -O3 -fopenmp-simd -Wall -Wextra -Wno-unused-parameter)
+  target_link_libraries(floc_liggghts PRIVATE "${LIGGGHTS_LIBRARY}")
+  set_target_properties(floc_liggghts PROPERTIES PREFIX "" SUFFIX ".so")
+  install(TARGETS floc_liggghts LIBRARY DESTINATION floc_plugin)
+else()
+  message(STATUS "LIGGGHTS headers not found: pair floc is built for LAMMPS only")
+endif()

@@ -16,19 +16,19 @@ FixFlocHistory::FixFlocHistory(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), nmax_atoms(0), capacity(INITIAL_CAPACITY), npartner(nullptr),
     partner(nullptr), marked(nullptr), values(nullptr), resist(nullptr)
 {
-  if (narg != 3) error->all(FLERR, "Illegal fix floc/history command: it takes no arguments");
+  if (narg != 3) FLOC_ERROR("Illegal fix floc/history command: it takes no arguments");
   restart_peratom = 1;
   create_attribute = 1;
   FixFlocHistory::grow_arrays(atom->nmax);
-  atom->add_callback(Atom::GROW);
-  atom->add_callback(Atom::RESTART);
+  atom->add_callback(FlocEngine::ATOM_GROW);
+  atom->add_callback(FlocEngine::ATOM_RESTART);
   for (int i = 0; i < atom->nlocal; i++) set_arrays(i);
 }
 
 FixFlocHistory::~FixFlocHistory()
 {
-  atom->delete_callback(id, Atom::GROW);
-  atom->delete_callback(id, Atom::RESTART);
+  atom->delete_callback(id, FlocEngine::ATOM_GROW);
+  atom->delete_callback(id, FlocEngine::ATOM_RESTART);
   memory->destroy(npartner);
   memory->destroy(partner);
   memory->destroy(marked);
@@ -143,7 +143,7 @@ int FixFlocHistory::pack_exchange(int i, double *buf)
   for (int v = 0; v < NRESIST; v++) buf[m++] = resist[i][v];
   buf[m++] = npartner[i];
   for (int k = 0; k < npartner[i]; k++) {
-    buf[m++] = ubuf(partner[i][k]).d;
+    buf[m++] = FlocEngine::tag_as_double(partner[i][k]);
     for (int v = 0; v < NVALUE; v++) buf[m++] = values[i][k * NVALUE + v];
   }
   return m;
@@ -157,7 +157,7 @@ int FixFlocHistory::unpack_exchange(int nlocal, double *buf)
   ensure_capacity(n);
   npartner[nlocal] = n;
   for (int k = 0; k < n; k++) {
-    partner[nlocal][k] = (tagint) ubuf(buf[m++]).i;
+    partner[nlocal][k] = FlocEngine::double_as_tag(buf[m++]);
     marked[nlocal][k] = 0;
     for (int v = 0; v < NVALUE; v++) values[nlocal][k * NVALUE + v] = buf[m++];
   }

@@ -18,6 +18,7 @@
 #define LMP_FIX_FLOC_HISTORY_H
 
 #include "fix.h"
+#include "floc_engine.h"
 
 namespace LAMMPS_NS {
 

@@ -105,14 +105,13 @@ FixFlocResistance::FixFlocResistance(LAMMPS *lmp, int narg, char **arg) :
     fastest_impact(0.0), largest_overlap(0.0), warned(0), cached{0.0, 0.0, 0.0, 0.0, 0.0},
     cached_mass(-1.0), cached_radius(-1.0), cached_dt(-1.0), cached_mu(-1.0)
 {
-  if (narg != 3) error->all(FLERR, "Illegal fix floc/resistance command: it takes no arguments");
+  if (narg != 3) FLOC_ERROR("Illegal fix floc/resistance command: it takes no arguments");
   comm_forward = W;
   vector_flag = 1;
   size_vector = 12;
   global_freq = 1;
   extvector = 0;
-  virial_global_flag = virial_peratom_flag = 1;
-  thermo_virial = 1;
+  FLOC_FIX_VIRIAL_FLAGS();
   force_reneighbor = 1;        // rebuilds at the steps pair_modify reneighbor asks for
   next_reneighbor = -1;
 }
@@ -130,9 +129,9 @@ int FixFlocResistance::setmask()
 void FixFlocResistance::init()
 {
   pair = dynamic_cast<PairFloc *>(force->pair);
-  if (!pair) error->all(FLERR, "fix floc/resistance requires pair_style floc (not hybrid)");
-  history = dynamic_cast<FixFlocHistory *>(modify->get_fix_by_id("FLOC_HISTORY"));
-  if (!history) error->all(FLERR, "fix floc/resistance: fix FLOC_HISTORY of pair floc is missing");
+  if (!pair) FLOC_ERROR("fix floc/resistance requires pair_style floc (not hybrid)");
+  history = dynamic_cast<FixFlocHistory *>(FlocEngine::fix_by_id(modify, "FLOC_HISTORY"));
+  if (!history) FLOC_ERROR("fix floc/resistance: fix FLOC_HISTORY of pair floc is missing");
 }
 
 // A run's setup evaluates every force from the full-step velocities; the resistance follows
@@ -175,7 +174,7 @@ DragFactors FixFlocResistance::drag_factors(int i) const
 
 void FixFlocResistance::post_force(int vflag)
 {
-  v_init(vflag);
+  FLOC_FIX_V_INIT(vflag);
   if (update->ntimestep >= next_reneighbor) schedule_reneighbor();
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
@@ -405,7 +404,7 @@ void FixFlocResistance::post_force(int vflag)
   if (rz > tol2 * scale2 && !exhausted) {
     totals.unconverged += 1.0;
     if (!warned && comm->me == 0)
-      error->warning(FLERR, "fix floc/resistance: the implicit lubrication solve stopped after "
+      FLOC_WARNING("fix floc/resistance: the implicit lubrication solve stopped after "
                      "{} iterations at relative residual {:.3g} (tolerance {:.3g}) at step {}",
                      it, last_residual, pair->solver_tolerance(), update->ntimestep);
     warned = 1;
@@ -425,7 +424,7 @@ void FixFlocResistance::post_force(int vflag)
       res[3 + c] = -y[W * k + 3 + c];
     }
   }
-  if (vflag_either) tally_virial(communicate);
+  if (FLOC_FIX_VFLAG_EITHER) tally_virial(communicate);
   reset_indices();
 }
 
@@ -581,7 +580,7 @@ void FixFlocResistance::solve_isolated_pairs(int vflag)
         torque[i][c] += res[3 + c];
       }
     }
-    if (vflag_either) tally_pair_virial(bd.r, bd.n, bd.a, bd.b, F);
+    if (FLOC_FIX_VFLAG_EITHER) tally_pair_virial(bd.r, bd.n, bd.a, bd.b, F);
   }
 }
 
@@ -602,13 +601,13 @@ void FixFlocResistance::tally_pair_virial(double r, const double *n, int a, int 
 void FixFlocResistance::exchange(int width)
 {
   comm_width = width;
-  comm->forward_comm(this, width);
+  FlocEngine::forward_comm(comm, this, width);
 }
 
 /* Rows of full for the ghosts of other ranks (and periodic images). An owned atom outside this
    rank's network (a pair seen on one rank only, by round-off at the range's edge) sends what
    it would hold: its no-lubrication update v* with delta = 0, direction 0. */
-int FixFlocResistance::pack_forward_comm(int n, int *list, double *buf, int /*pbc_flag*/,
+int FixFlocResistance::FLOC_PACK_FORWARD_COMM(int n, int *list, double *buf, int /*pbc_flag*/,
                                          int * /*pbc*/)
 {
   const int nlocal = atom->nlocal;
@@ -637,7 +636,7 @@ int FixFlocResistance::pack_forward_comm(int n, int *list, double *buf, int /*pb
   return m;
 }
 
-void FixFlocResistance::unpack_forward_comm(int n, int first, double *buf)
+void FixFlocResistance::FLOC_UNPACK_FORWARD_COMM(int n, int first, double *buf)
 {
   int m = 0;
   if (comm_mode == COMM_COUNT) {

@@ -41,6 +41,7 @@
 #define LMP_FIX_FLOC_RESISTANCE_H
 
 #include "fix.h"
+#include "floc_engine.h"
 
 #include <vector>
 
@@ -59,8 +60,8 @@ class FixFlocResistance : public Fix {
   void init() override;
   void setup(int) override;
   void post_force(int) override;
-  int pack_forward_comm(int, int *, double *, int, int *) override;
-  void unpack_forward_comm(int, int, double *) override;
+  int FLOC_PACK_FORWARD_COMM(int, int *, double *, int, int *) override;
+  void FLOC_UNPACK_FORWARD_COMM(int, int, double *) override;
   double compute_vector(int) override;
   double memory_usage() override;
 

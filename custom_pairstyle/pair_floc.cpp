@@ -12,7 +12,6 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "update.h"
-#include "utils.h"
 
 #include <algorithm>
 #include <cmath>
@@ -54,15 +53,15 @@ PairFloc::PairFloc(LAMMPS *lmp) :
 
 PairFloc::~PairFloc()
 {
-  if (copymode) return;
+  if (FLOC_PAIR_COPYMODE) return;
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
     memory->destroy(co);
     memory->destroy(maxrad);
   }
-  if (modify->get_fix_by_id(RESISTANCE_ID)) modify->delete_fix(RESISTANCE_ID);
-  if (modify->get_fix_by_id(HISTORY_ID)) modify->delete_fix(HISTORY_ID);
+  if (FlocEngine::fix_by_id(modify, RESISTANCE_ID)) modify->delete_fix(RESISTANCE_ID);
+  if (FlocEngine::fix_by_id(modify, HISTORY_ID)) modify->delete_fix(HISTORY_ID);
 }
 
 void PairFloc::allocate()
@@ -85,9 +84,9 @@ void PairFloc::settings(int narg, char **arg)
   mu = t_c = -1.0;
   for (int iarg = 0; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];
-    if (iarg + 1 >= narg) error->all(FLERR, "Pair style floc: keyword '{}' needs a value", key);
+    if (iarg + 1 >= narg) FLOC_ERROR("Pair style floc: keyword '{}' needs a value", key);
     const char *val = arg[iarg + 1];
-    auto number = [&]() { return utils::numeric(FLERR, val, false, lmp); };
+    auto number = [&]() { return FlocEngine::numeric(lmp, FLERR, val); };
     if (key == "mu") mu = number();
     else if (key == "tc") t_c = number();
     else if (key == "edry") e_dry = number();
@@ -100,54 +99,54 @@ void PairFloc::settings(int narg, char **arg)
       if (m == "stable") lub_mode = LUB_STABLE;
       else if (m == "explicit") lub_mode = LUB_EXPLICIT;
       else if (m == "off") lub_mode = LUB_OFF;
-      else error->all(FLERR, "Pair style floc: lubrication must be stable, explicit or off, not '{}'", m);
+      else FLOC_ERROR("Pair style floc: lubrication must be stable, explicit or off, not '{}'", m);
     } else if (key == "lubtangential") {
-      lub_tangential = utils::logical(FLERR, val, false, lmp);
+      lub_tangential = FlocEngine::logical(lmp, FLERR, val);
     } else if (key == "overlap") {
       overlap_frac = (std::string(val) == "off") ? 0.0 : number();
       if (overlap_frac < 0.0 || overlap_frac >= 0.5)
-        error->all(FLERR, "Pair style floc: overlap must be off or in (0, 0.5), got {}", val);
+        FLOC_ERROR("Pair style floc: overlap must be off or in (0, 0.5), got {}", val);
     } else if (key == "fref") {
       fref = number();
-      if (fref < 0.0) error->all(FLERR, "Pair style floc: fref (reference load) must be >= 0, got {}", fref);
+      if (fref < 0.0) FLOC_ERROR("Pair style floc: fref (reference load) must be >= 0, got {}", fref);
     } else if (key == "drag") {
-      drag = utils::logical(FLERR, val, false, lmp);
+      drag = FlocEngine::logical(lmp, FLERR, val);
     } else if (key == "tolerance") {
       tolerance = number();
       if (tolerance <= 0.0 || tolerance >= 1.0)
-        error->all(FLERR, "Pair style floc: tolerance must be in (0, 1), got {}", tolerance);
+        FLOC_ERROR("Pair style floc: tolerance must be in (0, 1), got {}", tolerance);
     } else
-      error->all(FLERR, "Pair style floc: unknown keyword '{}' (known: mu tc edry friction zmin "
+      FLOC_ERROR("Pair style floc: unknown keyword '{}' (known: mu tc edry friction zmin "
                  "hco hlub lubrication lubtangential overlap fref drag tolerance)", key);
   }
-  if (mu < 0.0) error->all(FLERR, "Pair style floc: keyword 'mu' (fluid viscosity, >= 0) is required");
-  if (t_c <= 0.0) error->all(FLERR, "Pair style floc: keyword 'tc' (contact duration, > 0) is required");
-  if (e_dry <= 0.0 || e_dry > 1.0) error->all(FLERR, "Pair style floc: edry must be in (0, 1], got {}", e_dry);
-  if (friction < 0.0) error->all(FLERR, "Pair style floc: friction must be >= 0, got {}", friction);
-  if (hco_frac <= 0.0) error->all(FLERR, "Pair style floc: hco must be > 0, got {}", hco_frac);
+  if (mu < 0.0) FLOC_ERROR("Pair style floc: keyword 'mu' (fluid viscosity, >= 0) is required");
+  if (t_c <= 0.0) FLOC_ERROR("Pair style floc: keyword 'tc' (contact duration, > 0) is required");
+  if (e_dry <= 0.0 || e_dry > 1.0) FLOC_ERROR("Pair style floc: edry must be in (0, 1], got {}", e_dry);
+  if (friction < 0.0) FLOC_ERROR("Pair style floc: friction must be >= 0, got {}", friction);
+  if (hco_frac <= 0.0) FLOC_ERROR("Pair style floc: hco must be > 0, got {}", hco_frac);
   if (zmin_frac <= 0.0 || zmin_frac >= hco_frac)
-    error->all(FLERR, "Pair style floc: zmin must satisfy 0 < zmin < hco, got zmin {} hco {}", zmin_frac, hco_frac);
+    FLOC_ERROR("Pair style floc: zmin must satisfy 0 < zmin < hco, got zmin {} hco {}", zmin_frac, hco_frac);
   // the logarithmic shear resistance ln((a1+a2)/(2 gap)) must stay positive inside the range
   if (hlub_frac <= zmin_frac || hlub_frac >= 0.5)
-    error->all(FLERR, "Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
+    FLOC_ERROR("Pair style floc: hlub must satisfy zmin < hlub < 0.5, got {}", hlub_frac);
   rayfit = ray_fit(e_dry);
   // created now (when the box exists) so that thermo_style and variables can name it before
   // the first run; init moves it behind any fix defined later (place_resistance_fix). A
   // pair_style given before the box (as read_data of Pair Coeffs needs) gets it at init.
-  if (domain->box_exist && !modify->get_fix_by_id(RESISTANCE_ID))
-    modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
+  if (domain->box_exist && !FlocEngine::fix_by_id(modify, RESISTANCE_ID))
+    FlocEngine::add_fix(modify, std::string(RESISTANCE_ID) + " all floc/resistance");
 }
 
 // pair_coeff I J Co
 void PairFloc::coeff(int narg, char **arg)
 {
-  if (narg != 3) error->all(FLERR, "Pair coeff for floc takes exactly one value: pair_coeff I J Co");
+  if (narg != 3) FLOC_ERROR("Pair coeff for floc takes exactly one value: pair_coeff I J Co");
   if (!allocated) allocate();
   int ilo, ihi, jlo, jhi;
-  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
-  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
-  const double co_one = utils::numeric(FLERR, arg[2], false, lmp);
-  if (co_one < 0.0) error->all(FLERR, "Pair coeff for floc: cohesive number Co must be >= 0, got {}", co_one);
+  FlocEngine::bounds(lmp, FLERR, arg[0], atom->ntypes, ilo, ihi);
+  FlocEngine::bounds(lmp, FLERR, arg[1], atom->ntypes, jlo, jhi);
+  const double co_one = FlocEngine::numeric(lmp, FLERR, arg[2]);
+  if (co_one < 0.0) FLOC_ERROR("Pair coeff for floc: cohesive number Co must be >= 0, got {}", co_one);
   int count = 0;
   for (int i = ilo; i <= ihi; i++)
     for (int j = std::max(jlo, i); j <= jhi; j++) {
@@ -155,7 +154,7 @@ void PairFloc::coeff(int narg, char **arg)
       setflag[i][j] = 1;
       count++;
     }
-  if (count == 0) error->all(FLERR, "Incorrect args for pair coefficients");
+  if (count == 0) FLOC_ERROR("Incorrect args for pair coefficients");
 }
 
 /* pair_modify reneighbor N: fix floc/resistance asks for a neighbor-list rebuild at every
@@ -169,14 +168,14 @@ void PairFloc::modify_params(int narg, char **arg)
   for (int i = 0; i < narg; i++) {
     const std::string key = arg[i];
     if (key == "reneighbor") {
-      if (i + 1 >= narg) error->all(FLERR, "pair_modify reneighbor: expected a step interval N >= 0");
-      reneighbor_every = utils::bnumeric(FLERR, arg[++i], false, lmp);
-      if (reneighbor_every < 0) error->all(FLERR, "pair_modify reneighbor: N must be >= 0");
+      if (i + 1 >= narg) FLOC_ERROR("pair_modify reneighbor: expected a step interval N >= 0");
+      reneighbor_every = FlocEngine::bnumeric(lmp, FLERR, arg[++i]);
+      if (reneighbor_every < 0) FLOC_ERROR("pair_modify reneighbor: N must be >= 0");
     } else if (key == "setup") {
-      if (i + 1 >= narg) error->all(FLERR, "pair_modify setup: expected keep or solve");
+      if (i + 1 >= narg) FLOC_ERROR("pair_modify setup: expected keep or solve");
       const std::string val = arg[++i];
       if (val != "keep" && val != "solve")
-        error->all(FLERR, "pair_modify setup {}: expected keep or solve", val);
+        FLOC_ERROR("pair_modify setup {}: expected keep or solve", val);
       setup_keep = (val == "keep");
     } else {
       rest.push_back(arg[i]);
@@ -188,20 +187,20 @@ void PairFloc::modify_params(int narg, char **arg)
 void PairFloc::init_style()
 {
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
-    error->all(FLERR, "Pair style floc requires atom_style sphere (per-atom radius, mass, omega, torque)");
+    FLOC_ERROR("Pair style floc requires atom_style sphere (per-atom radius, mass, omega, torque)");
   if (comm->ghost_velocity == 0)
-    error->all(FLERR, "Pair style floc requires ghost atoms to store velocities: use 'comm_modify vel yes'");
-  if (mu < 0.0) error->all(FLERR, "Pair style floc: pair_style settings are missing");
-  if (utils::strmatch(update->integrate_style, "^respa"))
-    error->all(FLERR, "Pair style floc does not support run_style respa");
+    FLOC_ERROR("Pair style floc requires ghost atoms to store velocities: use 'comm_modify vel yes'");
+  if (mu < 0.0) FLOC_ERROR("Pair style floc: pair_style settings are missing");
+  if (FlocEngine::is_respa(update->integrate_style))
+    FLOC_ERROR("Pair style floc does not support run_style respa");
 
   // half list with newton off: pairs across ranks are evaluated on both (see pair_floc.h)
-  neighbor->add_request(this, NeighConst::REQ_NEWTON_OFF);
+  FlocEngine::request_half_newton_off(neighbor, this);
 
-  history = dynamic_cast<FixFlocHistory *>(modify->get_fix_by_id(HISTORY_ID));
+  history = dynamic_cast<FixFlocHistory *>(FlocEngine::fix_by_id(modify, HISTORY_ID));
   if (!history)
-    history = dynamic_cast<FixFlocHistory *>(modify->add_fix(std::string(HISTORY_ID) + " all floc/history"));
-  if (!history) error->all(FLERR, "Pair style floc: could not create its fix floc/history");
+    history = dynamic_cast<FixFlocHistory *>(FlocEngine::add_fix(modify, std::string(HISTORY_ID) + " all floc/history"));
+  if (!history) FLOC_ERROR("Pair style floc: could not create its fix floc/history");
   place_resistance_fix();
 
   // largest radius per type: the interaction range beyond contact is a fraction of the mean
@@ -213,14 +212,14 @@ void PairFloc::init_style()
   MPI_Allreduce(local.data(), maxrad, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
 
   if (update->dt > 0.0 && t_c < MIN_CONTACT_STEPS * update->dt && comm->me == 0)
-    error->warning(FLERR, "Pair style floc: contact duration tc = {} is resolved by only {:.1f} "
+    FLOC_WARNING("Pair style floc: contact duration tc = {} is resolved by only {:.1f} "
                    "time steps (fewer than {}): collisions will be inaccurate", t_c,
                    t_c / update->dt, MIN_CONTACT_STEPS);
   if (overlap_frac > 0.0 && fref < 0.0 && comm->me == 0)
     for (int i = 1; i <= ntypes; i++)
       for (int j = i; j <= ntypes; j++)
         if (setflag[i][j] && co[i][j] == 0.0)
-          error->warning(FLERR, "Pair style floc: no reference load for types {} {} (Co = 0, "
+          FLOC_WARNING("Pair style floc: no reference load for types {} {} (Co = 0, "
                          "no fref): their static overlap is not bounded", i, j);
 }
 
@@ -238,9 +237,9 @@ void PairFloc::place_resistance_fix()
     modify->delete_fix(RESISTANCE_ID);
     mine = -1;
   }
-  if (mine < 0) modify->add_fix(std::string(RESISTANCE_ID) + " all floc/resistance");
-  resistance = dynamic_cast<FixFlocResistance *>(modify->get_fix_by_id(RESISTANCE_ID));
-  if (!resistance) error->all(FLERR, "Pair style floc: could not create its fix floc/resistance");
+  if (mine < 0) FlocEngine::add_fix(modify, std::string(RESISTANCE_ID) + " all floc/resistance");
+  resistance = dynamic_cast<FixFlocResistance *>(FlocEngine::fix_by_id(modify, RESISTANCE_ID));
+  if (!resistance) FLOC_ERROR("Pair style floc: could not create its fix floc/resistance");
 }
 
 // write_data: the "Pair Coeffs" section (I Co for like types) and, with `write_data ... pair
@@ -260,7 +259,7 @@ void PairFloc::write_data_all(FILE *fp)
 double PairFloc::init_one(int i, int j)
 {
   if (setflag[i][j] == 0)
-    error->all(FLERR, "Pair style floc: pair_coeff {} {} (cohesive number Co) is not set", i, j);
+    FLOC_ERROR("Pair style floc: pair_coeff {} {} (cohesive number Co) is not set", i, j);
   co[j][i] = co[i][j];
   return (maxrad[i] + maxrad[j]) * (1.0 + std::max(hco_frac, hlub_frac));
 }
@@ -410,7 +409,7 @@ void PairFloc::contact(int a, int b, int nlocal, const double *n, double r, doub
 
 void PairFloc::compute(int eflag, int vflag)
 {
-  ev_init(eflag, vflag);
+  FLOC_PAIR_EV_INIT(eflag, vflag);
 
   double **x = atom->x;
   double *radius = atom->radius;
@@ -532,19 +531,19 @@ void PairFloc::write_restart_settings(FILE *fp)
   fwrite(d, sizeof(double), 10, fp);
 }
 
-void PairFloc::read_restart_settings(FILE *fp)
+void PairFloc::read_restart_settings(FILE *fp FLOC_RESTART_VERSION)
 {
   int k[4];
   double d[10];
-  if (comm->me == 0) utils::sfread(FLERR, k, sizeof(int), 1, fp, nullptr, error);
+  if (comm->me == 0) FlocEngine::sfread(lmp, FLERR, k, sizeof(int), 1, fp);
   MPI_Bcast(k, 1, MPI_INT, 0, world);
   if (k[0] != RESTART_FORMAT)
-    error->all(FLERR, "Pair style floc: the restart file was written by another version of "
+    FLOC_ERROR("Pair style floc: the restart file was written by another version of "
                "the plugin (settings format {}, this one reads {}); rerun from a data file", k[0],
                RESTART_FORMAT);
   if (comm->me == 0) {
-    utils::sfread(FLERR, k + 1, sizeof(int), 3, fp, nullptr, error);
-    utils::sfread(FLERR, d, sizeof(double), 10, fp, nullptr, error);
+    FlocEngine::sfread(lmp, FLERR, k + 1, sizeof(int), 3, fp);
+    FlocEngine::sfread(lmp, FLERR, d, sizeof(double), 10, fp);
   }
   MPI_Bcast(k, 4, MPI_INT, 0, world);
   MPI_Bcast(d, 10, MPI_DOUBLE, 0, world);
@@ -574,17 +573,17 @@ void PairFloc::write_restart(FILE *fp)
     }
 }
 
-void PairFloc::read_restart(FILE *fp)
+void PairFloc::read_restart(FILE *fp FLOC_RESTART_VERSION)
 {
-  read_restart_settings(fp);
+  read_restart_settings(fp FLOC_RESTART_VERSION_ARGS);
   allocate();
   const int me = comm->me;
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = i; j <= atom->ntypes; j++) {
-      if (me == 0) utils::sfread(FLERR, &setflag[i][j], sizeof(int), 1, fp, nullptr, error);
+      if (me == 0) FlocEngine::sfread(lmp, FLERR, &setflag[i][j], sizeof(int), 1, fp);
       MPI_Bcast(&setflag[i][j], 1, MPI_INT, 0, world);
       if (setflag[i][j]) {
-        if (me == 0) utils::sfread(FLERR, &co[i][j], sizeof(double), 1, fp, nullptr, error);
+        if (me == 0) FlocEngine::sfread(lmp, FLERR, &co[i][j], sizeof(double), 1, fp);
         MPI_Bcast(&co[i][j], 1, MPI_DOUBLE, 0, world);
       }
     }

@@ -27,6 +27,7 @@
 
 #include "pair.h"
 
+#include "floc_engine.h"
 #include "floc_forces.h"
 
 #include <vector>
@@ -44,11 +45,11 @@ class PairFloc : public Pair {
   double init_one(int, int) override;
   double single(int, int, int, int, double, double, double, double &) override;
   void write_restart(FILE *) override;
-  void read_restart(FILE *) override;
+  void read_restart(FILE * FLOC_RESTART_VERSION) override;
   void write_restart_settings(FILE *) override;
   void write_data(FILE *) override;
   void write_data_all(FILE *) override;
-  void read_restart_settings(FILE *) override;
+  void read_restart_settings(FILE * FLOC_RESTART_VERSION) override;
   void modify_params(int, char **) override;
   double memory_usage() override;
 

@@ -11,22 +11,23 @@ import numpy as np
 
 from .floc_system import (FlocPairStyle, build_spheres, gather_by_id, resistance_diagnostics,
                           sphere_mass)
-from .lammps_instance import new_lammps
+from .engines import new_engine
 
 D_P = 0.008      # the paper's particle diameter
 RHO_S = 2.65     # the paper's density ratio
 
 
 def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, gap0=None,
-            until_gap=0.0, max_steps=None, **pair_kw):
+            until_gap=0.0, max_steps=None, engine="lammps", **pair_kw):
     """Two spheres meeting with normal (x) relative speed u_n and tangential (y) relative
     speed u_t in their centre-of-mass frame, starting at surface gap ``gap0`` (default: 3.5
     steps of travel). Steps until they separate beyond ``until_gap`` and returns a dict:
     ``v``, ``omega``, ``x`` (after, by atom ID), ``v0`` (before), ``duration`` (contact time,
     None if they never touched), ``overlap_max`` (largest overlap, L0), ``capped`` (1 if the
     pair style softened the contact to keep it resolved), per contact step
-    ``forces`` on sphere 1 and ``normals`` (unit vector from 2 to 1), ``dt``, ``m``, ``d``. ``pair_kw`` go to FlocPairStyle
-    (``mu`` defaults to 0, a dry collision)."""
+    ``forces`` on sphere 1 and ``normals`` (unit vector from 2 to 1), ``dt``, ``m``, ``d``.
+    ``engine``: "lammps" or "liggghts" (:mod:`coupler.particles.engines`). ``pair_kw`` go to
+    FlocPairStyle (``mu`` defaults to 0, a dry collision)."""
     pair_kw.setdefault("mu", 0.0)
     pair = FlocPairStyle(tc=tc, **pair_kw)
     dt = tc / nsub
@@ -35,7 +36,7 @@ def collide(u_n, u_t=0.0, d=(D_P, D_P), rho=(RHO_S, RHO_S), tc=0.015, nsub=150, 
     x = [[0.3, 0.5, 0.5], [0.3 + 0.5 * (d[0] + d[1]) + gap0, 0.5, 0.5]]
     w = np.array([m[1], -m[0]]) / m.sum()          # centre-of-mass frame weights
     v = [[w[0] * u_n, w[0] * u_t, 0.0], [w[1] * u_n, w[1] * u_t, 0.0]]
-    lmp = new_lammps()
+    lmp = new_engine(engine)
     build_spheres(lmp, x, np.array(d), np.array(rho), pair, dt, v=v, skin=0.5 * max(d))
     lmp.command("run 0")
     radsum = 0.5 * (d[0] + d[1])

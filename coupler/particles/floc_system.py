@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import constants
+from .engines import engine_of, ghost_velocity_command
 
 
 @dataclass
@@ -97,7 +98,7 @@ def build_spheres(lmp, x, d, rho, pair: FlocPairStyle, dt: float, v=None, omega=
 
     bnd = "p p p" if periodic else "f f f"
     cmds = ["units lj", "atom_style sphere", "atom_modify map array", f"boundary {bnd}",
-            "comm_modify vel yes"]
+            ghost_velocity_command(lmp)]
     if processors:
         cmds.append(f"processors {processors}")
     cmds += [f"region box block 0 {box[0]:.17g} 0 {box[1]:.17g} 0 {box[2]:.17g}",
@@ -144,10 +145,11 @@ def resistance_diagnostics(lmp) -> dict:
 def gather_by_id(lmp, name: str) -> np.ndarray:
     """Per-atom array ``name`` ("x", "v", "omega", ...) of all atoms, ordered by atom ID.
 
-    Works in parallel runs (every rank gets the full array)."""
+    Works in parallel runs (every rank gets the full array; a LIGGGHTS instance is one rank
+    of its own)."""
     from mpi4py import MPI
 
-    comm = MPI.COMM_WORLD
+    comm = MPI.COMM_SELF if engine_of(lmp) == "liggghts" else MPI.COMM_WORLD
     nlocal = lmp.extract_global("nlocal")
     tag = np.array(lmp.numpy.extract_atom("id")[:nlocal])
     val = np.array(lmp.numpy.extract_atom(name)[:nlocal])

@@ -15,42 +15,10 @@ import pytest
 from coupler.particles.floc_system import (FlocPairStyle, build_spheres, gather_by_id,
                                           resistance_diagnostics, sphere_mass)
 from coupler.particles.lammps_instance import new_lammps
-from floc_scenes import D_P, RHO_S, chain, fcc_cluster
+from floc_scenes import (CO, D_P, DT_P, DT_RESOLVED, MU, RHO_S, approach_under_cohesion,
+                         chain, fcc_cluster, open_chain)
 
-MU = 2e-4                   # Flo9: Re = 5000
-DT_P = 0.003                # Flo9 particle step
-DT_RESOLVED = 2e-5
-CO = 1.2e-7                 # Flo9 cohesive number
 M_P = float(sphere_mass(D_P, RHO_S))
-
-
-def open_chain(n, lubrication, dt, force=1e-7, gap0=0.002, target=0.05, t_max=2.0,
-               late_pull=False, start=(0.3, 0.5, 0.5)):
-    """Time for a straight chain of n Flo9 spheres (no cohesion), gaps gap0 D_p, pulled at its
-    ends by -force / +force, to open to a mean gap of ``target`` D_p (interpolated between
-    steps). ``late_pull``: the pulling fixes are defined after a first run (they then come
-    after pair floc's own fix in LAMMPS' list)."""
-    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, lubrication=lubrication)
-    lmp = new_lammps(["-screen", "none"])
-    build_spheres(lmp, chain(n, gap0, start=start), D_P, RHO_S, pair, dt, skin=0.5 * D_P)
-    pull = ["group first id 1", f"group last id {n}", f"fix pull1 first addforce {-force:.17g} 0 0",
-            f"fix pull2 last addforce {force:.17g} 0 0"]
-    if late_pull:
-        lmp.command("run 0")
-    lmp.commands_list(pull + ["run 0"])
-    t, prev = 0.0, gap0
-    while t < t_max:
-        lmp.command("run 1 pre no post no")
-        t += dt
-        xs = gather_by_id(lmp, "x")[:, 0]
-        span = (xs[-1] - xs[0]) % 1.0
-        gap = (span - (n - 1) * D_P) / (n - 1) / D_P
-        if gap >= target:
-            lmp.close()
-            return t - dt * (gap - target) / (gap - prev)
-        prev = gap
-    lmp.close()
-    raise AssertionError(f"chain of {n} did not open within t = {t_max}")
 
 
 @pytest.fixture(scope="module")
@@ -91,27 +59,6 @@ def test_chain_across_the_periodic_boundary(resolved_opening):
     image, so the solve goes through the forward communication; same result."""
     t = open_chain(3, "stable", DT_P, start=(1.0 - 1.5 * D_P, 0.5, 0.5))
     assert t == pytest.approx(resolved_opening[3], rel=0.05)
-
-
-def approach_under_cohesion(lubrication, dt, gap0=0.02, target=0.003, t_max=3.0):
-    """Two Flo9 spheres at rest at gap gap0 D_p (inside h_co = 0.05 D_p), attracted by
-    cohesion alone through the lubrication: time to reach a gap of ``target`` D_p."""
-    pair = FlocPairStyle(mu=MU, tc=150 * DT_P, co=CO, lubrication=lubrication)
-    lmp = new_lammps(["-screen", "none"])
-    build_spheres(lmp, chain(2, gap0), D_P, RHO_S, pair, dt, skin=0.5 * D_P)
-    lmp.command("run 0")
-    t, prev = 0.0, gap0
-    while t < t_max:
-        lmp.command("run 1 pre no post no")
-        t += dt
-        xs = gather_by_id(lmp, "x")[:, 0]
-        gap = (xs[1] - xs[0] - D_P) / D_P
-        if gap <= target:
-            lmp.close()
-            return t - dt * (target - gap) / (prev - gap)
-        prev = gap
-    lmp.close()
-    raise AssertionError("the pair did not close")
 
 
 def test_cohesive_approach_at_the_resolved_rate():

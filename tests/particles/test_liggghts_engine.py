@@ -1,0 +1,91 @@
+"""pair floc on LIGGGHTS 3.8 (the optional second engine) against the LAMMPS build.
+
+Both builds compile the same sources (custom_pairstyle/floc_engine.h holds the few API
+spellings that differ) and both engines integrate with the same velocity Verlet of fix
+nve/sphere, so a scene must give the same numbers on both, to round-off: the dry binary
+collision (restitution, duration, overlap, spin), the pull-off of a cohesive pair, and the
+lubricated opening of pulled chains through the implicit resistance solve (also across the
+periodic boundary, where the solve exchanges ghost values). Skipped where LIGGGHTS and its
+build of pair floc are absent (docs/liggghts.md says how to install them).
+"""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from coupler.particles import liggghts_instance
+from floc_scenes import (D_P, DT_P, approach_under_cohesion, collide, open_chain, pull_off)
+
+REASON = liggghts_instance.available()
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"LIGGGHTS engine: {REASON}")
+
+# Same code, same integrator: differences are round-off of the engines' own arithmetic
+# around the pair style (the neighbor search, fix addforce, the position update).
+ROUND_OFF = 1e-10
+
+
+def same(a, b, rel=ROUND_OFF):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = max(np.abs(a).max(), np.abs(b).max(), 1e-300)
+    return np.abs(a - b).max() <= rel * scale
+
+
+@pytest.mark.parametrize("u_n, u_t, kw", [
+    (1e-2, 0.0, {}),                       # head-on, resolved (e_dry, T_c)
+    (0.1, 0.0, {}),                        # stiffened to bound the overlap
+    (1e-2, 8e-3, {"friction": 0.15}),      # oblique: Coulomb sliding, spin
+    (1e-2, 1e-3, {"friction": 0.5}),       # oblique: sticking tangential spring
+], ids=["head-on", "fast", "sliding", "sticking"])
+def test_dry_binary_collision_is_the_same_on_both_engines(u_n, u_t, kw):
+    a = collide(u_n, u_t=u_t, engine="lammps", **kw)
+    b = collide(u_n, u_t=u_t, engine="liggghts", **kw)
+    assert a["duration"] is not None and b["duration"] == pytest.approx(a["duration"], rel=1e-9)
+    for key in ("v", "omega", "x"):
+        assert same(a[key], b[key]), key
+    assert b["overlap_max"] == pytest.approx(a["overlap_max"], rel=1e-9)
+    assert len(a["forces"]) == len(b["forces"]) and same(a["forces"], b["forces"])
+    vrel = b["v"][0, 0] - b["v"][1, 0]
+    if u_t == 0.0 and u_n == 1e-2:
+        assert -vrel / u_n == pytest.approx(0.97, rel=5e-5)      # e_dry, on LIGGGHTS too
+
+
+@pytest.mark.parametrize("ratio", [0.9, 1.1])
+def test_pull_off_is_the_same_on_both_engines(ratio):
+    """Bound below Co, free above it, with the same final gap on both engines."""
+    gap_lammps, gap_liggghts = pull_off(ratio), pull_off(ratio, engine="liggghts")
+    assert gap_liggghts == pytest.approx(gap_lammps, rel=1e-9)
+    assert (gap_liggghts < 0.025) == (ratio < 1.0)
+
+
+@pytest.mark.parametrize("start", [(0.3, 0.5, 0.5), (1.0 - 1.5 * D_P, 0.5, 0.5)],
+                         ids=["inside", "across-the-boundary"])
+def test_lubricated_opening_is_the_same_on_both_engines(start):
+    """A 3-chain pulled apart at the Flo9 step through the implicit lubrication (fix
+    floc/resistance): the same opening time on both engines."""
+    t_lammps = open_chain(3, "stable", DT_P, start=start)
+    t_liggghts = open_chain(3, "stable", DT_P, start=start, engine="liggghts")
+    assert t_liggghts == pytest.approx(t_lammps, rel=1e-9)
+
+
+def test_cohesive_approach_is_the_same_on_both_engines():
+    t_lammps = approach_under_cohesion("stable", DT_P)
+    assert approach_under_cohesion("stable", DT_P, engine="liggghts") == pytest.approx(
+        t_lammps, rel=1e-9)
+
+
+def test_input_error_names_the_problem():
+    """LIGGGHTS 3.8 has no exceptions: an input error ends the process, with pair floc's own
+    message on LIGGGHTS' screen output."""
+    code = ("from coupler.particles.liggghts_instance import LiggghtsInstance\n"
+            "l = LiggghtsInstance(['-log', 'none'], quiet=False)\n"
+            "l.commands_list(['units lj', 'atom_style sphere', 'region b block 0 1 0 1 0 1',\n"
+            "                 'create_box 1 b', 'pair_style floc mu 1e-3 tc 0.01 colour red'])\n"
+            "print('not reached')\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=120)
+    assert out.returncode != 0
+    assert "not reached" not in out.stdout
+    assert "Pair style floc: unknown keyword 'colour'" in out.stdout + out.stderr
