@@ -57,7 +57,7 @@ find_path(OPENMPI_INCLUDE_DIR mpi.h NO_DEFAULT_PATH PATHS
   /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openmpi /usr/include/openmpi)
 if(FLOC_LIGGGHTS AND LIGGGHTS_INCLUDE_DIR AND LIGGGHTS_LIBRARY AND OPENMPI_INCLUDE_DIR)
   message(STATUS "LIGGGHTS headers: ${LIGGGHTS_INCLUDE_DIR} (building floc_liggghts.so)")
-  add_library(floc_liggghts MODULE liggghts/floc_liggghts.cpp pair_floc.cpp
+  add_library(floc_liggghts SHARED liggghts/floc_liggghts.cpp pair_floc.cpp
     fix_floc_history.cpp fix_floc_resistance.cpp)
   target_include_directories(floc_liggghts PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}"
     "${LIGGGHTS_INCLUDE_DIR}" "${OPENMPI_INCLUDE_DIR}")
@@ -67,6 +67,20 @@ if(FLOC_LIGGGHTS AND LIGGGHTS_INCLUDE_DIR AND LIGGGHTS_LIBRARY AND OPENMPI_INCLU
   target_link_libraries(floc_liggghts PRIVATE "${LIGGGHTS_LIBRARY}")
   set_target_properties(floc_liggghts PROPERTIES PREFIX "" SUFFIX ".so")
   install(TARGETS floc_liggghts LIBRARY DESTINATION floc_plugin)
+  # the launcher for input decks (liggghts/liggghts_floc_main.cpp), installed beside the
+  # environment's other commands; it finds floc_liggghts.so in the installed package
+  add_executable(lmp_liggghts_floc liggghts/liggghts_floc_main.cpp)
+  target_include_directories(lmp_liggghts_floc PRIVATE "${LIGGGHTS_INCLUDE_DIR}" "${OPENMPI_INCLUDE_DIR}")
+  target_compile_definitions(lmp_liggghts_floc PRIVATE OMPI_SKIP_MPICXX=1)
+  find_library(OPENMPI_LIBRARY NAMES mpi PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openmpi/lib
+    /usr/lib/x86_64-linux-gnu/openmpi/lib NO_DEFAULT_PATH)
+  target_link_libraries(lmp_liggghts_floc PRIVATE floc_liggghts "${LIGGGHTS_LIBRARY}" "${OPENMPI_LIBRARY}")
+  set(_site "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages")
+  set_target_properties(lmp_liggghts_floc PROPERTIES
+    INSTALL_RPATH "$ORIGIN/../${_site}/floc_plugin" BUILD_RPATH "$<TARGET_FILE_DIR:floc_liggghts>")
+  if(DEFINED SKBUILD_SCRIPTS_DIR)
+    install(TARGETS lmp_liggghts_floc RUNTIME DESTINATION "${SKBUILD_SCRIPTS_DIR}")
+  endif()
 else()
   message(STATUS "LIGGGHTS headers not found: pair floc is built for LAMMPS only")
 endif()

@@ -109,3 +109,17 @@ def pull_off(ratio, steps=3000, dt=1e-4, engine="lammps"):
     xs = gather_by_id(lmp, "x")[:, 0]
     lmp.close()
     return (xs[1] - xs[0] - D_P) / D_P
+
+
+def write_sphere_data(path, x, v, omega, d=D_P, rho=RHO_S, box=1.0):
+    """An atom_style sphere data file (Atoms: id type diameter density x y z; Velocities:
+    id vx vy vz wx wy wz) of the spheres x, v, omega in a periodic cube of edge ``box``."""
+    lines = ["spheres for pair floc", "", f"{len(x)} atoms", "1 atom types",
+             f"0 {box!r} xlo xhi", f"0 {box!r} ylo yhi", f"0 {box!r} zlo zhi", "", "Atoms", ""]
+    lines += [f"{i + 1} 1 {float(d)!r} {float(rho)!r} " + " ".join(repr(float(c)) for c in p)
+              for i, p in enumerate(x)]
+    lines += ["", "Velocities", ""]
+    lines += [f"{i + 1} " + " ".join(repr(float(c)) for c in (*v[i], *omega[i]))
+              for i in range(len(x))]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")

@@ -9,6 +9,7 @@ periodic boundary, where the solve exchanges ghost values). Skipped where LIGGGH
 build of pair floc are absent (docs/liggghts.md says how to install them).
 """
 import os
+import shutil
 import subprocess
 import sys
 
@@ -16,7 +17,12 @@ import numpy as np
 import pytest
 
 from coupler.particles import liggghts_instance
-from floc_scenes import (D_P, DT_P, approach_under_cohesion, collide, open_chain, pull_off)
+from floc_scenes import (D_P, DT_P, approach_under_cohesion, collide, open_chain, pull_off,
+                         random_cluster, write_sphere_data)
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DECK = os.path.join(HERE, "..", "..", "lammps_inputs", "liggghts", "in.floc_cluster")
+CLUSTER_STEPS = 1500     # as the LAMMPS rank test: every particle of the cluster collides
 
 REASON = liggghts_instance.available()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"LIGGGHTS engine: {REASON}")
@@ -89,3 +95,46 @@ def test_input_error_names_the_problem():
     assert out.returncode != 0
     assert "not reached" not in out.stdout
     assert "Pair style floc: unknown keyword 'colour'" in out.stdout + out.stderr
+
+
+def launcher():
+    """The lmp_liggghts_floc launcher of this environment and LIGGGHTS' mpirun, or skip."""
+    exe = shutil.which("lmp_liggghts_floc", path=os.path.dirname(sys.executable) + os.pathsep
+                       + os.environ.get("PATH", ""))
+    mpirun = shutil.which("mpirun.openmpi")
+    if exe is None or mpirun is None:
+        pytest.skip("the lmp_liggghts_floc launcher or OpenMPI's mpirun.openmpi is not installed")
+    return exe, mpirun
+
+
+def run_deck(tmp_path, ranks, name):
+    """in.floc_cluster on the 200-sphere test cluster of the LAMMPS rank test, under
+    LIGGGHTS' OpenMPI: id x y z vx vy vz wx wy wz by ID after CLUSTER_STEPS steps."""
+    exe, mpirun = launcher()
+    data = tmp_path / "cluster.data"
+    if not data.exists():
+        write_sphere_data(data, *random_cluster(200, seed=3))
+    out = tmp_path / f"{name}.dump"
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    cmd = [mpirun, "-np", str(ranks), exe, "-in", DECK, "-var", "data", str(data), "-var",
+           "steps", str(CLUSTER_STEPS), "-var", "out", str(out), "-screen", "none", "-log", "none"]
+    subprocess.run(cmd, check=True, env=env, cwd=tmp_path, timeout=300)
+    return np.loadtxt(out, skiprows=9)
+
+
+@pytest.mark.mpi
+def test_one_vs_two_ranks_and_against_lammps(tmp_path, child_env):
+    """The 200-sphere cluster (contacts, cohesion, lubrication crossing the rank boundary)
+    through the launcher on 1 and 2 LIGGGHTS ranks, and through the LAMMPS build: the same
+    trajectory to round-off (measured: 1e-13 between the rank counts, 8e-14 D_p between the
+    engines, after 1500 steps)."""
+    one, two = run_deck(tmp_path, 1, "one"), run_deck(tmp_path, 2, "two")
+    assert np.abs(one[:, 1:4] - two[:, 1:4]).max() / D_P < 1e-8
+    assert np.abs(one[:, 4:7]).max() > 0.01          # the cluster really moved
+    lammps = tmp_path / "lammps.npy"
+    subprocess.run([sys.executable, os.path.join(HERE, "cluster_run.py"), str(lammps), "--steps",
+                    str(CLUSTER_STEPS)], check=True, env=child_env, cwd=tmp_path, timeout=300)
+    ref = np.load(lammps)
+    assert np.abs(one[:, 1:4] - ref[:, :3]).max() / D_P < 1e-8
+    assert np.abs(one[:, 4:10] - ref[:, 3:9]).max() < 1e-8 * np.abs(ref[:, 3:9]).max()
