@@ -121,6 +121,21 @@ def _check_gaps(case: Case, n_ranks: int) -> None:
                         f"(zmin = {p['zmin']}, 0.5)")
 
 
+def _check_engine(case: Case, n_ranks: int) -> None:
+    """`[particles] engine = "liggghts"` runs on one rank, its members in one thread."""
+    if case["particles"]["engine"] != "liggghts":
+        return
+    where = case.path or "case"
+    if n_ranks > 1:
+        raise CaseError(f"{where}: [particles] engine = \"liggghts\" runs on one MPI rank "
+                        f"(LIGGGHTS is built on OpenMPI, the coupler's MPI is MPICH), not "
+                        f"{n_ranks}: run it serially or use engine = \"lammps\"")
+    if case.get("coupling", {}).get("member_threads", 1) > 1:
+        raise CaseError(f"{where}: [particles] engine = \"liggghts\" needs [coupling] "
+                        f"member_threads = 1 (LIGGGHTS instances are not run in concurrent "
+                        f"threads)")
+
+
 def _check_fluid_present(case: Case, n_ranks: int) -> None:
     """`[coupling]` needs a `[fluid]` table unless `flow` names a frozen analytic flow."""
     if case["coupling"]["flow"] == "turbulence" and "fluid" not in case:
@@ -175,8 +190,12 @@ register_section("particles", Section(
                                                              "strain-rate drag on a doublet, "
                                                              "3 pi mu D_p G D_p / 2)",
                             low=0.0),
+        "engine": Key(str, "lammps", "-", "particle engine: lammps (the PyPI wheel) or "
+                                          "liggghts (LIGGGHTS 3.8 with pair floc, one rank; "
+                                          "docs/liggghts.md)",
+                      choices=("lammps", "liggghts")),
     },
-    checks=[_check_gaps]))
+    checks=[_check_gaps, _check_engine]))
 
 register_section("coupling", Section(
     doc="The one-way coupled run (paper section 2): per fluid step dt, n_sub LAMMPS "

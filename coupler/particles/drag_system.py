@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from .engines import add_per_atom_doubles, engine_of, ghost_velocity_command, set_timestep
 from .floc_system import FlocPairStyle, build_spheres, gather_by_id, sphere_mass
 
 FLUID_FIX = "fluid"
@@ -80,28 +81,41 @@ class DragParticles:
 
     def _define_thermo(self) -> None:
         """The sampled log's columns: kinetic energies, the largest overlap and the implicit
-        resistance solve (fix FLOC_RESISTANCE, docs/pair_floc.md "Diagnostics")."""
+        resistance solve (fix FLOC_RESISTANCE, docs/pair_floc.md "Diagnostics"); LIGGGHTS
+        names the columns by their quantities (it has no ``colname``)."""
         self.lmp.commands_list([
             "compute ke all ke", "compute erot all erotate/sphere",
             "thermo_style custom step time c_ke c_erot f_FLOC_RESISTANCE[9] "
-            "f_FLOC_RESISTANCE[3] f_FLOC_RESISTANCE[1] f_FLOC_RESISTANCE[6]",
-            "thermo_modify norm no colname c_ke KE colname c_erot KE_rot "
-            "colname f_FLOC_RESISTANCE[9] overlap_max colname f_FLOC_RESISTANCE[3] "
-            "lub_pairs colname f_FLOC_RESISTANCE[1] cg_iterations "
-            "colname f_FLOC_RESISTANCE[6] collisions", "thermo 0"])
+            "f_FLOC_RESISTANCE[3] f_FLOC_RESISTANCE[1] f_FLOC_RESISTANCE[6]"])
+        if engine_of(self.lmp) == "liggghts":
+            self.lmp.command("thermo_modify norm no")
+        else:
+            self.lmp.command(
+                "thermo_modify norm no colname c_ke KE colname c_erot KE_rot "
+                "colname f_FLOC_RESISTANCE[9] overlap_max colname f_FLOC_RESISTANCE[3] "
+                "lub_pairs colname f_FLOC_RESISTANCE[1] cg_iterations "
+                "colname f_FLOC_RESISTANCE[6] collisions")
+        self.lmp.command("thermo 0")
 
-    def from_restart(self, path: str, dt_p: float, n_sub: int, forces_saved: bool) -> None:
-        """Continue from a LAMMPS restart file written by :meth:`write_restart`. With
+    def from_restart(self, path: str, dt_p: float, n_sub: int, forces_saved: bool,
+                     time: float | None = None) -> None:
+        """Continue from a restart file written by :meth:`write_restart`. With
         ``forces_saved`` (restarts written by this version) the first setup keeps the
-        restart's forces, so the run continues exactly as the uninterrupted one."""
+        restart's forces, so the run continues exactly as the uninterrupted one. ``time``:
+        the particle time at the restart (:meth:`time`), which LIGGGHTS' restart files do
+        not keep (LAMMPS' do)."""
         lmp = self.lmp
         cut = self.pair.cutoff(self.d_p) + 0.5 * self.d_p
         lmp.commands_list([
-            f"processors {self.n_ranks} 1 1", f"read_restart {path}", "comm_modify vel yes",
+            f"processors {self.n_ranks} 1 1", f"read_restart {path}", ghost_velocity_command(lmp),
             f"neighbor {0.5 * self.d_p:.17g} bin",
             f"neigh_modify every 1 delay 0 check yes binsize {2 * cut:.17g}",
             f"timestep {dt_p:.17g}", "fix integrate all nve/sphere"])
         self._add_fixes(n_sub)
+        if engine_of(lmp) == "liggghts":
+            if time is None:
+                raise ValueError("a LIGGGHTS restart needs the particle time it was written at")
+            lmp.set_time(time)
         self.dt_p = dt_p
         self.injected = True          # d_uf of the last step, restored by fix property/atom
         self.restored = True
@@ -113,10 +127,11 @@ class DragParticles:
         # a rebuild, and a restart's setup rebuilds at the same step), atoms are not re-sorted
         # (a restart's setup would sort them at a step where the run does not), and the
         # forces of the last step travel in the restart (d_fs*, d_ts*)
-        cmds = [f"fix {FLUID_FIX} all external pf/callback 1 1",
-                "fix ufluid all property/atom d_ufx d_ufy d_ufz d_dux d_duy d_duz",
-                "fix lastforce all property/atom " + " ".join(SAVED_FORCES),
-                f"pair_modify reneighbor {n_sub}", "atom_modify sort 0 0.0"]
+        lmp = self.lmp
+        lmp.command(f"fix {FLUID_FIX} all external pf/callback 1 1")
+        add_per_atom_doubles(lmp, "ufluid", ("d_ufx", "d_ufy", "d_ufz", "d_dux", "d_duy", "d_duz"))
+        add_per_atom_doubles(lmp, "lastforce", SAVED_FORCES)
+        cmds = [f"pair_modify reneighbor {n_sub}", "atom_modify sort 0 0.0"]
         if self.drag == "explicit":
             cmds.append(f"fix {DRAG_FIX} all viscous {self.gamma:.17g}")
         self.lmp.commands_list(cmds)
@@ -153,7 +168,7 @@ class DragParticles:
         callback turns them into the force 3 pi D mu u_f(t) at every step."""
         lmp = self.lmp
         if dt_p != self.dt_p:
-            lmp.command(f"timestep {dt_p:.17g}")
+            set_timestep(lmp, dt_p)
             self.dt_p = dt_p
         nlocal = lmp.extract_global("nlocal")
         if nlocal:
@@ -222,9 +237,37 @@ class DragParticles:
 
     # ---- output --------------------------------------------------------------------
     def write_dump(self, path: str) -> None:
-        """One frame: ``id type radius x y z vx vy vz d_ufx d_ufy d_ufz mass`` with the time."""
+        """One frame: ``id type radius x y z vx vy vz d_ufx d_ufy d_ufz mass`` with the time
+        (on LIGGGHTS, whose dumps cannot name these columns, written here in the same
+        format)."""
+        if engine_of(self.lmp) == "liggghts":
+            self._write_dump_text(path)
+            return
         self.lmp.command(f"write_dump all custom {path} {DUMP_COLUMNS} modify time yes "
                          f"sort id format float %.10g")
+
+    def _write_dump_text(self, path: str) -> None:
+        """The frame of :meth:`write_dump` written from the atoms' arrays (one rank)."""
+        lmp = self.lmp
+        nlocal = lmp.extract_global("nlocal")
+        order = np.argsort(np.array(lmp.numpy.extract_atom("id")[:nlocal]))
+        cols = [np.array(lmp.numpy.extract_atom(n)[:nlocal])[order]
+                for n in ("id", "type", "radius")]
+        for n in ("x", "v"):
+            a = np.array(lmp.numpy.extract_atom(n)[:nlocal])[order]
+            cols += [a[:, 0], a[:, 1], a[:, 2]]
+        cols += [np.array(lmp.numpy.extract_atom(n)[:nlocal])[order]
+                 for n in ("d_ufx", "d_ufy", "d_ufz", "rmass")]
+        box = [(lmp.extract_global(f"box{a}lo"), lmp.extract_global(f"box{a}hi")) for a in "xyz"]
+        head = [f"ITEM: TIME\n{self.time():.16g}",                  # as LAMMPS writes it
+                f"ITEM: TIMESTEP\n{lmp.extract_global('ntimestep')}",
+                f"ITEM: NUMBER OF ATOMS\n{nlocal}", "ITEM: BOX BOUNDS pp pp pp"]
+        head += [f"{lo:.16e} {hi:.16e}" for lo, hi in box]
+        head.append("ITEM: ATOMS " + DUMP_COLUMNS)
+        fmt = " ".join(["%d", "%d"] + ["%.10g"] * 11)
+        with open(path, "w") as f:
+            f.write("\n".join(head) + "\n")
+            np.savetxt(f, np.column_stack(cols), fmt=fmt)
 
     def write_restart(self, path: str) -> None:
         """LAMMPS restart file with the forces and torques of the last step (d_fs*, d_ts*),

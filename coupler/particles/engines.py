@@ -39,3 +39,20 @@ def new_engine(engine: str = "lammps", args: list[str] | None = None, comm=None,
 def ghost_velocity_command(lmp) -> str:
     """The command that makes ghost atoms carry velocities (pair floc needs it)."""
     return "communicate single vel yes" if engine_of(lmp) == "liggghts" else "comm_modify vel yes"
+
+
+def add_per_atom_doubles(lmp, fix_id: str, names) -> None:
+    """Give every atom the doubles ``names`` (``d_...``), kept in restart files and readable
+    by name through ``lmp.numpy.extract_atom``."""
+    if engine_of(lmp) == "liggghts":
+        lmp.add_per_atom_doubles(fix_id, names)
+    else:
+        lmp.command(f"fix {fix_id} all property/atom " + " ".join(names))
+
+
+def set_timestep(lmp, dt: float) -> None:
+    """Change the particle time step between runs (also where the next run skips its setup)."""
+    if engine_of(lmp) == "liggghts":
+        lmp.set_timestep(dt)
+    else:
+        lmp.command(f"timestep {dt:.17g}")

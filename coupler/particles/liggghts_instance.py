@@ -52,19 +52,20 @@ _library = None
 
 
 @contextlib.contextmanager
-def _stderr_silenced(active: bool):
-    """File descriptor 2 sent to /dev/null within the block (C++ std::cerr included)."""
+def _silenced(fd: int, active: bool):
+    """File descriptor ``fd`` (1 or 2) sent to /dev/null within the block, C and C++ output
+    included."""
     if not active:
         yield
         return
-    sys.stderr.flush()
-    saved = os.dup(2)
+    (sys.stdout if fd == 1 else sys.stderr).flush()
+    saved = os.dup(fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, 2)
+        os.dup2(devnull, fd)
         yield
     finally:
-        os.dup2(saved, 2)
+        os.dup2(saved, fd)
         os.close(saved)
         os.close(devnull)
 
@@ -78,7 +79,7 @@ def available() -> str | None:
                 "reinstall this package (docs/liggghts.md)")
     try:
         _load()
-    except OSError as exc:
+    except (OSError, AttributeError) as exc:      # not loadable, or an older build
         return f"{path} does not load: {exc}"
     return None
 
@@ -89,6 +90,11 @@ def _load():
         path = floc_plugin.liggghts_path()
         if path is None:
             raise RuntimeError(available())
+        # OpenMPI's singleton start would fork a daemon (orted) that inherits this process's
+        # open files, HDF5's locks included; a singleton without it is all one rank needs
+        os.environ.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
+        # RTLD_DEEPBIND: LIGGGHTS' LAMMPS_NS symbols must not resolve to the lammps wheel's
+        # liblammps, which is loaded into the global scope with the same names
         lib = ctypes.CDLL(path, mode=os.RTLD_LOCAL | os.RTLD_DEEPBIND)
         lib.lammps_open_no_mpi.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
                                            ctypes.POINTER(ctypes.c_void_p)]
@@ -104,6 +110,11 @@ def _load():
         lib.lammps_extract_fix.restype = ctypes.c_void_p
         lib.lammps_free.argtypes = [ctypes.c_void_p]
         lib.floc_liggghts_register.argtypes = [ctypes.c_void_p]
+        lib.floc_liggghts_atimestep.argtypes = [ctypes.c_void_p]
+        lib.floc_liggghts_atimestep.restype = ctypes.c_int64
+        lib.floc_liggghts_set_timestep.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.floc_liggghts_set_time.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.floc_liggghts_keep_values.argtypes = [ctypes.c_void_p, ctypes.c_char_p]
         lib.floc_liggghts_has_floc.argtypes = [ctypes.c_void_p]
         lib.floc_liggghts_set_callback.argtypes = [ctypes.c_void_p, ctypes.c_char_p,
                                                    _CALLBACK, ctypes.c_void_p]
@@ -128,22 +139,51 @@ class LiggghtsInstance:
         self._handle = ctypes.c_void_p()
         # every instance after the first re-registers LIGGGHTS' contact models and reports
         # each as a "style collision" on stderr (harmless: the entries are the same)
-        with _stderr_silenced(quiet):
+        with _silenced(2, quiet):
             lib.lammps_open_no_mpi(len(words), argv, ctypes.byref(self._handle))
         lib.floc_liggghts_register(self._handle)
         self._lib = lib
+        self._quiet = quiet
         self._callbacks = {}           # fix ID -> ctypes callback, kept alive
+        self._custom = {}              # per-atom double name -> (fix ID, column)
         self.numpy = self              # lmp.numpy.extract_atom(...) as in the lammps module
 
     # ---- commands ------------------------------------------------------------------
     def command(self, cmd: str) -> None:
-        """Run one input command."""
-        self._lib.lammps_command(self._handle, cmd.encode())
+        """Run one input command (``read_restart`` prints the file's version on stdout,
+        silenced here when quiet)."""
+        with _silenced(1, self._quiet and cmd.lstrip().startswith("read_restart")):
+            self._lib.lammps_command(self._handle, cmd.encode())
 
     def commands_list(self, cmds) -> None:
         """Run input commands in order."""
         for c in cmds:
             self.command(c)
+
+    def add_per_atom_doubles(self, fix_id: str, names) -> None:
+        """Give every atom the doubles ``names`` (LAMMPS: ``fix ID all property/atom d_a d_b
+        ...``; here LIGGGHTS' ``fix ID all property/atom ID vector yes no no 0 0 ...``: kept
+        in restart files, zero for new atoms, and, as in LAMMPS, values written before the
+        next run stand), after which :meth:`extract_atom` knows them by name."""
+        names = list(names)
+        if len(names) < 2:
+            raise ValueError("add_per_atom_doubles: LIGGGHTS' vector property needs >= 2 values")
+        self.command(f"fix {fix_id} all property/atom {fix_id} vector yes no no "
+                     + " ".join(["0"] * len(names)))
+        if self._lib.floc_liggghts_keep_values(self._handle, fix_id.encode()) != 0:
+            raise RuntimeError(f"fix {fix_id} was not created")
+        for k, name in enumerate(names):
+            self._custom[name] = (fix_id, k)
+
+    def set_timestep(self, dt: float) -> None:
+        """Change the time step between runs as LAMMPS' ``timestep`` does (LIGGGHTS 3.8's own
+        command leaves fix nve/sphere at the old step when the next run has ``pre no``)."""
+        self._lib.floc_liggghts_set_timestep(self._handle, float(dt))
+
+    def set_time(self, t: float) -> None:
+        """Set the simulation time (``atime``) at the present step: LIGGGHTS' restart files
+        do not keep it, so a run continued from one restores it with this."""
+        self._lib.floc_liggghts_set_time(self._handle, float(t))
 
     def has_style(self, category: str, name: str) -> bool:
         """True for ``("pair", "floc")`` once registered (the only style asked about)."""
@@ -168,6 +208,8 @@ class LiggghtsInstance:
     # ---- data ----------------------------------------------------------------------
     def extract_global(self, name: str):
         """Value of a global (``nlocal``, ``ntimestep``, ``dt``, ``atime``, ...)."""
+        if name == "atimestep":
+            return int(self._lib.floc_liggghts_atimestep(self._handle))
         ctype = _GLOBALS.get(name)
         if ctype is None:
             raise KeyError(f"extract_global: unknown global {name!r} (known: {sorted(_GLOBALS)})")
@@ -176,7 +218,17 @@ class LiggghtsInstance:
 
     def extract_atom(self, name: str) -> np.ndarray:
         """Per-atom array ``name`` of the owned and ghost atoms, a view into LIGGGHTS' memory
-        (valid until atoms are added, removed or migrate)."""
+        (valid until atoms are added, removed or migrate); also the doubles of
+        :meth:`per_atom_doubles` (owned atoms only)."""
+        if name in self._custom:
+            fix_id, col = self._custom[name]
+            nlocal = self.extract_global("nlocal")
+            ptr = self._lib.lammps_extract_fix(self._handle, fix_id.encode(), 1, 2, 0, 0)
+            if not ptr or nlocal == 0:
+                return np.zeros(0)
+            ncol = sum(1 for f, _ in self._custom.values() if f == fix_id)
+            first = ctypes.cast(ptr, ctypes.POINTER(ctypes.POINTER(ctypes.c_double)))[0]
+            return np.ctypeslib.as_array(first, shape=(nlocal, ncol))[:, col]
         if name not in _ATOM_ARRAYS:
             raise KeyError(f"extract_atom: unknown per-atom array {name!r} (known: {sorted(_ATOM_ARRAYS)})")
         ctype, cols = _ATOM_ARRAYS[name]

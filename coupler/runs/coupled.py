@@ -117,8 +117,8 @@ class CoupledRun:
 
     def _make_particles(self, t_c: float, f_ref: float):
         from ..particles.drag_system import DragParticles
+        from ..particles.engines import new_engine
         from ..particles.floc_system import FlocPairStyle
-        from ..particles.lammps_instance import new_lammps
         p = self.p
         rigid = p["contact"] == "rigid"
         pair = FlocPairStyle(mu=self.fluid.nu, tc=t_c, edry=p["edry"], friction=p["friction"],
@@ -130,7 +130,7 @@ class CoupledRun:
         # appended: one log for all segments
         self._free_lammps_comm()
         self._lammps_comm = self.comm.Dup()
-        lmp = new_lammps(comm=self._lammps_comm)
+        lmp = new_engine(p["engine"], comm=self._lammps_comm)
         lmp.command(f"log {os.path.join(self.out, 'log.lammps')} append")
         return DragParticles(lmp, pair, p["D_p"], p["rho_s"], self.fluid.nu, self.comm.size,
                              drag=self.c["drag"], log_path=os.path.join(self.out, "log.lammps"))
@@ -230,7 +230,8 @@ class CoupledRun:
                     self.fluid.load_checkpoint(os.path.join(path, "fluid.h5"))
                 self.particles = self._make_particles(state["T_c"], state["f_ref"])
                 self.particles.from_restart(os.path.join(path, "lammps.restart"), state["dt_p"],
-                                            state["n_sub"], state.get("forces_saved", False))
+                                            state["n_sub"], state.get("forces_saved", False),
+                                            time=state.get("particle_time"))
             except Exception as exc:    # CheckpointError; LAMMPS raises plain Exception
                 if getattr(self, "particles", None) is not None:
                     self.particles.lmp.close()
@@ -281,6 +282,7 @@ class CoupledRun:
         self.fluid.save_checkpoint(os.path.join(tmp, "fluid.h5"))
         self.particles.write_restart(os.path.join(tmp, "lammps.restart"))
         st["dt_p"] = self.particles.dt_p
+        st["particle_time"] = self.particles.time()     # LIGGGHTS' restarts do not keep it
         st["forces_saved"] = True
         st["checkpoint_step"] = st["fluid_steps"]
         st["totals"] = self._totals()

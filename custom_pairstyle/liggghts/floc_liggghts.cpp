@@ -14,6 +14,8 @@
 #include "force.h"
 #include "modify.h"
 #include "fix_external.h"
+#include "pair.h"
+#include "update.h"
 
 #include "../fix_floc_history.h"
 #include "../fix_floc_resistance.h"
@@ -62,6 +64,47 @@ extern "C" int floc_liggghts_has_floc(void *handle)
 {
   LAMMPS *lmp = static_cast<LAMMPS *>(handle);
   return lmp->force->pair_map->count("floc") ? 1 : 0;
+}
+
+// The step at which Update::atime was last set (library.h exports atime but not this).
+extern "C" int64_t floc_liggghts_atimestep(void *handle)
+{
+  return static_cast<LAMMPS *>(handle)->update->atimestep;
+}
+
+// Changes the time step between runs as LAMMPS' `timestep` command does today: the elapsed
+// time is booked at the old step, and every fix and the pair style take the new one.
+// LIGGGHTS 3.8's `timestep` only sets Update::dt, which a run started with `pre no` never
+// hands to fix nve/sphere (it keeps the old step) and which shifts Update::atime.
+extern "C" void floc_liggghts_set_timestep(void *handle, double dt)
+{
+  LAMMPS *lmp = static_cast<LAMMPS *>(handle);
+  lmp->update->update_time();
+  lmp->update->dt = dt;
+  lmp->update->timestep_set = true;
+  if (lmp->force->pair) lmp->force->pair->reset_dt();
+  for (int i = 0; i < lmp->modify->nfix; i++) lmp->modify->fix[i]->reset_dt();
+}
+
+// Sets the simulation time (LIGGGHTS 3.8's restart files do not keep it; LAMMPS' do).
+extern "C" void floc_liggghts_set_time(void *handle, double t)
+{
+  LAMMPS *lmp = static_cast<LAMMPS *>(handle);
+  lmp->update->atime = t;
+  lmp->update->atimestep = lmp->update->ntimestep;
+}
+
+// Lets the values written into a new fix's per-atom arrays before the first run stand.
+// LIGGGHTS' Modify::setup resets every per-atom value of a fix created since the last run
+// (unless read from a restart) to its defaults; LAMMPS keeps what was written.
+// 0 on success, -1 if there is no such fix.
+extern "C" int floc_liggghts_keep_values(void *handle, const char *fix_id)
+{
+  LAMMPS *lmp = static_cast<LAMMPS *>(handle);
+  const int i = lmp->modify->find_fix(fix_id);
+  if (i < 0) return -1;
+  lmp->modify->fix[i]->just_created = 0;
+  return 0;
 }
 
 typedef void (*FlocExternalCallback)(void *, bigint, int, int *, double **, double **);
