@@ -17,8 +17,12 @@ faithful rung over the frames t = 0 .. duration:
 
 (* = faithful). Particle trajectories are chaotic, so these errors include the statistical
 scatter of one realisation. A rung the pre-flight refuses is reported with status
-"refused". Writes docs/fidelity.csv, coupler/scenes/fidelity_ladder.csv (read by
-`coupler plan --tolerance`) and docs/fidelity_pareto.png.
+"refused"; the LIGGGHTS peer (another model, not a fidelity choice) has status "peer".
+Writes docs/fidelity.csv, coupler/scenes/fidelity_ladder.csv (read by
+`coupler plan --tolerance`) and docs/fidelity_pareto.png. With ``--rungs NAME ...`` only
+those rungs (and the faithful one, their reference) run: their rows replace the old ones,
+every other row of the scene is kept, the faithful row too (its re-run serves only as the
+reference of the new rows, measured under the same load).
 """
 import argparse
 import csv
@@ -38,6 +42,7 @@ from coupler.cli import main as coupler_main
 from coupler.coupling.preflight import PreflightError
 from coupler.runs.coupled import cfl_step, run_case
 from coupler.fluid import TurbulenceSolver
+from coupler.particles import liggghts_instance
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -59,6 +64,10 @@ RUNGS = [
     ("explicit lubrication", {"particles": {"lubrication": "explicit"}}),
     ("no tangential contact", {"particles": {"friction": 0.0}}),
     ("paper contacts", {"particles": {"contact": "paper"}}),
+    # the peer: LIGGGHTS' stock granular model in place of the paper's interactions
+    # (docs/liggghts.md; skipped where the LIGGGHTS engine is not installed)
+    ("LIGGGHTS stock granular", {"particles": {"engine": "liggghts", "pair": "stock"},
+                                 "coupling": {"drag": "explicit"}}),
 ]
 
 
@@ -137,6 +146,7 @@ def main():
     FAITHFUL["fluid"]["grid"] = args.faithful_grid
     os.makedirs(args.work, exist_ok=True)
     rows = []
+    liggghts_missing = liggghts_instance.available()
     for scene in args.scenes:
         base = load_case(os.path.join(REPO, "cases", f"{scene}.toml"))
         data = {t: {k: x for k, x in v.items() if x is not None} for t, v in base.items()}
@@ -151,6 +161,9 @@ def main():
         ref = None
         for name, over in RUNGS:
             if args.rungs and name not in args.rungs and name != "faithful":
+                continue
+            if over.get("particles", {}).get("engine") == "liggghts" and liggghts_missing:
+                print(f"  {name:24s} skipped: {liggghts_missing}", flush=True)
                 continue
             d = {t: dict(v) for t, v in data.items()}
             for table in ("fluid", "coupling", "particles"):
@@ -179,7 +192,9 @@ def main():
             if name == "faithful":
                 ref, ref_cost = f, cost
             e = errors(f, ref, args.N, base["particles"]["D_p"])
-            rows.append({"scene": scene, "rung": name, "settings": settings, "status": "ok",
+            # a peer model is not a fidelity choice: `coupler plan` never proposes it
+            status = "peer" if over.get("particles", {}).get("pair") == "stock" else "ok"
+            rows.append({"scene": scene, "rung": name, "settings": settings, "status": status,
                          "cost_ratio": f"{cost / ref_cost:.4g}", "seconds_per_time": f"{cost:.4g}",
                          "err_N_f": f"{e[0]:.4g}", "err_D_f": f"{e[1]:.4g}",
                          "err_n_f_lar": f"{e[2]:.4g}"})
@@ -189,7 +204,16 @@ def main():
     ladder_csv = os.path.join(REPO, "coupler", "scenes", "fidelity_ladder.csv")
     if os.path.exists(ladder_csv):        # keep the measurements of the other scenes
         with open(ladder_csv, newline="") as fh:
-            rows = [r for r in csv.DictReader(fh) if r["scene"] not in args.scenes] + rows
+            old = list(csv.DictReader(fh))
+        if args.rungs:                    # a subset: keep the scene's other rows
+            new = {(r["scene"], r["rung"]) for r in rows if r["rung"] != "faithful"}
+            kept = [r for r in old if (r["scene"], r["rung"]) not in new]
+            rows = kept + [r for r in rows if r["rung"] != "faithful"]
+            order = {name: i for i, (name, _) in enumerate(RUNGS)}
+            scenes = {s: i for i, s in enumerate(dict.fromkeys(r["scene"] for r in old + rows))}
+            rows.sort(key=lambda r: (scenes[r["scene"]], order.get(r["rung"], len(order))))
+        else:
+            rows = [r for r in old if r["scene"] not in args.scenes] + rows
     for path in (os.path.join(args.out, "fidelity.csv"), ladder_csv):
         with open(path, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -209,11 +233,12 @@ def plot_pareto(rows, path, n_particles):
     for ax, scene in zip(axes[0], scenes):
         floor = []
         for r in rows:
-            if r["scene"] != scene or r["status"] != "ok":
+            if r["scene"] != scene or r["status"] not in ("ok", "peer"):
                 continue
             err = max(float(r["err_N_f"]), float(r["err_D_f"]), np.nan_to_num(float(r["err_n_f_lar"])))
             cost = float(r["cost_ratio"])
-            ax.loglog(cost, max(err, FLOOR), "o")
+            peer = r["status"] == "peer"        # another model (red square), not a rung
+            ax.loglog(cost, max(err, FLOOR), "s" if peer else "o", color="C3" if peer else None)
             if err < FLOOR:
                 floor.append(r["rung"])
             else:

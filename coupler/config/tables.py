@@ -122,10 +122,20 @@ def _check_gaps(case: Case, n_ranks: int) -> None:
 
 
 def _check_engine(case: Case, n_ranks: int) -> None:
-    """`[particles] engine = "liggghts"` runs on one rank, its members in one thread."""
-    if case["particles"]["engine"] != "liggghts":
-        return
+    """`[particles] engine = "liggghts"` runs on one rank, its members in one thread;
+    `pair = "stock"` runs on LIGGGHTS with rigid contacts and explicit drag."""
+    p = case["particles"]
     where = case.path or "case"
+    if p["pair"] == "stock":
+        drag = case.get("coupling", {}).get("drag", "exact")
+        if p["engine"] != "liggghts" or p["contact"] != "rigid" or drag != "explicit":
+            raise CaseError(f"{where}: [particles] pair = \"stock\" (LIGGGHTS' granular model) "
+                            f"needs engine = \"liggghts\" (not {p['engine']!r}), contact = "
+                            f"\"rigid\" (its stiffness is the rigid contacts' floor; not "
+                            f"{p['contact']!r}) and [coupling] drag = \"explicit\" (not "
+                            f"{drag!r})")
+    if p["engine"] != "liggghts":
+        return
     if n_ranks > 1:
         raise CaseError(f"{where}: [particles] engine = \"liggghts\" runs on one MPI rank "
                         f"(LIGGGHTS is built on OpenMPI, the coupler's MPI is MPICH), not "
@@ -190,6 +200,12 @@ register_section("particles", Section(
                                                              "strain-rate drag on a doublet, "
                                                              "3 pi mu D_p G D_p / 2)",
                             low=0.0),
+        "pair": Key(str, "floc", "-", "particle interactions: floc (pair_style floc, the "
+                                      "paper's) or stock (LIGGGHTS' hertz + tangential "
+                                      "history + sjkr cohesion matched to the rigid "
+                                      "contacts, no lubrication; engine liggghts, drag "
+                                      "explicit; docs/liggghts.md)",
+                    choices=("floc", "stock")),
         "engine": Key(str, "lammps", "-", "particle engine: lammps (the PyPI wheel) or "
                                           "liggghts (LIGGGHTS 3.8 with pair floc, one rank; "
                                           "docs/liggghts.md)",

@@ -56,6 +56,11 @@ class DragParticles:
             raise ValueError(f"drag integration {drag!r}: must be 'exact' or 'explicit'")
         self.lmp, self.drag = lmp, drag
         self.pair = dataclasses.replace(pair, drag=(drag == "exact"))
+        # pair floc (its diagnostics fix, pair_modify keywords), or LIGGGHTS' stock
+        # granular peer (coupler.particles.stock_granular), which has neither
+        self.floc = isinstance(pair, FlocPairStyle)
+        if not self.floc and drag != "explicit":
+            raise ValueError("the stock granular model integrates no drag: use drag 'explicit'")
         self.d_p, self.rho_s, self.mu, self.n_ranks = d_p, rho_s, mu, n_ranks
         self.mass = float(sphere_mass(d_p, rho_s))
         self.gamma = 3.0 * math.pi * d_p * mu          # Stokes resistance 3 pi D mu
@@ -82,11 +87,15 @@ class DragParticles:
     def _define_thermo(self) -> None:
         """The sampled log's columns: kinetic energies, the largest overlap and the implicit
         resistance solve (fix FLOC_RESISTANCE, docs/pair_floc.md "Diagnostics"); LIGGGHTS
-        names the columns by their quantities (it has no ``colname``)."""
-        self.lmp.commands_list([
-            "compute ke all ke", "compute erot all erotate/sphere",
-            "thermo_style custom step time c_ke c_erot f_FLOC_RESISTANCE[9] "
-            "f_FLOC_RESISTANCE[3] f_FLOC_RESISTANCE[1] f_FLOC_RESISTANCE[6]"])
+        names the columns by their quantities (it has no ``colname``); the stock granular
+        model logs the energies only."""
+        self.lmp.commands_list(["compute ke all ke", "compute erot all erotate/sphere"])
+        if not self.floc:
+            self.lmp.commands_list(["thermo_style custom step time c_ke c_erot",
+                                    "thermo_modify norm no", "thermo 0"])
+            return
+        self.lmp.command("thermo_style custom step time c_ke c_erot f_FLOC_RESISTANCE[9] "
+                         "f_FLOC_RESISTANCE[3] f_FLOC_RESISTANCE[1] f_FLOC_RESISTANCE[6]")
         if engine_of(self.lmp) == "liggghts":
             self.lmp.command("thermo_modify norm no")
         else:
@@ -111,6 +120,8 @@ class DragParticles:
             f"neighbor {0.5 * self.d_p:.17g} bin",
             f"neigh_modify every 1 delay 0 check yes binsize {2 * cut:.17g}",
             f"timestep {dt_p:.17g}", "fix integrate all nve/sphere"])
+        if not self.floc:
+            lmp.commands_list(self.pair.commands())      # its material constants are fixes
         self._add_fixes(n_sub)
         if engine_of(lmp) == "liggghts":
             if time is None:
@@ -131,7 +142,8 @@ class DragParticles:
         lmp.command(f"fix {FLUID_FIX} all external pf/callback 1 1")
         add_per_atom_doubles(lmp, "ufluid", ("d_ufx", "d_ufy", "d_ufz", "d_dux", "d_duy", "d_duz"))
         add_per_atom_doubles(lmp, "lastforce", SAVED_FORCES)
-        cmds = [f"pair_modify reneighbor {n_sub}", "atom_modify sort 0 0.0"]
+        cmds = [f"pair_modify reneighbor {n_sub}"] if self.floc else []
+        cmds.append("atom_modify sort 0 0.0")
         if self.drag == "explicit":
             cmds.append(f"fix {DRAG_FIX} all viscous {self.gamma:.17g}")
         self.lmp.commands_list(cmds)
@@ -200,14 +212,13 @@ class DragParticles:
         uninterrupted run's. Otherwise (a fresh start, an older restart) the setup
         evaluates every force with the injected fluid velocity."""
         lmp = self.lmp
+        keep = ["pair_modify setup keep"] if self.restore_forces and self.floc else []
         if self.restored:
             # a restart's pair creates fix FLOC_RESISTANCE at its first init: the thermo
             # style that names it comes after a first setup, and a second one takes it in
-            keep = ["pair_modify setup keep"] if self.restore_forces else []
             lmp.commands_list(keep + ["run 0 post no"])
             self._define_thermo()
-        lmp.commands_list((["pair_modify setup keep"] if self.restore_forces else [])
-                          + ["run 0 post no", "pair_modify setup solve"])
+        lmp.commands_list(keep + ["run 0 post no"] + (["pair_modify setup solve"] if self.floc else []))
         if self.restore_forces:
             nlocal = lmp.extract_global("nlocal")
             f, torque = lmp.numpy.extract_atom("f"), lmp.numpy.extract_atom("torque")
@@ -285,7 +296,7 @@ class DragParticles:
         """Diagnostics of pair floc's contacts and implicit resistance solve (the global vector
         of fix FLOC_RESISTANCE, docs/pair_floc.md), over all ranks."""
         from .floc_system import resistance_diagnostics
-        return resistance_diagnostics(self.lmp)
+        return resistance_diagnostics(self.lmp) if self.floc else {}
 
     def gather(self, name: str) -> np.ndarray:
         """Per-atom array of all atoms ordered by ID (on every rank)."""

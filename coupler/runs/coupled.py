@@ -121,11 +121,16 @@ class CoupledRun:
         from ..particles.floc_system import FlocPairStyle
         p = self.p
         rigid = p["contact"] == "rigid"
-        pair = FlocPairStyle(mu=self.fluid.nu, tc=t_c, edry=p["edry"], friction=p["friction"],
-                             zmin=p["zmin"], hco=p["hco"], hlub=p["hlub"],
-                             lubrication=p["lubrication"], lubtangential=p["lubtangential"],
-                             overlap=p["overlap"] if rigid else 0.0,
-                             fref=f_ref if rigid else None, co=p["Co"])
+        if p["pair"] == "stock":        # LIGGGHTS' granular peer (docs/liggghts.md)
+            from ..particles.stock_granular import StockGranular
+            pair = StockGranular(d_p=p["D_p"], f_ref=f_ref, overlap=p["overlap"], co=p["Co"],
+                                 edry=p["edry"], friction=p["friction"])
+        else:
+            pair = FlocPairStyle(mu=self.fluid.nu, tc=t_c, edry=p["edry"], friction=p["friction"],
+                                 zmin=p["zmin"], hco=p["hco"], hlub=p["hlub"],
+                                 lubrication=p["lubrication"], lubtangential=p["lubtangential"],
+                                 overlap=p["overlap"] if rigid else 0.0,
+                                 fref=f_ref if rigid else None, co=p["Co"])
         # its own communicator (collectives of concurrent members never meet); its log
         # appended: one log for all segments
         self._free_lammps_comm()

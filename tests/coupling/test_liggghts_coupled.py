@@ -34,9 +34,27 @@ def test_the_same_run_on_both_engines_also_when_resumed(tmp_path):
     assert "resumed from" in log
 
 
-def liggghts_case(tmp_path, **coupling):
+@pytest.mark.skipif(REASON is not None, reason=f"LIGGGHTS engine: {REASON}")
+def test_the_stock_granular_peer_flocculates_and_resumes_exactly(tmp_path):
+    """LIGGGHTS' own granular model (pair = "stock", docs/liggghts.md) in the same run: it
+    forms flocs, and a stop and resume continues it to the bit."""
+    stock = '[{name = "stock", engine = "liggghts", pair = "stock", coupling = {drag = "explicit"}}]'
+    ens = ensemble_case(tmp_path, members=stock)
+    assert run(ens, "--out", tmp_path / "whole") == 0
+    assert run(ens, "--out", tmp_path / "cut", "--max-steps", 9) == 0
+    assert run(ens, "--out", tmp_path / "cut", "--resume") == 0
+    dumps = sorted((tmp_path / "whole" / "members" / "stock" / "dumps").iterdir())
+    for d in dumps:
+        assert (tmp_path / "cut" / "members" / "stock" / "dumps" / d.name).read_bytes() == d.read_bytes()
+    log = (tmp_path / "whole" / "members" / "stock" / "coupler.log").read_text()
+    n_f = int(log.rsplit("N_f = ", 1)[1].split(",")[0])
+    assert n_f < 2000                       # contacts stuck by the sjkr cohesion
+
+
+def liggghts_case(tmp_path, particles=None, **coupling):
     return write_case(tmp_path / "lig.toml",
-                      {"N": 100, "rho_s": 2.65, "Co": 1.2e-6, "engine": "liggghts"},
+                      {"N": 100, "rho_s": 2.65, "Co": 1.2e-6, "engine": "liggghts",
+                       **(particles or {})},
                       {"duration": 1.0, **coupling},
                       {"Re": 5000.0, "D_s": 50000.0, "grid": 16})
 
@@ -46,6 +64,16 @@ def test_liggghts_runs_on_one_rank_in_one_thread(tmp_path):
         load_case(liggghts_case(tmp_path), n_ranks=2)
     with pytest.raises(CaseError, match="member_threads = 1"):
         load_case(liggghts_case(tmp_path, member_threads=2))
+
+
+def test_the_stock_peer_needs_liggghts_rigid_contacts_and_explicit_drag(tmp_path):
+    with pytest.raises(CaseError, match="needs engine"):
+        load_case(liggghts_case(tmp_path, {"pair": "stock", "engine": "lammps"}, drag="explicit"))
+    with pytest.raises(CaseError, match="drag"):
+        load_case(liggghts_case(tmp_path, {"pair": "stock"}))
+    with pytest.raises(CaseError, match="contact"):
+        load_case(liggghts_case(tmp_path, {"pair": "stock", "contact": "paper"}, drag="explicit"))
+    load_case(liggghts_case(tmp_path, {"pair": "stock"}, drag="explicit"))
 
 
 def test_unknown_engine_is_refused(tmp_path):
