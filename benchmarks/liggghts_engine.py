@@ -10,10 +10,10 @@ speeds 0.05. Variants:
   lammps floc     pair floc on the LAMMPS wheel, all forces (Flo9: mu 2e-4, Co 1.2e-7,
                   rigid contacts, implicit lubrication)
   liggghts floc   the same pair floc built for LIGGGHTS 3.8
-  liggghts gran   LIGGGHTS' stock peer: pair gran model hertz tangential history cohesion
-                  sjkr (Young's modulus 1: collisions at u ~ 0.05 are resolved at dt = 0.003;
-                  restitution 0.97, friction 0.15, cohesion energy density 1e-3), newton
-                  off as it requires; no lubrication
+  liggghts gran   LIGGGHTS' stock model of the peer rung (coupler/particles/stock_granular.py:
+                  pair gran model hertz tangential history cohesion sjkr, stiffness of the
+                  rigid contacts' floor, pull-off Co), newton off as it requires; no
+                  lubrication
 Prints ms/step and the ratios. Needs the LIGGGHTS engine (docs/liggghts.md).
 """
 import argparse
@@ -29,16 +29,11 @@ from pair_floc_vs_granular import D, DT, RHO, positions  # noqa: E402
 from coupler.particles import liggghts_instance  # noqa: E402
 from coupler.particles.engines import new_engine  # noqa: E402
 from coupler.particles.floc_system import FlocPairStyle, build_spheres  # noqa: E402
+from coupler.particles.stock_granular import StockGranular  # noqa: E402
 
-GRANULAR = [
-    "fix m1 all property/global youngsModulus peratomtype 1.0",
-    "fix m2 all property/global poissonsRatio peratomtype 0.22",
-    "fix m3 all property/global coefficientRestitution peratomtypepair 1 0.97",
-    "fix m4 all property/global coefficientFriction peratomtypepair 1 0.15",
-    "fix m5 all property/global cohesionEnergyDensity peratomtypepair 1 1e-3",
-    "pair_style gran model hertz tangential history cohesion sjkr",
-    "pair_coeff * *",
-]
+# the peer rung's model with Flo9's constants: the rigid contacts' reference load at
+# G = 0.69 (Co + the strain-rate drag on a doublet) and 1% overlap, pull-off Co
+PEER = StockGranular(d_p=D, f_ref=1.241e-6, overlap=0.01, co=1.2e-7, edry=0.97, friction=0.15)
 
 
 def time_run(x, side, engine, variant, steps, static):
@@ -46,13 +41,9 @@ def time_run(x, side, engine, variant, steps, static):
     lmp = new_engine(engine)
     rng = np.random.default_rng(2)
     v = np.zeros_like(x) if static else 0.05 * rng.standard_normal(x.shape)
-    if variant == "gran":
-        lmp.command("newton off")
-    pair = FlocPairStyle(mu=2e-4, tc=150 * DT, co=1.2e-7)
+    pair = PEER if variant == "gran" else FlocPairStyle(mu=2e-4, tc=150 * DT, co=1.2e-7)
     build_spheres(lmp, x, D, RHO, pair, DT, v=v, box=(side,) * 3, skin=0.5 * D,
                   integrate=not static)
-    if variant == "gran":
-        lmp.commands_list(GRANULAR)
     lmp.command("run 100")
     t0 = time.perf_counter()
     lmp.command(f"run {steps}")

@@ -41,6 +41,7 @@ class Mutation:
     new: str
     tests: tuple[str, ...]         # pytest node ids that must fail
     count: int = 1
+    needs_liggghts: bool = False   # its tests need the LIGGGHTS engine (else it is skipped)
 
     @property
     def needs_build(self) -> bool:
@@ -109,6 +110,13 @@ MUTATIONS = (
              "RELATIVE_TOL, PARTLY_TOL = 0.25, 0.5", "RELATIVE_TOL, PARTLY_TOL = 0.75, 0.5",
              ("tests/analysis/test_reproduction.py::"
               "test_about_x_is_reproduced_within_a_quarter_or_two_seed_spreads",)),
+    Mutation("liggghts_timestep_left_to_the_command", "on LIGGGHTS the particle step is "
+             "changed by its own timestep command, which a run without setup never hands to "
+             "fix nve/sphere: the particles keep the first fluid step's dt_p",
+             "coupler/particles/engines.py", "        lmp.set_timestep(dt)\n",
+             "        lmp.command(f\"timestep {dt:.17g}\")\n",
+             ("tests/coupling/test_liggghts_coupled.py::"
+              "test_the_same_run_on_both_engines_also_when_resumed",), needs_liggghts=True),
     Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
              "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
              ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),
@@ -174,6 +182,13 @@ def main() -> int:
     if unknown:
         raise SystemExit(f"unknown mutation(s) {unknown}; known: {sorted(known)}")
     chosen = [known[n] for n in args.names] if args.names else list(MUTATIONS)
+    if any(m.needs_liggghts for m in chosen):
+        sys.path.insert(0, REPO)              # this checkout's coupler, as the tests use
+        from coupler.particles import liggghts_instance
+        reason = liggghts_instance.available()
+        if reason:
+            print(f"skipping the mutations that need LIGGGHTS: {reason}")
+            chosen = [m for m in chosen if not m.needs_liggghts]
     if args.list:
         for m in chosen:
             print(f"{m.name}: {m.why}\n    {m.path}: {m.old!r} -> {m.new!r}\n    must fail: "
