@@ -6,12 +6,13 @@ library interface (``library.h``: ``lammps_open_no_mpi``, ``lammps_command``,
 this package uses (``command``, ``commands_list``, ``extract_global``, ``numpy.extract_atom``,
 ``create_atoms``, ``extract_fix``, ``set_fix_external_callback``, ``has_style``, ``close``),
 so the scene builders of :mod:`coupler.particles.floc_system` serve both engines. Where the
-two engines spell a command differently, :data:`GHOST_VELOCITY` and friends give each
+two engines spell a command differently, :mod:`coupler.particles.engines` gives each
 engine's spelling.
 
 LIGGGHTS is linked against OpenMPI, the ``lammps`` wheel against MPICH. Both live in one
 process: ``floc_liggghts.so`` (and through it LIGGGHTS and OpenMPI) is loaded with
-``RTLD_LOCAL``, and each instance runs on one rank of its own (``lammps_open_no_mpi``).
+``RTLD_LOCAL | RTLD_DEEPBIND``, and each instance runs on one rank of its own
+(``lammps_open_no_mpi``).
 LIGGGHTS 3.8 has no exceptions: an input error ends the process with LIGGGHTS' message on
 its screen output (``quiet=False`` shows it).
 """
