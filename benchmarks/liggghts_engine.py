@@ -32,8 +32,9 @@ from coupler.particles.floc_system import FlocPairStyle, build_spheres  # noqa: 
 from coupler.particles.stock_granular import StockGranular  # noqa: E402
 
 # the peer rung's model with Flo9's constants: the rigid contacts' reference load at
-# G = 0.69 (Co + the strain-rate drag on a doublet) and 1% overlap, pull-off Co
-PEER = StockGranular(d_p=D, f_ref=1.241e-6, overlap=0.01, co=1.2e-7, edry=0.97, friction=0.15)
+# G = 0.65 (Co + the strain-rate drag on a doublet, as the Flo9 run logs it) and 1%
+# overlap, pull-off Co
+PEER = StockGranular(d_p=D, f_ref=1.59e-7, overlap=0.01, co=1.2e-7, edry=0.97, friction=0.15)
 
 
 def time_run(x, side, engine, variant, steps, static):

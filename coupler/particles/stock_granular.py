@@ -14,9 +14,11 @@ set of material constants can:
   R* = D_p/4 and Poisson's ratio nu = 0.22 (Biegert et al. 2017);
 * restitution e_dry and friction coefficient as pair floc's;
 * cohesion: the cohesion energy density k_c whose pull-off force equals Co. In contact the
-  normal force is F(delta) = k_c pi R delta - k_n delta^(3/2) (A = pi (R delta - delta^2/4)
-  for equal spheres of radius R, to first order), attractive at most
-  F_max = 4 a^3 / (27 k_n^2) with a = k_c pi R, so k_c = (27 k_n^2 Co / 4)^(1/3) / (pi R).
+  attraction is F(delta) = k_c A(delta) - k_n delta^(3/2), with the intersection area
+  A = pi (R delta - delta^2/4) of equal spheres of radius R; its largest value is Co. To
+  first order in delta/R (A = pi R delta) that maximum is 4 a^3 / (27 k_n^2) with
+  a = k_c pi R, so k_c ~ (27 k_n^2 Co / 4)^(1/3) / (pi R); the exact k_c is found from there
+  by root finding (0.7% higher for the paper's parameters).
 
 Used with ``[particles] engine = "liggghts"`` and ``pair = "stock"``; the drag is then
 explicit (``fix viscous``), as no pair floc integrates it.
@@ -25,6 +27,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from scipy.optimize import brentq, minimize_scalar
 
 POISSON = 0.22
 
@@ -58,16 +62,33 @@ class StockGranular:
         e_star = 0.75 * self.k_n / math.sqrt(self.d_p / 4.0)
         return 2.0 * (1.0 - POISSON**2) * e_star
 
+    def attraction(self, delta: float, k_c: float | None = None) -> float:
+        """Net attraction (force units) of two spheres overlapping by ``delta``:
+        k_c pi (R delta - delta^2/4) - k_n delta^(3/2), R = d_p/2."""
+        k_c = self.cohesion_energy_density if k_c is None else k_c
+        radius = 0.5 * self.d_p
+        return k_c * math.pi * (radius * delta - 0.25 * delta * delta) - self.k_n * delta**1.5
+
+    def pull_off(self, k_c: float | None = None) -> float:
+        """Largest attraction (force units) of a contact over its overlap (= co by design)."""
+        first_order = (2.0 * (k_c or self._first_order_k_c()) * math.pi * 0.5 * self.d_p
+                       / (3.0 * self.k_n)) ** 2
+        best = minimize_scalar(lambda d: -self.attraction(d, k_c), bounds=(0.0, 4.0 * first_order),
+                               method="bounded", options={"xatol": 1e-12 * self.d_p})
+        return -best.fun
+
+    def _first_order_k_c(self) -> float:
+        """k_c for A = pi R delta: (27 k_n^2 co / 4)^(1/3) / (pi R)."""
+        return (27.0 * self.k_n**2 * self.co / 4.0) ** (1.0 / 3.0) / (math.pi * 0.5 * self.d_p)
+
     @property
     def cohesion_energy_density(self) -> float:
-        """k_c whose largest attraction in contact, 4 (k_c pi R)^3 / (27 k_n^2), is Co."""
-        a = (27.0 * self.k_n**2 * self.co / 4.0) ** (1.0 / 3.0)
-        return a / (math.pi * self.d_p / 2.0)
-
-    def pull_off(self) -> float:
-        """Largest attraction of a contact, 4 (k_c pi R)^3 / (27 k_n^2) (= co by design)."""
-        a = self.cohesion_energy_density * math.pi * self.d_p / 2.0
-        return 4.0 * a**3 / (27.0 * self.k_n**2)
+        """k_c (force per area) whose largest attraction in contact (:meth:`pull_off`) is co;
+        0 without cohesion."""
+        if self.co <= 0.0:
+            return 0.0
+        k0 = self._first_order_k_c()
+        return brentq(lambda k: self.pull_off(k) - self.co, 0.5 * k0, 2.0 * k0, xtol=1e-14 * k0)
 
     def commands(self) -> list[str]:
         """LIGGGHTS' material properties and the pair style (its tangential history needs

@@ -82,3 +82,20 @@ def test_unknown_engine_is_refused(tmp_path):
                       {"Re": 5000.0, "D_s": 50000.0, "grid": 16})
     with pytest.raises(CaseError, match="engine"):
         load_case(path)
+
+
+def test_stock_peer_constants_follow_from_the_rigid_contacts():
+    """The peer's material constants (no LIGGGHTS needed): Hertz's 4/3 E* sqrt(R*) is the
+    rigid contacts' static floor F_ref/(delta_ref D_p)^(3/2), the largest attraction of a
+    contact is Co, and without cohesion there is no cohesion energy."""
+    from coupler.particles.stock_granular import POISSON, StockGranular
+    d = 0.008
+    m = StockGranular(d_p=d, f_ref=1.59e-7, overlap=0.01, co=1.2e-7, edry=0.97, friction=0.15)
+    e_star = m.youngs_modulus / (2 * (1 - POISSON**2))
+    assert 4 / 3 * e_star * (d / 4) ** 0.5 == pytest.approx(1.59e-7 / (0.01 * d) ** 1.5, rel=1e-12)
+    assert m.pull_off() == pytest.approx(1.2e-7, rel=1e-9)
+    # the exact intersection area needs a slightly larger k_c than the first-order estimate
+    k_first = (27 * m.k_n**2 * 1.2e-7 / 4) ** (1 / 3) / (3.141592653589793 * d / 2)
+    assert 1.0 < m.cohesion_energy_density / k_first < 1.01
+    dry = StockGranular(d_p=d, f_ref=1.59e-7, overlap=0.01, co=0.0, edry=0.97, friction=0.15)
+    assert dry.cohesion_energy_density == 0.0 and dry.pull_off() == 0.0

@@ -143,16 +143,18 @@ def test_one_vs_two_ranks_and_against_lammps(tmp_path, child_env):
 def test_stock_granular_peer_is_calibrated_as_documented():
     """LIGGGHTS' hertz + sjkr model of the peer rung (coupler.particles.stock_granular): the
     normal force LIGGGHTS computes between two spheres at rest at overlap delta is
-    k_c pi (R delta - delta^2/4) - k_n delta^(3/2), with k_n the rigid contacts' static floor
-    (Hertz 4/3 E* sqrt(R*) from the Young's modulus given), and its largest attraction is
-    the paper's Co (the pull-off force the cohesion energy density was chosen for)."""
+    k_c pi (R delta - delta^2/4) - k_n delta^(3/2) (StockGranular.attraction), with k_n the
+    rigid contacts' static floor (Hertz 4/3 E* sqrt(R*) from the Young's modulus given), and
+    its largest attraction is the paper's Co (the pull-off force the cohesion energy density
+    was chosen for)."""
     from coupler.particles.engines import new_engine
     from coupler.particles.floc_system import build_spheres
     from coupler.particles.stock_granular import StockGranular
-    model = StockGranular(d_p=D_P, f_ref=1.241e-6, overlap=0.01, co=1.2e-7, edry=0.97,
+    # Flo9's: the reference load of its rigid contacts at G = 0.65, pull-off Co
+    model = StockGranular(d_p=D_P, f_ref=1.59e-7, overlap=0.01, co=1.2e-7, edry=0.97,
                           friction=0.15)
     assert model.pull_off() == pytest.approx(1.2e-7, rel=1e-12)
-    deltas = np.linspace(1e-5, 1e-2, 80) * D_P
+    deltas = np.linspace(1e-5, 4e-2, 400) * D_P
     force = []
     for delta in deltas:
         lmp = new_engine("liggghts")
@@ -161,9 +163,7 @@ def test_stock_granular_peer_is_calibrated_as_documented():
         lmp.command("run 0")
         force.append(lmp.numpy.extract_atom("f")[0, 0])      # on sphere 1, towards sphere 2
         lmp.close()
-    expected = (model.cohesion_energy_density * np.pi * (0.5 * D_P * deltas - deltas**2 / 4)
-                - model.k_n * deltas**1.5)
+    expected = np.array([model.attraction(d) for d in deltas])
     assert np.allclose(force, expected, rtol=1e-9, atol=1e-20)
-    # the first-order area used for k_c (0.2% at the maximum) and the scan's spacing put the
-    # largest attraction found within 1% of Co (measured: -0.5%)
-    assert max(force) == pytest.approx(1.2e-7, rel=1e-2)
+    # the largest attraction found on a scan with 1e-4 D_p spacing is Co to its sampling error
+    assert max(force) == pytest.approx(1.2e-7, rel=1e-3)
