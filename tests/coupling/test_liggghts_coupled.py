@@ -99,3 +99,13 @@ def test_stock_peer_constants_follow_from_the_rigid_contacts():
     assert 1.0 < m.cohesion_energy_density / k_first < 1.01
     dry = StockGranular(d_p=d, f_ref=1.59e-7, overlap=0.01, co=0.0, edry=0.97, friction=0.15)
     assert dry.cohesion_energy_density == 0.0 and dry.pull_off() == 0.0
+
+
+def test_check_reports_the_liggghts_engine(capsys):
+    """`coupler check` says whether the optional engine can be used, and why not."""
+    from coupler.cli import main
+    assert main(["check"]) == 0
+    out = capsys.readouterr().out
+    assert "pair_style floc registered: yes" in out
+    line = next(l for l in out.splitlines() if l.startswith("LIGGGHTS engine:"))
+    assert ("not available (" in line) == (REASON is not None)
