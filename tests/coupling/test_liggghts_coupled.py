@@ -3,7 +3,7 @@
 The particles of one case on LAMMPS and on LIGGGHTS, as two members of one ensemble (the
 same fluid, seed and every other key): pair floc is the same code on both engines and the
 coupler drives both through the same calls, so the dumps must be the same files, also when
-the run is stopped and resumed from its checkpoints. Skipped where the LIGGGHTS engine is
+the run is stopped and resumed from its checkpoints, and with the fluid a step ahead. Skipped where the LIGGGHTS engine is
 not installed (docs/liggghts.md).
 """
 import pytest
@@ -23,10 +23,14 @@ def test_the_same_run_on_both_engines_also_when_resumed(tmp_path):
     assert run(ens, "--out", tmp_path / "whole") == 0
     assert run(ens, "--out", tmp_path / "cut", "--max-steps", 9) == 0
     assert run(ens, "--out", tmp_path / "cut", "--resume") == 0
+    # the fluid a step ahead in its own thread (MPICH) beside LIGGGHTS (OpenMPI)
+    ahead = tmp_path / "ahead.toml"
+    ahead.write_text(open(ens).read().replace("[coupling]\n", "[coupling]\nfluid_ahead = true\n"))
+    assert run(ahead, "--out", tmp_path / "ahead") == 0
     lammps_dumps = sorted((tmp_path / "whole" / "members" / "lammps" / "dumps").iterdir())
     assert len(lammps_dumps) == 3
     for d in lammps_dumps:
-        for run_dir in ("whole", "cut"):
+        for run_dir in ("whole", "cut", "ahead"):
             other = tmp_path / run_dir / "members" / "liggghts" / "dumps" / d.name
             assert other.read_bytes() == d.read_bytes(), f"{run_dir}: {d.name}"
     # the resumed LIGGGHTS member restored its clock and its contacts from the checkpoint
