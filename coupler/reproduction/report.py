@@ -5,8 +5,8 @@ replaces the generated blocks of the document (between ``<!-- BEGIN name -->`` a
 ``<!-- END name -->``): ``runs`` (what was run, how far, at what cost), ``equilibrium``
 (the equilibrium values per case with seed spread), ``claims`` (the claims table) and
 ``verdicts`` (their count). The figures go next to the document, into ``reproduction/``:
-one per sweep with the cases as lines and their seed spread shaded, and the equilibrium
-size distributions.
+one per sweep with the cases as lines and their seed spread shaded, the equilibrium
+size distributions, Flo9 against the paper, and one per case with several fidelity rungs.
 """
 from __future__ import annotations
 
@@ -146,29 +146,38 @@ def _faithfulness(rung: dict) -> tuple:
             rung.get("n_sub") is None)
 
 
-def ladder_table(realisations: list[Realisation]) -> str:
-    """The fidelity rungs of each case against its most faithful rung in the results
-    (:func:`_faithfulness`; context runs left out). A rung's realisations come from one run
-    (the one with most of them), so they share a flow and a stage. Where every rung of the
-    comparison is at equilibrium, each is averaged over its own equilibrium window; else all
-    over the window of the shorter run (the longer one's frames at those times). A rung is
-    adequate where every difference is within twice the combined seed spread, with at least
-    three realisations per rung at equilibrium; otherwise pending."""
+def ladder_rungs(realisations: list[Realisation]) -> dict[str, tuple[str, dict]]:
+    """Per case with at least two fidelity rungs in the results (context runs left out): the
+    key of its most faithful rung (:func:`_faithfulness`) and, per rung key, the
+    realisations of one run (the one with most of them, then the longest), so that a
+    rung's realisations share a flow and a stage."""
     cases: dict[str, dict[str, dict[str, list[Realisation]]]] = {}
     for r in realisations:
         if r.role == "context":
             continue
         cases.setdefault(r.case, {}).setdefault(rung_key(r), {}).setdefault(
             r.summary["run"], []).append(r)
-    lines = ["| case | rung | run (realisations) | window | "
-             + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS) + " | verdict |",
-             "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|"]
+    out = {}
     for case in sorted(cases, key=lambda c: int(c[3:])):
         rungs = {k: max(runs.values(), key=lambda rs: (len(rs), min(r.t_end for r in rs)))
                  for k, runs in cases[case].items()}
-        if len(rungs) < 2:
-            continue
-        ref_key = max(rungs, key=lambda k: _faithfulness(rungs[k][0].summary["rung"]))
+        if len(rungs) >= 2:
+            out[case] = (max(rungs, key=lambda k: _faithfulness(rungs[k][0].summary["rung"])),
+                         rungs)
+    return out
+
+
+def ladder_table(realisations: list[Realisation]) -> str:
+    """The fidelity rungs of each case against its most faithful rung (:func:`ladder_rungs`).
+    Where every rung of the comparison is at equilibrium, each is averaged over its own
+    equilibrium window; else all over the window of the shorter run (the longer one's frames
+    at those times). A rung is adequate where every difference is within twice the combined
+    seed spread, with at least three realisations per rung at equilibrium; otherwise
+    pending."""
+    lines = ["| case | rung | run (realisations) | window | "
+             + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS) + " | verdict |",
+             "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|"]
+    for case, (ref_key, rungs) in ladder_rungs(realisations).items():
         for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
             pair = rungs[ref_key] + rungs[key]
             final = all(r.reached for r in pair)
@@ -307,6 +316,60 @@ def _windowed(t, y, width: float = 30.0):
     return out
 
 
+def _plot_mean_and_spread(ax, rs: list[Realisation], series, **line):
+    """One line on ``ax``: the mean over the realisations ``rs`` of ``series(r) -> (t, y)``
+    at their common times (the realisations of one run share them), the sample standard
+    deviation shaded where there are several."""
+    # early on no floc breaks or stretches: ratios 0/0, means of nothing (NaN)
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        curves = [series(r) for r in rs]
+        n = min(c[0].size for c in curves)
+        t = np.asarray(curves[0][0][:n])
+        ys = np.array([c[1][:n] for c in curves])
+        mean = np.nanmean(ys, axis=0)
+        sd = np.nanstd(ys, axis=0, ddof=1) if len(rs) > 1 else None
+    drawn, = ax.plot(t, mean, **line)
+    if sd is not None:
+        ax.fill_between(t, mean - sd, mean + sd, color=drawn.get_color(), alpha=0.25, lw=0)
+
+
+def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
+    """reproduction/ladder_<case>.png for every case with several rungs
+    (:func:`ladder_rungs`): the statistics of the ladder table against time, one line per
+    rung (mean of its realisations, seed spread shaded), the most faithful rung in black."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    panels = [("$N_f$", lambda r: (r.frames["time"], r.frames["N_f"])),
+              (r"$\overline{D}_f/\eta$",
+               lambda r: (r.frames["time"], r.frames["D_f_mean"] / r.eta)),
+              (r"$\overline{n}_{f,lar}$", lambda r: (r.frames["time"], r.frames["n_f_lar_mean"])),
+              (r"$\theta_{big}$", lambda r: (r.frames["time"], r.frames["theta_big"]))]
+    os.makedirs(fig_dir, exist_ok=True)
+    written = []
+    for case, (ref_key, rungs) in ladder_rungs(realisations).items():
+        fig, axs = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 3.6))
+        for ax, (label, series) in zip(axs, panels):
+            for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
+                rs = rungs[key]
+                name = (f"{rung_label(rs[0].summary['rung'])}: {rs[0].summary['run']} "
+                        f"({len(rs)})")
+                _plot_mean_and_spread(ax, rs, series, lw=1.0, label=name,
+                                      **({"color": "k"} if key == ref_key else {}))
+            ax.set(xlabel="$t$ ($T_0$)", ylabel=label)
+        axs[0].legend(fontsize=6, title="rung: run (realisations)", title_fontsize=6,
+                      loc="upper right")
+        fig.suptitle(f"{case}: the fidelity rungs against time (black: the most faithful; "
+                     "seed spread shaded)", fontsize=9)
+        fig.tight_layout()
+        path = os.path.join(fig_dir, f"ladder_{case}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
 def _flo9_figure(realisations: list[Realisation], path: str) -> str:
     """flo9_against_paper.png: N_f, mean D_f/eta, theta_big and the big flocs' shares of
     breakage and of stretching against time, for every Flo9 run of the results (the
@@ -340,20 +403,8 @@ def _flo9_figure(realisations: list[Realisation], path: str) -> str:
         for i, ((role, run), rs) in enumerate(sorted(runs.items())):
             contact = rs[0].summary["rung"]["contact"]
             name = f"{run} ({role}, {contact} contacts, {len(rs)})"
-            # early on no floc breaks or stretches: ratios 0/0, means of nothing (NaN)
-            with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                curves = [series(r) for r in rs]
-                n = min(c[0].size for c in curves)
-                t = curves[0][0][:n]
-                ys = np.array([c[1][:n] for c in curves])
-                mean = np.nanmean(ys, axis=0)
-                sd = np.nanstd(ys, axis=0, ddof=1) if len(rs) > 1 else None
-            line, = ax.plot(t, mean, lw=1.2 if role == "campaign" else 0.9,
-                            ls="-" if role == "campaign" else "--", label=name)
-            if sd is not None:
-                ax.fill_between(t, mean - sd, mean + sd, color=line.get_color(), alpha=0.25,
-                                lw=0)
+            _plot_mean_and_spread(ax, rs, series, lw=1.2 if role == "campaign" else 0.9,
+                                  ls="-" if role == "campaign" else "--", label=name)
         if paper is not None:
             ax.axhline(paper[0], c="k", lw=0.8, ls=":")
             ax.annotate(paper[1], (0.02, paper[0]), xycoords=("axes fraction", "data"),
@@ -429,7 +480,7 @@ def write_report(results_dir: str, doc_path: str, figures: bool = True) -> list[
     write_text_atomic(doc_path, _render(everything, text, doc_path))
     written = [doc_path]
     if figures:
-        written += sweep_figures(campaign_by_case(everything), everything,
-                                 os.path.join(os.path.dirname(doc_path) or ".",
-                                              "reproduction"))
+        fig_dir = os.path.join(os.path.dirname(doc_path) or ".", "reproduction")
+        written += sweep_figures(campaign_by_case(everything), everything, fig_dir)
+        written += ladder_figures(everything, fig_dir)
     return written

@@ -150,6 +150,18 @@ def test_a_rung_is_adequate_only_within_the_seed_spread(tmp_path, offset, verdic
     assert "reference |" in next(line for line in table.splitlines() if "u_f linear" in line)
 
 
+def test_a_ladder_figure_for_each_case_with_several_rungs(tmp_path):
+    from coupler.reproduction.report import ladder_figures
+    from coupler.reproduction.results import load_all
+    for i in range(3):
+        realisation(tmp_path, "ladder", f"linear{i}", "Flo9", n_f_eq=1000 + 10 * i)
+        realisation(tmp_path, "ladder", f"held{i}", "Flo9", n_f_eq=1100, interp="held")
+    realisation(tmp_path, "flo6", "seed1", "Flo6")      # one rung only: no figure
+    written = ladder_figures(load_all(str(tmp_path)), str(tmp_path / "figures"))
+    assert [os.path.basename(p) for p in written] == ["ladder_Flo9.png"]
+    assert os.path.getsize(written[0]) > 10000
+
+
 def test_every_claim_is_judged_without_any_run(tmp_path):
     (tmp_path / "empty").mkdir()
     results = evaluate_all(load_results(str(tmp_path / "empty")))
