@@ -1,34 +1,13 @@
-/* Registers the styles of flocplugin.so with LAMMPS:
- *   pair_style floc     -- contact, lubrication and cohesion of wet cohesive spheres
- *   fix floc/history    -- per-atom state of pair floc: contact history, last resistance
- *   fix floc/resistance -- implicit lubrication and drag of pair floc
- * (both fixes are created by the pair style itself) */
+/* Registers the styles of flocplugin.so with LAMMPS (floc_styles.h lists them). */
 #include "lammpsplugin_api.h"
 
-#include "fix_floc_history.h"
-#include "fix_floc_resistance.h"
-#include "pair_floc.h"
+#include "floc_styles.h"
 
 using namespace LAMMPS_NS;
 
 #ifndef FLOC_LAMMPS_VERSION
 #error "FLOC_LAMMPS_VERSION (e.g. \"22 Jul 2025\") must be defined by the build"
 #endif
-
-static Pair *pair_floc_creator(LAMMPS *lmp)
-{
-  return new PairFloc(lmp);
-}
-
-static Fix *fix_floc_history_creator(LAMMPS *lmp, int narg, char **arg)
-{
-  return new FixFlocHistory(lmp, narg, arg);
-}
-
-static Fix *fix_floc_resistance_creator(LAMMPS *lmp, int narg, char **arg)
-{
-  return new FixFlocResistance(lmp, narg, arg);
-}
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {

@@ -17,14 +17,13 @@ def run(args) -> int:
     from mpi4py import MPI
 
     import floc_plugin
-    from floc_plugin import plugin_path
     from coupler.particles.lammps_instance import has_floc_plugin, new_lammps
 
     lmp = new_lammps()
     ok = has_floc_plugin(lmp)
     print(f"MPI:     {MPI.Get_library_version().splitlines()[0].strip()}")
     print(f"LAMMPS:  {lmp.version()} (MPI support: {lmp.has_mpi_support})")
-    print(f"plugin:  {plugin_path()}")
+    print(f"plugin:  {floc_plugin.plugin_path()}")
     print(f"pair_style floc registered: {'yes' if ok else 'NO'}")
     lmp.close()
     from coupler.particles import liggghts_instance

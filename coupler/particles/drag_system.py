@@ -146,8 +146,8 @@ class DragParticles:
         cmds.append("atom_modify sort 0 0.0")
         if self.drag == "explicit":
             cmds.append(f"fix {DRAG_FIX} all viscous {self.gamma:.17g}")
-        self.lmp.commands_list(cmds)
-        self.lmp.set_fix_external_callback(FLUID_FIX, self._external_force)
+        lmp.commands_list(cmds)
+        lmp.set_fix_external_callback(FLUID_FIX, self._external_force)
 
     # ---- per fluid step ------------------------------------------------------------
     def local_state(self):

@@ -146,7 +146,7 @@ class LiggghtsInstance:
         self._lib = lib
         self._quiet = quiet
         self._callbacks = {}           # fix ID -> ctypes callback, kept alive
-        self._custom = {}              # per-atom double name -> (fix ID, column)
+        self._custom = {}              # per-atom double name -> (fix ID, column, columns)
         self.numpy = self              # lmp.numpy.extract_atom(...) as in the lammps module
 
     # ---- commands ------------------------------------------------------------------
@@ -174,7 +174,7 @@ class LiggghtsInstance:
         if self._lib.floc_liggghts_keep_values(self._handle, fix_id.encode()) != 0:
             raise RuntimeError(f"fix {fix_id} was not created")
         for k, name in enumerate(names):
-            self._custom[name] = (fix_id, k)
+            self._custom[name] = (fix_id, k, len(names))
 
     def set_timestep(self, dt: float) -> None:
         """Change the time step between runs as LAMMPS' ``timestep`` does (LIGGGHTS 3.8's own
@@ -222,12 +222,11 @@ class LiggghtsInstance:
         (valid until atoms are added, removed or migrate); also the doubles of
         :meth:`per_atom_doubles` (owned atoms only)."""
         if name in self._custom:
-            fix_id, col = self._custom[name]
+            fix_id, col, ncol = self._custom[name]
             nlocal = self.extract_global("nlocal")
             ptr = self._lib.lammps_extract_fix(self._handle, fix_id.encode(), 1, 2, 0, 0)
             if not ptr or nlocal == 0:
                 return np.zeros(0)
-            ncol = sum(1 for f, _ in self._custom.values() if f == fix_id)
             first = ctypes.cast(ptr, ctypes.POINTER(ctypes.POINTER(ctypes.c_double)))[0]
             return np.ctypeslib.as_array(first, shape=(nlocal, ncol))[:, col]
         if name not in _ATOM_ARRAYS:

@@ -8,8 +8,8 @@
  * floc_engine.h). floc_liggghts_set_callback() sets the force callback of a
  * `fix ID all external pf/callback N 1`, which library.h cannot reach.
  *
- * Both are plain C functions for ctypes (coupler/particles/liggghts_engine.py) and for the
- * `lmp-liggghts-floc` launcher (liggghts_main.cpp). */
+ * Both are plain C functions for ctypes (coupler/particles/liggghts_instance.py) and for the
+ * `lmp_liggghts_floc` launcher (liggghts_floc_main.cpp). */
 #include "lammps.h"
 #include "force.h"
 #include "modify.h"
@@ -17,9 +17,7 @@
 #include "pair.h"
 #include "update.h"
 
-#include "../fix_floc_history.h"
-#include "../fix_floc_resistance.h"
-#include "../pair_floc.h"
+#include "../floc_styles.h"
 
 using namespace LAMMPS_NS;
 
@@ -33,21 +31,6 @@ template <FixMapMember Member> struct FixMapAccess {
 };
 FixMapMember fix_map_member();
 template struct FixMapAccess<&Modify::fix_map>;
-
-static Pair *pair_floc_creator(LAMMPS *lmp)
-{
-  return new PairFloc(lmp);
-}
-
-static Fix *fix_floc_history_creator(LAMMPS *lmp, int narg, char **arg)
-{
-  return new FixFlocHistory(lmp, narg, arg);
-}
-
-static Fix *fix_floc_resistance_creator(LAMMPS *lmp, int narg, char **arg)
-{
-  return new FixFlocResistance(lmp, narg, arg);
-}
 
 // Returns 0 (the styles are known to the instance from now on).
 extern "C" int floc_liggghts_register(void *handle)
