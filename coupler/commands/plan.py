@@ -47,12 +47,11 @@ def run(args) -> int:
           f"{_size(disk['snapshots'])}, checkpoints {_size(disk['checkpoints'])} (two kept): "
           f"about {_size(disk['total'])}"
           + (f" for {disk['members']} ensemble members" if disk["members"] > 1 else ""))
-    refused = [n for n in nums if n.status == "fail"]
+    refused = _refusal(nums)
     if refused:
-        try:
-            preflight.check(nums)
-        except preflight.PreflightError as exc:
-            print(f"coupler run would refuse this case: {exc}")
+        print(f"coupler run would refuse this case: {refused}")
+    if "ensemble" in case:
+        refused = _check_members(case, est) or refused
     if not args.no_calibrate:
         grid = est["grid"]
         grids = sorted({grid, 32, 64} if case.get("fluid") else {grid})
@@ -89,6 +88,38 @@ def run(args) -> int:
                       f"{float(best['err_N_f']):.3f}, D_f {float(best['err_D_f']):.3f}, n_f,lar "
                       f"{float(best['err_n_f_lar']):.3f}")
     return 2 if refused else 0
+
+
+def _refusal(nums) -> str:
+    """The pre-flight's refusal message for these stability numbers, or "" if none fails."""
+    from ..coupling import preflight
+
+    try:
+        preflight.check(nums)
+    except preflight.PreflightError as exc:
+        return str(exc)
+    return ""
+
+
+def _check_members(case, est) -> bool:
+    """Print the pre-flight of each ensemble member that differs from the case (its own
+    substeps or contacts, say), at the same fluid estimate; True if any would be refused
+    (each member is checked at insertion by `coupler run`)."""
+    from ..config.tables import member_cases
+    from ..coupling import planner, preflight
+
+    g = preflight.shear_rate(est["re"], est["eta"])
+    refused = False
+    for name, member in member_cases(case):
+        nums = planner.stability(member, est)
+        n_sub = preflight.plan_contacts(member, est["dt"], est["re"], g, est["eta"]).n_sub
+        why = _refusal(nums)
+        steps = {x.name: x.value for x in nums}.get("collision steps")
+        print(f"  member {name!r}: n_sub = {n_sub}"
+              + (f", collision steps {steps:.3g}" if steps is not None else "")
+              + (f": coupler run would refuse it: {why}" if why else ": ok"))
+        refused = refused or bool(why)
+    return refused
 
 
 def _size(nbytes: float) -> str:

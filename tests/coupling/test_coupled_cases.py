@@ -19,6 +19,27 @@ def test_case_file_validates(path):
     load_case(path)
 
 
+def _campaign_cases():
+    import tomllib
+    with open(os.path.join(REPO, "results", "campaign.toml"), "rb") as f:
+        return [r["case"] for r in tomllib.load(f)["run"]]
+
+
+@pytest.mark.parametrize("rel", _campaign_cases())
+def test_every_member_of_the_campaign_passes_the_preflight(rel):
+    """Each run of the campaign, and each ensemble member with its own substeps or contacts,
+    passes the pre-flight at the planner's estimate of the flow (the paper's table 2): a
+    refused member would stop the campaign at its insertion."""
+    from coupler.config.tables import member_cases
+    from coupler.coupling import planner, preflight
+
+    case = load_case(os.path.join(REPO, rel))
+    est = planner.fluid_estimate(case)
+    members = member_cases(case) if "ensemble" in case else [("", case)]
+    for name, member in members:
+        preflight.check(planner.stability(member, est))
+
+
 # dt from CFL 0.5 with u_max ~ 4 u_rms, dt_p = dt/15 (the paper's substeps, which the
 # automatic n_sub keeps in a quiescent fluid)
 @pytest.mark.parametrize("name, tau_ratio, gamma_ratio", [

@@ -99,3 +99,19 @@ def test_cost_of_an_ensemble_counts_the_fluid_once():
     four = cost_per_time(costs, 64, "trilinear", 15, 0.05, members=4)
     assert one == pytest.approx((0.04 + 0.01 + 15 * 0.002) / 0.05)
     assert four == pytest.approx((0.04 + 4 * (0.01 + 15 * 0.002)) / 0.05)
+
+
+def test_plan_checks_each_ensemble_member(tmp_path, capsys):
+    """A member's own n_sub is checked like a case's: 10 substeps do not resolve Flo9's
+    design impact (8.9 steps < 10), so plan names that member and exits with 2."""
+    text = open(os.path.join(REPO, "cases", "Flo9_64_rungs.toml")).read()
+    text = text.replace('{name = "nsub12_2", seed = 2, coupling = {n_sub = 12}}',
+                        '{name = "nsub10_2", seed = 2, coupling = {n_sub = 10}}')
+    path = tmp_path / "rungs.toml"
+    path.write_text(text)
+    assert main(["plan", str(path), "--no-calibrate"]) == 2
+    out = capsys.readouterr().out
+    assert "member 'nsub12_1': n_sub = 12, collision steps 10.7: ok" in out
+    assert ("member 'nsub10_2': n_sub = 10, collision steps 8.9: coupler run would refuse it"
+            in out)
+    assert "n_sub >= 12 resolves it" in out
