@@ -33,6 +33,10 @@ def register(sub) -> None:
                    help="what the run is for: the claims are judged on campaign runs only; "
                         "ladder runs compare fidelity rungs, context runs are kept for "
                         "reference (default campaign)")
+    c.add_argument("--series", help="pool these runs with others of that name in the report "
+                                    "(the runs of one case with different placement seeds, "
+                                    "as a campaign entry with seeds makes them; default: "
+                                    "each run alone)")
     c.add_argument("--quiet", action="store_true", help="no progress bars")
     c.set_defaults(func=collect)
     r = actions.add_parser("report", help="regenerate docs/reproduction.md from the results",
@@ -84,7 +88,7 @@ def collect(args) -> int:
     for run, label in zip(args.runs, labels):
         try:
             summaries = collect_run(run, args.results, label=label, paper_case=args.case,
-                                    quiet=args.quiet, role=args.role)
+                                    quiet=args.quiet, role=args.role, series=args.series)
         except (FileNotFoundError, ValueError, RuntimeError) as err:
             print(f"coupler results collect: {err}", file=sys.stderr)
             return 2

@@ -7,6 +7,15 @@ A plan (``results/campaign.toml``) lists runs::
     case = "cases/Flo9_64_seeds.toml"   # relative to the plan's directory's parent
     role = "campaign"                   # campaign | ladder | context (default campaign)
 
+    [[run]]
+    case = "cases/Flo9_48_nsub12.toml"
+    seeds = [1, 2, 3]                   # one run per placement seed: RUNS/<stem>_seed<k>
+
+An entry with ``seeds`` (a case without ``[ensemble]``) stands for one run per seed, its
+``[particles] seed`` replaced, made one after the other: each is a third of an ensemble's
+wall time, so it can finish within one working session. The runs of an entry form one
+*series*: the report pools their realisations as one ensemble's.
+
 :func:`run_campaign` takes them in order: a finished run is collected (if its results are
 older than it) and skipped, the first unfinished one is resumed (or started) in
 ``RUNS/<case file stem>`` and run to its end, collected, and the next one follows. Killed at
@@ -26,11 +35,19 @@ from .collect import ROLES, _progress, collect_run
 
 @dataclass(frozen=True)
 class PlannedRun:
-    """One run of the plan: its case file, its directory and its role."""
+    """One run of the plan: its case file, its directory name, its role, the placement
+    seed that replaces the case's (None: the case's own) and its series (the plan entry's
+    name: the case file's stem)."""
 
     case: str
     name: str
     role: str
+    seed: int | None = None
+    series: str | None = None
+
+    def overrides(self) -> dict | None:
+        """Case overrides of this run (its placement seed), or None."""
+        return None if self.seed is None else {"particles": {"seed": self.seed}}
 
 
 def load_plan(path: str) -> list[PlannedRun]:
@@ -50,10 +67,10 @@ def load_plan(path: str) -> list[PlannedRun]:
     root = os.path.dirname(os.path.dirname(os.path.abspath(path)))
     runs, names = [], set()
     for i, entry in enumerate(plan.get("run", []), 1):
-        extra = set(entry) - {"case", "role"}
+        extra = set(entry) - {"case", "role", "seeds"}
         if "case" not in entry or extra:
-            raise ValueError(f"{path}: run {i}: needs case = \"...\" (and optionally role); "
-                             f"got {', '.join(sorted(entry)) or 'nothing'}")
+            raise ValueError(f"{path}: run {i}: needs case = \"...\" (and optionally role, "
+                             f"seeds); got {', '.join(sorted(entry)) or 'nothing'}")
         role = entry.get("role", "campaign")
         if role not in ROLES:
             raise ValueError(f"{path}: run {i}: role {role!r}, expected one of "
@@ -62,14 +79,37 @@ def load_plan(path: str) -> list[PlannedRun]:
                                                                                entry["case"])
         if not os.path.isfile(case):
             raise ValueError(f"{path}: run {i}: case file {entry['case']} not found")
-        name = os.path.splitext(os.path.basename(case))[0]
-        if name in names:
-            raise ValueError(f"{path}: run {i}: {name} appears twice")
-        names.add(name)
-        runs.append(PlannedRun(case, name, role))
+        stem = os.path.splitext(os.path.basename(case))[0]
+        seeds = _seeds(path, i, entry, case)
+        for seed in seeds:
+            name = stem if seed is None else f"{stem}_seed{seed}"
+            if name in names:
+                raise ValueError(f"{path}: run {i}: {name} appears twice")
+            names.add(name)
+            runs.append(PlannedRun(case, name, role, seed, stem))
     if not runs:
         raise ValueError(f"{path}: no [[run]] entries")
     return runs
+
+
+def _seeds(path: str, i: int, entry: dict, case: str) -> list[int | None]:
+    """The placement seeds of a plan entry ([None]: the case's own), checked."""
+    if "seeds" not in entry:
+        return [None]
+    seeds = entry["seeds"]
+    if (not isinstance(seeds, list) or not seeds or len(set(seeds)) != len(seeds)
+            or not all(isinstance(k, int) and not isinstance(k, bool) and k >= 0
+                       for k in seeds)):
+        raise ValueError(f"{path}: run {i}: seeds must be a list of distinct integers >= 0, "
+                         f"got {seeds!r}")
+    try:
+        has_ensemble = "ensemble" in load_case(case)
+    except Exception as err:           # the case's own error, named with the plan entry
+        raise ValueError(f"{path}: run {i}: {err}") from None
+    if has_ensemble:
+        raise ValueError(f"{path}: run {i}: seeds with an [ensemble] case: its members set "
+                         "their own seeds")
+    return list(seeds)
 
 
 def _collected_time(results_dir: str, name: str) -> float | None:
@@ -136,12 +176,13 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
                          else "from the start") + f" to t = {status['duration']:g}",
                       flush=True)
             run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
-                     max_hours=left)
+                     max_hours=left, overrides=p.overrides())
             if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
                 return False                    # stopped early (max_steps)
         if status["collected"] is None or status["collected"] < (_where(out) or 0.0) - 1e-9:
             if comm.rank == 0:
-                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role)
+                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
+                            series=p.series)
                 if report is not None:
                     report()
             comm.Barrier()

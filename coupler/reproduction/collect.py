@@ -127,9 +127,10 @@ ROLES = ("campaign", "ladder", "context")
 
 def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: str,
                         run_label: str, name: str, members: int,
-                        role: str = "campaign") -> dict:
+                        role: str = "campaign", series: str | None = None) -> dict:
     """Write the compact files of one analysed realisation into ``dest``; returns its
-    summary (also ``dest/summary.json``)."""
+    summary (also ``dest/summary.json``). ``series``: the runs it is pooled with (default:
+    its own run, ``run_label``)."""
     os.makedirs(dest, exist_ok=True)
     for fname in ("frames.csv", "transitions.csv", "big_growth.csv"):
         src = os.path.join(analysis_dir, fname)
@@ -171,7 +172,7 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
     progress = _progress(run_dir)
     summary = {
         "paper_case": paper_case, "run": run_label, "realisation": name, "role": role,
-        "members_in_run": members,
+        "series": series or run_label, "members_in_run": members,
         "rung": {"grid": fl.get("grid"), "sampling": c["sampling"],
                  "time_interpolation": c["time_interpolation"], "contact": p["contact"],
                  "lubrication": p["lubrication"], "n_sub": c.get("n_sub")},
@@ -209,11 +210,12 @@ def _stale(analysis_dir: str, run_dir: str) -> bool:
 
 def collect_run(run_dir: str, results_dir: str, label: str | None = None,
                 paper_case: str | None = None, quiet: bool = True,
-                role: str = "campaign") -> list[dict]:
+                role: str = "campaign", series: str | None = None) -> list[dict]:
     """Analyse (where needed) and collect every realisation of ``run_dir`` into
     ``results_dir/<label>/`` (label: the run directory's name); ``paper_case``: the
     paper's case label, by default read from the case name; ``role``: one of
-    :data:`ROLES`. Returns the summaries."""
+    :data:`ROLES`; ``series``: the name under which the report pools it with other runs
+    (a campaign entry's seeds; default: the label). Returns the summaries."""
     if role not in ROLES:
         raise ValueError(f"role {role!r}: expected one of {', '.join(ROLES)}")
     if paper_case is not None and paper_case not in FLOCCULATION:
@@ -241,5 +243,5 @@ def collect_run(run_dir: str, results_dir: str, label: str | None = None,
         summaries.append(collect_realisation(directory, analysis,
                                              os.path.join(results_dir, label, name),
                                              paper_case_of(name) or paper_case, label, name,
-                                             len(found), role))
+                                             len(found), role, series))
     return summaries

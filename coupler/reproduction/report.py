@@ -34,7 +34,7 @@ def runs_table(realisations: list[Realisation]) -> str:
     runs: dict[tuple, list[Realisation]] = {}
     for r in realisations:
         runs.setdefault((r.summary["run"], rung_key(r)), []).append(r)
-    lines = ["| run | role | case | grid, sampling, u_f in time, contacts | realisations | "
+    lines = ["| run | role | case | grid, sampling, u_f in time, contacts, substeps | realisations | "
              "t reached / planned (T0) | plateau | wall time (h) | wall to t_eq (h) |"
              " wall per 1000 T0 and realisation (h) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for (name, _), rs in sorted(runs.items()):
@@ -53,7 +53,8 @@ def runs_table(realisations: list[Realisation]) -> str:
         several = sum(key[0] == name for key in runs) > 1   # members at different rungs
         names = (" (" + ", ".join(r.summary["realisation"] for r in rs) + ")") if several else ""
         lines.append(f"| {name}{names} | {rs[0].role} | {s['paper_case']} | {rung['grid']}^3, {rung['sampling']}, "
-                     f"{rung['time_interpolation']}, {rung['contact']} | {len(rs)} | "
+                     f"{rung['time_interpolation']}, {rung['contact']}, "
+                     f"{rung.get('n_sub') or 'automatic'} | {len(rs)} | "
                      f"{t:.0f} / {s['duration']:.0f}{'' if s['finished'] else ' (running)'} | "
                      f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} |")
     return "\n".join(lines)
@@ -61,12 +62,13 @@ def runs_table(realisations: list[Realisation]) -> str:
 
 def _run_groups(realisations: list[Realisation], keep=lambda r: True,
                 by_rung: bool = False) -> list[list[Realisation]]:
-    """The realisations that ``keep`` accepts, grouped by run (and fidelity rung), in the
+    """The realisations that ``keep`` accepts, grouped by series (a run, or a campaign
+    entry's runs of one case with several seeds) and fidelity rung, in the
     order campaign, ladder, context, then case number and run name."""
     groups: dict[tuple, list[Realisation]] = {}
     for r in realisations:
         if keep(r):
-            key = (ROLE_ORDER.index(r.role), int(r.case[3:]), r.summary["run"],
+            key = (ROLE_ORDER.index(r.role), int(r.case[3:]), r.series,
                    rung_key(r) if by_rung else "")
             groups.setdefault(key, []).append(r)
     return [groups[k] for k in sorted(groups)]
@@ -94,9 +96,9 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
              "|---|---|---|" + "---|" * len(cols)]
     for rs in _run_groups(realisations, by_rung=True):
         s = rs[0].summary
-        names = [r.summary["realisation"] for r in rs]
-        who = s["run"] + (f" ({', '.join(names)})" if rs[0].role != "campaign"
-                          and names != ["run"] else "")
+        names = [r.label for r in rs]
+        who = rs[0].series + (f" ({', '.join(names)})" if rs[0].role != "campaign"
+                              and names != ["run"] else "")
         lines.append(f"| {s['paper_case']} | {who} ({rs[0].role}) | {_window_label(rs)} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
     return "\n".join(lines)
@@ -149,14 +151,15 @@ def _faithfulness(rung: dict) -> tuple:
 def ladder_rungs(realisations: list[Realisation]) -> dict[str, tuple[str, dict]]:
     """Per case with at least two fidelity rungs in the results (context runs left out): the
     key of its most faithful rung (:func:`_faithfulness`) and, per rung key, the
-    realisations of one run (the one with most of them, then the longest), so that a
-    rung's realisations share a flow and a stage."""
+    realisations of one series (a run, or a campaign entry's runs with several seeds: the
+    series with most of them, then the longest), so that a rung's realisations share a
+    flow and a stage."""
     cases: dict[str, dict[str, dict[str, list[Realisation]]]] = {}
     for r in realisations:
         if r.role == "context":
             continue
         cases.setdefault(r.case, {}).setdefault(rung_key(r), {}).setdefault(
-            r.summary["run"], []).append(r)
+            r.series, []).append(r)
     out = {}
     for case in sorted(cases, key=lambda c: int(c[3:])):
         rungs = {k: max(runs.values(), key=lambda rs: (len(rs), min(r.t_end for r in rs)))
@@ -211,7 +214,7 @@ def ladder_table(realisations: list[Realisation]) -> str:
             window = ("equilibrium" if final else
                       f"t = {short.window[0]:.0f}-{short.window[1]:.0f}")
             lines.append(f"| {case} | {rung_label(rs[0].summary['rung'])} | "
-                         f"{rs[0].summary['run']} ({len(rs)}) | {window} | "
+                         f"{rs[0].series} ({len(rs)}) | {window} | "
                          + " | ".join(cells) + f" | {verdict} |")
     if len(lines) == 2:
         lines.append("| (no case with several rungs yet) |" + " |" * (len(LADDER_STATS) + 4))
@@ -353,7 +356,7 @@ def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
         for ax, (label, series) in zip(axs, panels):
             for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
                 rs = rungs[key]
-                name = (f"{rung_label(rs[0].summary['rung'])}: {rs[0].summary['run']} "
+                name = (f"{rung_label(rs[0].summary['rung'])}: {rs[0].series} "
                         f"({len(rs)})")
                 _plot_mean_and_spread(ax, rs, series, lw=1.0, label=name,
                                       **({"color": "k"} if key == ref_key else {}))
@@ -381,7 +384,7 @@ def _flo9_figure(realisations: list[Realisation], path: str) -> str:
     for r in realisations:
         if r.role == "ladder":
             continue
-        runs.setdefault((r.role, r.summary["run"]), []).append(r)
+        runs.setdefault((r.role, r.series), []).append(r)
     panels = [
         ("$N_f$", lambda r: (r.frames["time"], r.frames["N_f"]), None),
         (r"$\overline{D}_f/\eta$", lambda r: (r.frames["time"], r.frames["D_f_mean"] / r.eta),

@@ -81,6 +81,18 @@ class Realisation:
         return f"{self.summary['run']}/{self.summary['realisation']}"
 
     @property
+    def series(self) -> str:
+        """The runs this realisation is pooled with: its run, or the campaign entry whose
+        runs (one per placement seed) it belongs to."""
+        return self.summary.get("series") or self.summary["run"]
+
+    @property
+    def label(self) -> str:
+        """Its name within the series: the member's name, or its run's for a solo run."""
+        name = self.summary["realisation"]
+        return self.summary["run"] if name == "run" and self.series != self.summary["run"] else name
+
+    @property
     def eta(self) -> float:
         return float(self.summary["eta"])
 
@@ -180,17 +192,20 @@ def rung_key(r: Realisation) -> str:
 
 def campaign_by_case(realisations: list[Realisation]) -> dict[str, list[Realisation]]:
     """The campaign's realisations by paper case (role "campaign": fidelity comparisons
-    and reference runs do not count); a case run at several fidelity rungs keeps the rung
-    with most realisations (ties: the finer grid, then u_f linear in time, the default)."""
-    found: dict[str, dict[str, list[Realisation]]] = {}
+    and reference runs do not count). Those of one series (a run, or a campaign entry's
+    runs with several seeds) at one fidelity rung are judged together; a case with several
+    keeps the one with most realisations (ties: the finer grid, u_f linear in time, the
+    default, then more of them at equilibrium, then the one that went furthest)."""
+    found: dict[str, dict[tuple, list[Realisation]]] = {}
     for r in realisations:
         if r.role != "campaign":
             continue
-        found.setdefault(r.case, {}).setdefault(rung_key(r), []).append(r)
-    return {case: max(rungs.values(), key=lambda g: (
+        found.setdefault(r.case, {}).setdefault((rung_key(r), r.series), []).append(r)
+    return {case: max(groups.values(), key=lambda g: (
                 len(g), g[0].summary["rung"]["grid"] or 0,
-                g[0].summary["rung"]["time_interpolation"] == "linear"))
-            for case, rungs in found.items()}
+                g[0].summary["rung"]["time_interpolation"] == "linear",
+                sum(r.reached for r in g), min(r.t_end for r in g)))
+            for case, groups in found.items()}
 
 
 def load_results(results_dir: str) -> dict[str, list[Realisation]]:

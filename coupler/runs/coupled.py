@@ -612,14 +612,16 @@ def _newest_time(path: str) -> float:
 
 def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = False,
              max_steps: int | None = None, overwrite: bool = False,
-             extend: float | None = None, max_hours: float | None = None) -> dict:
+             extend: float | None = None, max_hours: float | None = None,
+             overrides: dict | None = None) -> dict:
     """Validate the case file at ``path`` and run it in ``out_dir`` (the ``coupler run``
     command). A fresh run needs an empty (or new) directory, or ``overwrite``; ``resume``
     continues the run there if its physics equal the case's (a directory without a
     checkpoint starts afresh, as a requeued job expects); ``extend`` (T0) resumes a run and
     runs it on to that particle time; ``max_hours`` stops it after the first fluid step
-    past that wall time (with a checkpoint: resumable). Returns the summary (also in
-    summary.json)."""
+    past that wall time (with a checkpoint: resumable); ``overrides``: ``{table: {key:
+    value}}`` replacing keys of the case file (the campaign's placement seeds). Returns the
+    summary (also in summary.json)."""
     if max_steps is not None and max_steps < 1:
         raise RunDirError(f"--max-steps {max_steps}: must be at least 1")
     if max_hours is not None and not max_hours > 0:
@@ -627,9 +629,11 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     # one deadline for every rank (rank 0's clock)
     deadline = (comm.bcast(time.time() + 3600.0 * max_hours if comm.rank == 0 else None)
                 if max_hours is not None else None)
-    overrides = {"coupling": {"duration": extend}} if extend is not None else None
+    overrides = {t: dict(v) for t, v in (overrides or {}).items()}
+    if extend is not None:
+        overrides.setdefault("coupling", {})["duration"] = extend
     case = load_case(path, n_ranks=comm.size, require=("particles", "coupling"),
-                           overrides=overrides)
+                     overrides=overrides or None)
     directory = RunDirectory(out_dir)
     members = member_cases(case) if "ensemble" in case else None
     # where the checkpoints are: the run's, or every member's (resumed at a common step)

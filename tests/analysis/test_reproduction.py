@@ -30,7 +30,7 @@ def _csv(path, header, rows):
 
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
-                interp="linear"):
+                interp="linear", series=None):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``; theta_big is ``theta_big`` from then on; 1 frame per T0."""
     rng = rng or np.random.default_rng(0)
@@ -70,6 +70,8 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
                "duration": t_end, "t_reached": t_end, "finished": True, "wall_s": 2 * t_end,
                "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage, "fit": {"r2": 0.99},
                "big_growth_mean_duration": 4.8}
+    if series is not None:
+        summary["series"] = series
     (d / "summary.json").write_text(json.dumps(summary))
     return d
 
@@ -136,6 +138,16 @@ def test_only_campaign_runs_count_and_the_best_rung_is_kept(tmp_path):
     assert outcome(tmp_path, "theta_big").verdict == "reproduced"
 
 
+def test_the_claims_take_one_series_of_a_rung_the_one_at_equilibrium(tmp_path):
+    """An ensemble stopped before its plateau and a series of solo runs at the same rung
+    that reached it: the claims are judged on the series, not on a mix of both."""
+    for i in range(3):
+        realisation(tmp_path, "ensemble", f"seed{i}", "Flo9", reached=False, t_end=200.0)
+        realisation(tmp_path, f"solo_seed{i}", "run", "Flo9", series="solo")
+    data = load_results(str(tmp_path))
+    assert [r.name for r in data["Flo9"]] == [f"solo_seed{i}/run" for i in range(3)]
+
+
 @pytest.mark.parametrize("offset,verdict", [(0.0, "adequate"), (80.0, "differs")])
 def test_a_rung_is_adequate_only_within_the_seed_spread(tmp_path, offset, verdict):
     from coupler.reproduction.report import ladder_table
@@ -148,6 +160,23 @@ def test_a_rung_is_adequate_only_within_the_seed_spread(tmp_path, offset, verdic
     held = next(line for line in table.splitlines() if "u_f held" in line)
     assert held.endswith(f"| {verdict} |")
     assert "reference |" in next(line for line in table.splitlines() if "u_f linear" in line)
+
+
+def test_the_runs_of_one_series_are_pooled_as_one_ensemble(tmp_path):
+    """Three solo runs of one campaign entry (one per placement seed) form one rung of the
+    ladder and one row of the equilibrium table, like a three-member ensemble."""
+    from coupler.reproduction.report import equilibrium_table, ladder_table
+    from coupler.reproduction.results import load_all
+    for i, jitter in enumerate((-10.0, 0.0, 10.0)):
+        realisation(tmp_path, "ladder", f"linear{i}", "Flo9", n_f_eq=1000 + jitter,
+                    role="ladder")
+        realisation(tmp_path, f"solo_seed{i}", "run", "Flo9", n_f_eq=1000 + jitter,
+                    interp="held", role="ladder", series="solo")
+    found = load_all(str(tmp_path))
+    held = next(line for line in ladder_table(found).splitlines() if "u_f held" in line)
+    assert "| solo (3) |" in held and held.endswith("| adequate |")
+    row = next(line for line in equilibrium_table(found).splitlines() if "| solo" in line)
+    assert "solo (solo_seed0, solo_seed1, solo_seed2) (ladder)" in row and "(3)" in row
 
 
 def test_a_ladder_figure_for_each_case_with_several_rungs(tmp_path):
@@ -284,6 +313,31 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     assert os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json") == stamp
 
 
+def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
+    from mpi4py import MPI
+
+    from coupler.config import load_case
+    from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "results").mkdir()
+    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 2.0)
+    plan_path = tmp_path / "results" / "campaign.toml"
+    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [4, 7]\n')
+    plan = load_plan(str(plan_path))
+    assert [(p.name, p.seed, p.series) for p in plan] == [("Flo9_a_seed4", 4, "Flo9_a"),
+                                                          ("Flo9_a_seed7", 7, "Flo9_a")]
+    runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
+    assert run_campaign(plan, runs, results, MPI.COMM_WORLD, quiet=True)
+    assert [r["collected"] for r in campaign_status(plan, runs, results)] == [2.0, 2.0]
+    for name, seed in (("Flo9_a_seed4", 4), ("Flo9_a_seed7", 7)):
+        assert load_case(os.path.join(runs, name, "case.toml"))["particles"]["seed"] == seed
+        summary = json.loads((tmp_path / "results" / name / "run" / "summary.json").read_text())
+        assert (summary["series"], summary["particles"]["seed"]) == ("Flo9_a", seed)
+    first = open(os.path.join(runs, "Flo9_a_seed4", "dumps", "dump.0000000000.lammpstrj")).read()
+    second = open(os.path.join(runs, "Flo9_a_seed7", "dumps", "dump.0000000000.lammpstrj")).read()
+    assert first != second                                     # other placements
+
+
 @pytest.mark.parametrize("text,message", [
     ("", "no [[run]] entries"),
     ('[[run]]\ncase = "cases/nowhere.toml"\n', "not found"),
@@ -292,12 +346,19 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
      "appears twice"),
     ('[[run]]\ncase = "cases/Flo9_a.toml"\nduration = 3\n', "needs case"),
     ("[runs]\n", "unknown table"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 1]\n', "distinct integers"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [-1]\n', "distinct integers"),
+    ('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = 3\n', "distinct integers"),
+    ('[[run]]\ncase = "cases/Flo9_ens.toml"\nseeds = [1, 2]\n', "their own seeds"),
 ])
 def test_a_bad_plan_is_refused_with_its_problem(tmp_path, text, message):
     from coupler.reproduction.campaign import load_plan
     (tmp_path / "cases").mkdir()
     (tmp_path / "results").mkdir()
     _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 4.0)
+    _tiny_case(tmp_path / "cases" / "Flo9_ens.toml", "Flo9_ens", 4.0)
+    with open(tmp_path / "cases" / "Flo9_ens.toml", "a") as fh:
+        fh.write('[ensemble]\nmembers = [{name = "s1", seed = 1}, {name = "s2", seed = 2}]\n')
     (tmp_path / "results" / "campaign.toml").write_text(text)
     with pytest.raises(ValueError, match=re.escape(message)):
         load_plan(str(tmp_path / "results" / "campaign.toml"))
@@ -308,7 +369,9 @@ def test_a_bad_plan_is_refused_with_its_problem(tmp_path, text, message):
 def test_the_campaign_plan_of_the_repository_loads():
     from coupler.reproduction.campaign import load_plan
     plan = load_plan(os.path.join(REPO, "results", "campaign.toml"))
-    assert plan[0].name == "Flo9_64_seeds" and {p.role for p in plan} == {"campaign", "ladder"}
+    assert [p.name for p in plan[:4]] == ["Flo9_48_nsub12_seed1", "Flo9_48_nsub12_seed2",
+                                          "Flo9_48_nsub12_seed3", "Flo9_64_seeds"]
+    assert {p.role for p in plan} == {"campaign", "ladder"}
 
 
 def test_a_sweep_finding_judged_on_one_case_waits_for_the_others(tmp_path):
