@@ -352,7 +352,7 @@ def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
     os.makedirs(fig_dir, exist_ok=True)
     written = []
     for case, (ref_key, rungs) in ladder_rungs(realisations).items():
-        fig, axs = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 3.6))
+        fig, axs = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 4.2))
         for ax, (label, series) in zip(axs, panels):
             for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
                 rs = rungs[key]
@@ -361,11 +361,13 @@ def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
                 _plot_mean_and_spread(ax, rs, series, lw=1.0, label=name,
                                       **({"color": "k"} if key == ref_key else {}))
             ax.set(xlabel="$t$ ($T_0$)", ylabel=label)
-        axs[0].legend(fontsize=6, title="rung: run (realisations)", title_fontsize=6,
-                      loc="upper right")
+        axs[0].set_yscale("log")                     # the slow approach to the plateau
+        handles, labels = axs[0].get_legend_handles_labels()
+        fig.legend(handles, labels, fontsize=7, title="rung: run (realisations)",
+                   title_fontsize=7, loc="lower center", ncol=2, frameon=False)
         fig.suptitle(f"{case}: the fidelity rungs against time (black: the most faithful; "
                      "seed spread shaded)", fontsize=9)
-        fig.tight_layout()
+        fig.tight_layout(rect=(0.0, 0.16, 1.0, 1.0))
         path = os.path.join(fig_dir, f"ladder_{case}.png")
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -216,7 +216,7 @@ def test_the_report_fills_every_block_and_names_what_is_missing(tmp_path):
     for i in range(2):
         realisation(tmp_path / "res", "Flo9_seeds", f"seed{i}", "Flo9")
     text = render(str(tmp_path / "res"), "# doc\n" + BLOCKS)
-    assert "| Flo9_seeds | campaign | Flo9 | 64^3, trilinear, linear, rigid | 2 |" in text
+    assert "| Flo9_seeds | campaign | Flo9 | 64^3, trilinear, linear, rigid, automatic | 2 |" in text
     assert "findings:" in text and "`theta_big`" in text
     with pytest.raises(ValueError, match="BEGIN claims"):
         replace_block("no blocks here", "claims", "x", "doc.md")
