@@ -102,9 +102,9 @@ def _refusal(nums) -> str:
 
 
 def _check_members(case, est) -> bool:
-    """Print the pre-flight of each ensemble member that differs from the case (its own
-    substeps or contacts, say), at the same fluid estimate; True if any would be refused
-    (each member is checked at insertion by `coupler run`)."""
+    """Print each ensemble member's substeps and pre-flight verdict (a member may set its
+    own substeps or contacts), at the case's fluid estimate; True if any would be refused
+    (`coupler run` checks each member at insertion)."""
     from ..config.tables import member_cases
     from ..coupling import planner, preflight
 

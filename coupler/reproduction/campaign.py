@@ -12,8 +12,8 @@ A plan (``results/campaign.toml``) lists runs::
     seeds = [1, 2, 3]                   # one run per placement seed: RUNS/<stem>_seed<k>
 
 An entry with ``seeds`` (a case without ``[ensemble]``) stands for one run per seed, its
-``[particles] seed`` replaced, made one after the other: each is a third of an ensemble's
-wall time, so it can finish within one working session. The runs of an entry form one
+``[particles] seed`` replaced, made one after the other: each takes a fraction of an
+ensemble's wall time, so it can finish within one working session. The runs of an entry form one
 *series*: the report pools their realisations as one ensemble's.
 
 :func:`run_campaign` takes them in order: a finished run is collected (if its results are
@@ -29,7 +29,7 @@ import os
 import tomllib
 from dataclasses import dataclass
 
-from ..config import load_case
+from ..config import CaseError, load_case
 from .collect import ROLES, _progress, collect_run
 
 
@@ -104,7 +104,7 @@ def _seeds(path: str, i: int, entry: dict, case: str) -> list[int | None]:
                          f"got {seeds!r}")
     try:
         has_ensemble = "ensemble" in load_case(case)
-    except Exception as err:           # the case's own error, named with the plan entry
+    except CaseError as err:           # the case's own error, named with the plan entry
         raise ValueError(f"{path}: run {i}: {err}") from None
     if has_ensemble:
         raise ValueError(f"{path}: run {i}: seeds with an [ensemble] case: its members set "
