@@ -132,8 +132,11 @@ def campaign(args) -> int:
                      "finished" if row["finished"] else f"at t = {row['t']:.6g}")
             got = ("not collected" if row["collected"] is None
                    else f"collected at t = {row['collected']:.6g}")
+            wall = ("" if row["wall_h"] is None else f"; {row['wall_h']:.2f} h spent")
+            if row["left_h"] is not None and not row["finished"]:
+                wall += f"; about {row['left_h']:.2f} h left"
             print(f"{row['name']:<28} {row['role']:<9} {where} (to t = {row['duration']:g});"
-                  f" {got}")
+                  f" {got}{wall}")
         return 0
     from coupler.config import CaseError
     from coupler.coupling.preflight import PreflightError

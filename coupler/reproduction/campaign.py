@@ -29,8 +29,10 @@ import os
 import tomllib
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..config import CaseError, load_case
-from .collect import ROLES, _progress, collect_run
+from .collect import ROLES, _progress, collect_run, progress_table
 
 
 @dataclass(frozen=True)
@@ -135,16 +137,57 @@ def _where(run_dir: str) -> float | None:
     return _progress(directory).get("t")
 
 
+class _Pace:
+    """The wall time a run took over particle time, from the progress lines of its
+    coupler.log: measured where it ran, extrapolated beyond at the rate of its last quarter
+    (a run gets slower as its flocs grow: more contacts per step)."""
+
+    def __init__(self, run_dir: str):
+        rows = progress_table(os.path.join(run_dir, "coupler.log"))
+        self.t = [r[0] for r in rows]
+        self.wall_h = [r[2] / 3600.0 for r in rows]
+
+    @property
+    def known(self) -> bool:
+        return len(self.t) >= 2 and self.t[-1] > self.t[0]
+
+    def at(self, t: float) -> float:
+        """Wall hours at particle time ``t`` (requires :attr:`known`)."""
+        if t <= self.t[-1]:
+            return float(np.interp(t, [0.0] + self.t, [0.0] + self.wall_h))
+        k = next(i for i, ti in enumerate(self.t) if ti >= self.t[-1]
+                 - 0.25 * (self.t[-1] - self.t[0]))
+        k = min(k, len(self.t) - 2)
+        rate = (self.wall_h[-1] - self.wall_h[k]) / (self.t[-1] - self.t[k])
+        return self.wall_h[-1] + (t - self.t[-1]) * rate
+
+
 def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
     """Per planned run: ``name, role, duration, t`` (None: not started), ``finished``,
-    ``collected`` (time of the collected results, or None)."""
-    rows = []
+    ``collected`` (time of the collected results, or None), ``wall_h`` (wall hours spent,
+    None when unknown) and ``left_h``: wall hours still needed, at the pace of the most
+    advanced run of its series (itself or a sibling seed: the pace changes over a run, so
+    the sibling's record is the better guess), None when there is nothing to go by."""
+    rows, paces = [], {}
     for p in plan:
         duration = load_case(p.case)["coupling"]["duration"]
-        t = _where(os.path.join(runs_dir, p.name))
+        out = os.path.join(runs_dir, p.name)
+        t = _where(out)
+        pace = _Pace(out) if t is not None else None
+        if pace is not None and pace.known:
+            paces[p.name] = (p.series, t, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": t is not None and t >= duration * (1 - 1e-9),
-                     "collected": _collected_time(results_dir, p.name)})
+                     "collected": _collected_time(results_dir, p.name),
+                     "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
+                     "left_h": None})
+    for p, row in zip(plan, rows):
+        guides = [(t, pace) for series, t, pace in paces.values() if series == p.series]
+        if row["finished"]:
+            row["left_h"] = 0.0
+        elif guides:
+            pace = max(guides, key=lambda g: g[0])[1]
+            row["left_h"] = pace.at(row["duration"]) - pace.at(row["t"] or 0.0)
     return rows
 
 

@@ -313,6 +313,48 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     assert os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json") == stamp
 
 
+def _fake_run(run_dir, t_end, wall_h_of_t, times):
+    """A run directory that reached ``t_end``, its coupler.log's progress lines at
+    ``times`` taking ``wall_h_of_t(t)`` wall hours."""
+    run_dir.mkdir(parents=True)
+    (run_dir / "summary.json").write_text(json.dumps({"t_end": t_end, "fluid_steps": 1}))
+    lines = []
+    for step, t in enumerate(times, 1):
+        s = round(3600 * wall_h_of_t(t))
+        lines.append(f"t = {t:9.3f} / 100  step {step:7d}  N_f = 9000  "
+                     f"wall {s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}  ETA 0:00:01\n")
+    (run_dir / "coupler.log").write_text("".join(lines))
+
+
+def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(tmp_path):
+    from coupler.reproduction.campaign import campaign_status, load_plan
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "results").mkdir()
+    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 100.0)
+    _tiny_case(tmp_path / "cases" / "Flo4_b.toml", "Flo4_b", 100.0)
+    plan_path = tmp_path / "results" / "campaign.toml"
+    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2, 3]\n'
+                         '[[run]]\ncase = "cases/Flo4_b.toml"\n')
+    runs = tmp_path / "runs"
+    # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40); seed 2 ran
+    # slower to t = 40; Flo4_b alone at a steady 0.01 h per unit time to t = 50
+    _fake_run(runs / "Flo9_a_seed1", 100.0, lambda t: (t + t * t / 100) / 100,
+              range(10, 101, 10))
+    _fake_run(runs / "Flo9_a_seed2", 40.0, lambda t: 0.7 * t / 40, range(10, 41, 10))
+    _fake_run(runs / "Flo4_b", 50.0, lambda t: 0.01 * t, range(10, 51, 10))
+    rows = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
+                                                  str(tmp_path / "results"))}
+    assert rows["Flo9_a_seed1"]["finished"] and rows["Flo9_a_seed1"]["left_h"] == 0.0
+    assert rows["Flo9_a_seed1"]["wall_h"] == pytest.approx(2.0, abs=1e-3)
+    assert rows["Flo9_a_seed2"]["wall_h"] == pytest.approx(0.7, abs=1e-3)
+    # seed 1's record from t = 40 on, not seed 2's own (slower, earlier) rate
+    assert rows["Flo9_a_seed2"]["left_h"] == pytest.approx(2.0 - 0.56, abs=1e-3)
+    assert rows["Flo9_a_seed3"]["left_h"] == pytest.approx(2.0, abs=1e-3)
+    assert rows["Flo9_a_seed3"]["wall_h"] is None
+    # no sibling: its own rate over its last quarter, carried on to t = 100
+    assert rows["Flo4_b"]["left_h"] == pytest.approx(0.5, abs=1e-3)
+
+
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
     from mpi4py import MPI
 
