@@ -412,7 +412,8 @@ def test_the_campaign_plan_of_the_repository_loads():
     from coupler.reproduction.campaign import load_plan
     plan = load_plan(os.path.join(REPO, "results", "campaign.toml"))
     assert [p.name for p in plan[:4]] == ["Flo9_48_nsub12_seed1", "Flo9_48_nsub12_seed2",
-                                          "Flo9_48_nsub12_seed3", "Flo9_64_seeds"]
+                                          "Flo9_48_nsub12_seed3", "Flo9_64_linear_seed1"]
+    assert plan[3].role == "campaign" and plan[3].series == "Flo9_64_linear"
     assert {p.role for p in plan} == {"campaign", "ladder"}
 
 
