@@ -11,6 +11,8 @@ import warnings
 import numpy as np
 from scipy.optimize import curve_fit
 
+from ..fluid.averaging import integral_time_scale
+
 #: Bin width of the size distribution, Delta(D_f / D_p) (paper section 4.4).
 SIZE_BIN = 0.7
 
@@ -23,8 +25,9 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     ``t_eq`` is the first time ``N_f <= N_f,eq`` ("when N_f first equals N_f,eq"; N_f falls
     from N). The paper reads the plateau by eye; here the window is checked for a plateau:
     ``drift``, the least-squares trend of N_f across the window relative to N_f,eq, must
-    be below ``drift_tol`` plus twice its standard error (the fluctuations of a few dozen
-    flocs alone make trends of several percent), and the fall of N_f across the window must
+    be below ``drift_tol`` plus twice its standard error ``drift_err`` (the fluctuations of
+    a few dozen flocs alone make trends of several percent; :func:`_trend` corrects the
+    error for the frames' autocorrelation), and the fall of N_f across the window must
     be at most ``fall_share`` of its whole fall from the first frame (a slow steady
     decline, a third of it in the last third of the run, is not a plateau however small
     the percentage). Otherwise ``reached`` is False and a warning says the run has not
@@ -41,12 +44,7 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     tw, nw = t[first:], n[first:]
     n_eq = float(nw.mean())
     span = tw[-1] - tw[0]
-    if span > 0 and tw.size > 2:
-        (slope, icpt), cov = np.polyfit(tw - tw[0], nw, 1, cov="unscaled")
-        resid = nw - (slope * (tw - tw[0]) + icpt)
-        slope_err = np.sqrt(cov[0, 0] * resid @ resid / (tw.size - 2))
-    else:
-        slope, slope_err = 0.0, 0.0
+    slope, slope_err = _trend(tw, nw) if span > 0 and tw.size > 3 else (0.0, 0.0)
     drift = float(slope * span / n_eq)
     drift_err = float(slope_err * span / n_eq)
     fall = n[0] - n_eq
@@ -61,6 +59,25 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     return {"N_f_eq": n_eq, "t_eq": float(t[hit[0]]) if hit.size else np.nan,
             "reached": bool(reached), "drift": drift, "drift_err": drift_err,
             "window_start": float(tw[0])}
+
+
+def _trend(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Least-squares slope of ``y(t)`` (evenly spaced frames) and its standard error, the
+    error widened for autocorrelated residuals (flocs live for tens of T0, frames are a
+    few T0 apart) by ``sqrt((n - 2) / (n_eff - 2))``, with ``n_eff = T / (2 tau)`` the
+    independent samples in the span T (Santer et al. 2008, Int. J. Climatol. 28, 1703,
+    eqs. 4-6, there with the AR(1) ``n_eff``). The integral time scale ``tau``
+    (:func:`~coupler.fluid.averaging.integral_time_scale`) is taken from the residuals
+    about a quadratic fit, so that a curved mean (a decline that is slowing) does not
+    count as correlated noise; ``n_eff`` is kept between 3 and n."""
+    x = t - t[0]
+    (slope, icpt), cov = np.polyfit(x, y, 1, cov="unscaled")
+    resid = y - (slope * x + icpt)
+    n = y.size
+    slope_err = float(np.sqrt(cov[0, 0] * resid @ resid / (n - 2)))
+    tau = integral_time_scale(x, y - np.polyval(np.polyfit(x, y, 2), x))
+    n_eff = min(max(x[-1] / (2.0 * tau), 3.0), n) if tau > 0 else n
+    return float(slope), slope_err * float(np.sqrt((n - 2) / (n_eff - 2)))
 
 
 def _exp_model(t, b1, b2, d_p):

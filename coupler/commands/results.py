@@ -1,7 +1,8 @@
 """``coupler results``: the campaign's compact results and the reproduction report.
 
 ``collect`` analyses runs (where needed) and copies their compact statistics into the
-results folder; ``report`` regenerates docs/reproduction.md's tables and figures from
+results folder; ``restage`` re-derives their plateau verdicts after a change to the rule;
+``report`` regenerates docs/reproduction.md's tables and figures from
 that folder alone (:mod:`coupler.reproduction`)."""
 from __future__ import annotations
 
@@ -49,6 +50,17 @@ def register(sub) -> None:
                    help="the document to update (default docs/reproduction.md)")
     r.add_argument("--no-figures", action="store_true", help="tables only")
     r.set_defaults(func=report)
+    g = actions.add_parser("restage", help="re-derive each collected realisation's plateau "
+                                           "verdict from its frames.csv",
+                           description="After a change to the plateau rule "
+                                       "(coupler.analysis.stages.equilibrium_stage): the "
+                                       "verdict (reached, drift, drift_err) of every "
+                                       "summary.json in the results folder, from its N_f(t). "
+                                       "Refused where t_eq or N_f,eq would move: collect "
+                                       "those runs again. Then run `coupler results report`.")
+    g.add_argument("--results", default="results", metavar="DIR",
+                   help="results folder (default ./results)")
+    g.set_defaults(func=restage)
     k = actions.add_parser("campaign", help="run the campaign plan: resume or start each "
                                             "unfinished run, collect each finished one",
                            description="Take the runs of the plan in order: a finished run "
@@ -97,6 +109,21 @@ def collect(args) -> int:
             print(f"{s['run']}/{s['realisation']} ({s['paper_case']}): t = {s['t_reached']:.6g}"
                   f" of {s['duration']:g}, N_f,eq {st['N_f_eq']:.0f}, t_eq {st['t_eq']:.0f}, "
                   f"{'plateau' if st['reached'] else 'no plateau yet'}")
+    return 0
+
+
+def restage(args) -> int:
+    from coupler.reproduction.collect import restage as restage_results
+    if not os.path.isdir(args.results):
+        print(f"coupler results restage: {args.results}: no such results folder",
+              file=sys.stderr)
+        return 2
+    try:
+        changed = restage_results(args.results)
+    except ValueError as err:
+        print(f"coupler results restage: {err}", file=sys.stderr)
+        return 2
+    print(f"restaged {len(changed)} realisation(s)" + "".join(f"\n  {p}" for p in changed))
     return 0
 
 

@@ -28,11 +28,22 @@ def window_average(t: np.ndarray, y: np.ndarray, t0: float,
     var = float(np.mean(d * d))
     if var == 0.0:
         return mean, 0.0, int(ts.size)
+    tau = integral_time_scale(tu, d)
+    return mean, float(np.sqrt(var * min(1.0, 2.0 * tau / span))), int(ts.size)
+
+
+def integral_time_scale(t: np.ndarray, d: np.ndarray) -> float:
+    """Integral time scale (units of ``t``) of fluctuations ``d`` sampled at the evenly
+    spaced times ``t``: their autocorrelation summed up to its first zero crossing
+    (Sokal's window), ``h (1/2 + sum_k rho_k)``. About ``h/2`` for white noise, so that
+    ``T / (2 tau)`` counts the independent samples in a span T. 0 for constant ``d``."""
+    d = np.asarray(d, dtype=float) - np.mean(d)
+    var = float(np.mean(d * d))
+    if var == 0.0:
+        return 0.0
     m = d.size
     spec = np.fft.rfft(d, 2 * m)
     acf = np.fft.irfft(spec * np.conj(spec))[:m] / (var * m)
     first_neg = np.nonzero(acf <= 0.0)[0]
     cut = first_neg[0] if first_neg.size else m
-    h = tu[1] - tu[0]
-    tau = h * (0.5 + float(np.sum(acf[1:cut])))
-    return mean, float(np.sqrt(var * min(1.0, 2.0 * tau / span))), int(ts.size)
+    return (t[1] - t[0]) * (0.5 + float(np.sum(acf[1:cut])))

@@ -245,3 +245,47 @@ def collect_run(run_dir: str, results_dir: str, label: str | None = None,
                                              paper_case_of(name) or paper_case, label, name,
                                              len(found), role, series))
     return summaries
+
+
+#: The parts of a collected equilibrium stage that follow from N_f(t) alone.
+_STAGE_FROM_NF = ("N_f_eq", "t_eq", "reached", "drift", "drift_err", "window_start")
+
+
+def restage(results_dir: str) -> list[str]:
+    """Re-derive the plateau verdict of every collected realisation from its frames.csv
+    with the current :func:`~coupler.analysis.stages.equilibrium_stage` (after a change to
+    that rule): ``reached``, ``drift`` and ``drift_err`` in its summary.json are replaced
+    where they differ. ``N_f,eq``, ``t_eq`` and the window must come out as they were
+    (within the CSV's ten digits): the size distribution and the eq:fitting_Df fit start at
+    t_eq and need the dumps, so a rule that moves them needs `coupler results collect`
+    from the run directory, and ValueError names the realisation. Returns the summaries
+    rewritten."""
+    import warnings
+
+    from ..analysis.stages import equilibrium_stage
+    changed, moved = [], []
+    for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
+        directory = os.path.dirname(path)
+        with open(os.path.join(directory, "frames.csv"), newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            new = equilibrium_stage(np.array([float(r["time"]) for r in rows]),
+                                    np.array([float(r["N_f"]) for r in rows]))
+        with open(path) as fh:
+            summary = json.load(fh)
+        old = summary["stage"]
+        if any(not np.isclose(float(old[k]), new[k], rtol=1e-8, equal_nan=True)
+               for k in ("N_f_eq", "t_eq", "window_start")):
+            moved.append(os.path.relpath(directory, results_dir))
+            continue
+        if (bool(old["reached"]) != new["reached"]
+                or any(not np.isclose(float(old[k]), new[k], rtol=1e-8, equal_nan=True)
+                       for k in ("drift", "drift_err"))):
+            old.update({k: new[k] for k in ("reached", "drift", "drift_err")})
+            write_text_atomic(path, json.dumps(summary, indent=1, default=_fmt) + "\n")
+            changed.append(path)
+    if moved:
+        raise ValueError(f"the equilibrium window moves for {', '.join(moved)}: collect "
+                         "them again from their run directories (`coupler results collect`)")
+    return changed

@@ -27,6 +27,52 @@ def test_equilibrium_stage_of_a_relaxing_series():
     assert equilibrium_stage(t, noisy)["reached"]
 
 
+def _ar1(rng, n, rho, sd):
+    """AR(1) noise of lag-1 correlation ``rho`` and standard deviation ``sd``."""
+    e = rng.normal(scale=sd * np.sqrt(1 - rho ** 2), size=n)
+    x = np.empty(n)
+    x[0] = rng.normal(scale=sd)
+    for i in range(1, n):
+        x[i] = rho * x[i - 1] + e[i]
+    return x
+
+
+def test_the_drift_error_is_the_spread_of_drifts_of_correlated_fluctuations():
+    """Flat N_f with AR(1) fluctuations like Flo9's at equilibrium (1.2% about 1100 flocs,
+    lag-1 correlation 0.96 between frames 1 T0 apart): the reported drift error matches the
+    spread of the drifts over 300 realisations within 30% (measured: 0.79 of it; the
+    integral time scale summed to the first zero of the sampled autocorrelation comes
+    out short, and the spread itself is known to 4%), where an error that took the frames
+    as independent would be sqrt(1.96 / 0.04) = 7 times too small (measured 0.16 of it).
+    White fluctuations keep the plain error (measured 0.96 of the spread)."""
+    rng = np.random.default_rng(7)
+    t = np.arange(4001.0)
+    drifts, errs = [], []
+    for _ in range(300):
+        st = equilibrium_stage(t, 1100 * (1 + _ar1(rng, t.size, 0.96, 0.012)))
+        drifts.append(st["drift"])
+        errs.append(st["drift_err"])
+    assert np.median(errs) == pytest.approx(np.std(drifts), rel=0.3)
+    white = [equilibrium_stage(t, 1100 * (1 + 0.012 * rng.normal(size=t.size)))
+             for _ in range(300)]
+    assert (np.median([w["drift_err"] for w in white])
+            == pytest.approx(np.std([w["drift"] for w in white]), rel=0.15))
+
+
+def test_a_slowing_decline_is_not_taken_for_correlated_noise():
+    """A smooth decline with white noise of 3 flocs: the autocorrelation is read about a
+    quadratic fit, so the curve itself does not widen the error (measured 0.00048, the
+    plain error 0.00046; read about the straight line, the curve would pass for
+    correlated noise and give 0.008), and a decline of 13% across the window is no
+    plateau."""
+    t = np.arange(4001.0)
+    n_f = (1100 * (1 + 1.5 * np.exp(-t / 1500.0))
+           + 3 * np.random.default_rng(3).normal(size=t.size))
+    with pytest.warns(UserWarning, match="no equilibrium"):
+        st = equilibrium_stage(t, n_f)
+    assert st["drift"] < -0.12 and st["drift_err"] < 0.001 and not st["reached"]
+
+
 def test_exponential_fit_recovers_eq_fitting_df():
     t = np.linspace(2.0, 40.0, 60)
     b1, b2 = -0.006, -0.09

@@ -198,6 +198,32 @@ def test_every_claim_is_judged_without_any_run(tmp_path):
     assert len({c.id for c in CLAIMS}) == len(CLAIMS)
 
 
+def test_the_committed_plateau_verdicts_follow_the_current_rule(tmp_path):
+    """Each collected summary's plateau verdict is what equilibrium_stage gives on its
+    frames.csv today; after a change to the rule, `coupler results restage` (then
+    `coupler results report`) brings them up to date."""
+    from coupler.reproduction.collect import restage
+    shutil.copytree(os.path.join(REPO, "results"), tmp_path / "results")
+    assert restage(str(tmp_path / "results")) == [], "run `coupler results restage`"
+
+
+def test_restage_rewrites_a_stale_verdict_and_refuses_a_moved_window(tmp_path):
+    from coupler.reproduction.collect import restage
+    real = tmp_path / "res" / "Flo9_48_nsub12_seed1" / "run"
+    shutil.copytree(os.path.join(REPO, "results", "Flo9_48_nsub12_seed1", "run"), real)
+    summary = json.loads((real / "summary.json").read_text())
+    fresh = dict(summary["stage"])
+    summary["stage"].update(reached=not fresh["reached"], drift_err=0.0)
+    (real / "summary.json").write_text(json.dumps(summary))
+    assert main(["results", "restage", "--results", str(tmp_path / "res")]) == 0
+    assert json.loads((real / "summary.json").read_text())["stage"] == pytest.approx(fresh)
+    summary["stage"] = dict(fresh, t_eq=fresh["t_eq"] + 5.0)
+    (real / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(ValueError, match="Flo9_48_nsub12_seed1/run: collect them again"):
+        restage(str(tmp_path / "res"))
+    assert main(["results", "restage", "--results", str(tmp_path / "nowhere")]) == 2
+
+
 def test_paper_cases_from_names_and_progress_over_segments(tmp_path):
     assert paper_case_of("Flo9_64_seeds") == "Flo9"
     assert paper_case_of("Flo11_seed2") == "Flo11"
