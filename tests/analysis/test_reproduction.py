@@ -352,7 +352,8 @@ def _fake_run(run_dir, t_end, wall_h_of_t, times):
     (run_dir / "coupler.log").write_text("".join(lines))
 
 
-def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(tmp_path):
+def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(tmp_path,
+                                                                              capsys):
     from coupler.reproduction.campaign import campaign_status, load_plan
     (tmp_path / "cases").mkdir()
     (tmp_path / "results").mkdir()
@@ -379,6 +380,11 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert rows["Flo9_a_seed3"]["wall_h"] is None
     # no sibling: its own rate over its last quarter, carried on to t = 100
     assert rows["Flo4_b"]["left_h"] == pytest.approx(0.5, abs=1e-3)
+    assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
+                 str(tmp_path / "results"), "--status"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "at t = 40 (to t = 100); not collected; 0.70 h spent; about 1.44 h left" in lines[1]
+    assert lines[2].endswith("not started (to t = 100); not collected; about 2.00 h left")
 
 
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
