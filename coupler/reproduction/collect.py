@@ -27,11 +27,13 @@ import glob
 import json
 import os
 import re
+import warnings
 
 import h5py
 import numpy as np
 
 from ..analysis.ensemble_stats import realisations as realisation_dirs
+from ..analysis.stages import equilibrium_stage
 from ..atomic_files import replace_atomically, write_text_atomic
 from ..config import load_case
 from ..models.paper_cases import FLOCCULATION
@@ -247,10 +249,6 @@ def collect_run(run_dir: str, results_dir: str, label: str | None = None,
     return summaries
 
 
-#: The parts of a collected equilibrium stage that follow from N_f(t) alone.
-_STAGE_FROM_NF = ("N_f_eq", "t_eq", "reached", "drift", "drift_err", "window_start")
-
-
 def restage(results_dir: str) -> list[str]:
     """Re-derive the plateau verdict of every collected realisation from its frames.csv
     with the current :func:`~coupler.analysis.stages.equilibrium_stage` (after a change to
@@ -260,9 +258,6 @@ def restage(results_dir: str) -> list[str]:
     t_eq and need the dumps, so a rule that moves them needs `coupler results collect`
     from the run directory, and ValueError names the realisation. Returns the summaries
     rewritten."""
-    import warnings
-
-    from ..analysis.stages import equilibrium_stage
     changed, moved = [], []
     for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
         directory = os.path.dirname(path)
