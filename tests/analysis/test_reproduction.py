@@ -309,17 +309,25 @@ def _tiny_case(path, name, duration):
                     "checkpoint_every = 1.0\nprogress_every = 5\n")
 
 
+def _tiny_plan(tmp_path, durations: dict, plan: str):
+    """A repository in ``tmp_path``: a tiny case per ``{name: duration}`` in cases/, and
+    results/campaign.toml holding ``plan``; returns the plan's path."""
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "results").mkdir()
+    for name, duration in durations.items():
+        _tiny_case(tmp_path / "cases" / f"{name}.toml", name, duration)
+    plan_path = tmp_path / "results" / "campaign.toml"
+    plan_path.write_text(plan)
+    return plan_path
+
+
 def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_path):
     from mpi4py import MPI
 
     from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
-    (tmp_path / "cases").mkdir()
-    (tmp_path / "results").mkdir()
-    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 4.0)
-    _tiny_case(tmp_path / "cases" / "Flo4_b.toml", "Flo4_b", 3.0)
-    plan_path = tmp_path / "results" / "campaign.toml"
-    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\n'
-                         '[[run]]\ncase = "cases/Flo4_b.toml"\nrole = "ladder"\n')
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 4.0, "Flo4_b": 3.0},
+                           '[[run]]\ncase = "cases/Flo9_a.toml"\n'
+                           '[[run]]\ncase = "cases/Flo4_b.toml"\nrole = "ladder"\n')
     plan = load_plan(str(plan_path))
     runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
     world = MPI.COMM_WORLD
@@ -355,13 +363,9 @@ def _fake_run(run_dir, t_end, wall_h_of_t, times):
 def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(tmp_path,
                                                                               capsys):
     from coupler.reproduction.campaign import campaign_status, load_plan
-    (tmp_path / "cases").mkdir()
-    (tmp_path / "results").mkdir()
-    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 100.0)
-    _tiny_case(tmp_path / "cases" / "Flo4_b.toml", "Flo4_b", 100.0)
-    plan_path = tmp_path / "results" / "campaign.toml"
-    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2, 3]\n'
-                         '[[run]]\ncase = "cases/Flo4_b.toml"\n')
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 100.0, "Flo4_b": 100.0},
+                           '[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2, 3]\n'
+                           '[[run]]\ncase = "cases/Flo4_b.toml"\n')
     runs = tmp_path / "runs"
     # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40); seed 2 ran
     # slower to t = 40; Flo4_b alone at a steady 0.01 h per unit time to t = 50
@@ -392,11 +396,8 @@ def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
 
     from coupler.config import load_case
     from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
-    (tmp_path / "cases").mkdir()
-    (tmp_path / "results").mkdir()
-    _tiny_case(tmp_path / "cases" / "Flo9_a.toml", "Flo9_a", 2.0)
-    plan_path = tmp_path / "results" / "campaign.toml"
-    plan_path.write_text('[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [4, 7]\n')
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 2.0},
+                           '[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [4, 7]\n')
     plan = load_plan(str(plan_path))
     assert [(p.name, p.seed, p.series) for p in plan] == [("Flo9_a_seed4", 4, "Flo9_a"),
                                                           ("Flo9_a_seed7", 7, "Flo9_a")]
