@@ -43,9 +43,10 @@ def run(args) -> int:
     nums = planner.stability(case, est)
     print(preflight.report(nums))
     disk = planner.disk_estimate(case)
-    print(f"  disk: dumps {_size(disk['dumps'])} ({disk['frames']} frames), snapshots "
-          f"{_size(disk['snapshots'])}, checkpoints {_size(disk['checkpoints'])} (two kept): "
-          f"about {_size(disk['total'])}"
+    size = planner.byte_size
+    print(f"  disk: dumps {size(disk['dumps'])} ({disk['frames']} frames), snapshots "
+          f"{size(disk['snapshots'])}, checkpoints {size(disk['checkpoints'])} (two kept): "
+          f"about {size(disk['total'])}"
           + (f" for {disk['members']} ensemble members" if disk["members"] > 1 else ""))
     refused = _refusal(nums)
     if refused:
@@ -122,8 +123,3 @@ def _check_members(case, est) -> bool:
     return refused
 
 
-def _size(nbytes: float) -> str:
-    for unit in ("B", "kB", "MB", "GB", "TB"):
-        if nbytes < 1000 or unit == "TB":
-            return f"{nbytes:.3g} {unit}"
-        nbytes /= 1000

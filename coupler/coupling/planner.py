@@ -134,10 +134,10 @@ def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
 
 
 #: Bytes per atom of a dump frame (13 columns at 10 significant digits; the Flo9 run of
-#: docs/flo9_equilibrium.md: 140 with 12) and of a LAMMPS
+#: docs/flo9_equilibrium.md: 140 with 12; a Flo9 run at 48^3 to t = 4000: 156) and of a LAMMPS
 #: restart (positions, velocities, the contact history and resistance values; measured on
 #: Flo9 flocs: 305-350 bytes), for :func:`disk_estimate`.
-DUMP_BYTES_PER_ATOM = 150
+DUMP_BYTES_PER_ATOM = 160
 RESTART_BYTES_PER_ATOM = 400
 
 
@@ -161,6 +161,22 @@ def disk_estimate(case) -> dict:
     ckpts = 2 * (fluid_ckpt + p["N"] * RESTART_BYTES_PER_ATOM)
     return {"dumps": k * dumps, "frames": frames, "snapshots": k * snaps,
             "checkpoints": k * ckpts, "total": k * (dumps + snaps + ckpts), "members": k}
+
+
+def disk_still_needed(case, t_done: float = 0.0) -> float:
+    """Bytes a run of ``case`` still writes from particle time ``t_done`` (T0) on: the
+    dumps and fluid snapshots of the rest of its duration, and a full set of checkpoints."""
+    est = disk_estimate(case)
+    left = max(0.0, 1.0 - t_done / case["coupling"]["duration"])
+    return left * (est["dumps"] + est["snapshots"]) + est["checkpoints"]
+
+
+def byte_size(nbytes: float) -> str:
+    """``nbytes`` in B, kB, MB, GB or TB (powers of 1000), three digits."""
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if nbytes < 1000 or unit == "TB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1000
 
 
 def read_ladder(path: str = LADDER_CSV) -> list[dict]:

@@ -42,7 +42,7 @@ import numpy as np
 from ..atomic_files import write_text_atomic
 from ..config import dump_case, load_case
 from ..config.tables import member_cases
-from ..coupling import preflight
+from ..coupling import planner, preflight
 from ..coupling.fluid_source import FluidSource
 from ..coupling.frozen_source import FrozenFlowSource
 from ..coupling.sampling import SlabSampler
@@ -639,7 +639,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     # where the checkpoints are: the run's, or every member's (resumed at a common step)
     ckpt_dirs = ([RunDirectory(os.path.join(out_dir, "members", name)) for name, _ in members]
                  if members else [directory])
-    usable, warnings, has_run = [], [], False
+    usable, warnings, has_run, t_done = [], [], False, 0.0
     if resume or extend is not None:
         has_run = on_root(comm, directory.identity) is not None
         if has_run:
@@ -680,6 +680,7 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
                 ("members",) if members else RUN_SUBDIRS)
         for d, (_, member_case) in zip(ckpt_dirs if members else [], members or []):
             on_root(comm, d.claim_fresh, member_case, True, RUN_SUBDIRS)
+    on_root(comm, _check_free_space, case, out_dir, t_done)
     if members:
         from .ensemble import EnsembleRun
         run = EnsembleRun(case, members, out_dir, comm, quiet=quiet,
@@ -694,6 +695,20 @@ def run_case(path: str, out_dir: str, comm, resume: bool = False, quiet: bool = 
     finally:
         run.close()
         sys.stdout.flush()
+
+
+def _check_free_space(case, out_dir: str, t_done: float) -> None:
+    """Refuse a run whose outputs from ``t_done`` on (``coupler plan``'s disk estimate) do
+    not fit in the free space of ``out_dir``'s disk: at the start, not hours later from a
+    full disk."""
+    need = planner.disk_still_needed(case, t_done)
+    free = shutil.disk_usage(out_dir).free
+    if need > free:
+        size = planner.byte_size
+        raise RunDirError(f"{out_dir}: the run would write about {size(need)} more (dumps, "
+                          f"snapshots, checkpoints; coupler plan CASE lists them) but its disk "
+                          f"has {size(free)} free: free some space, or dump less often "
+                          f"([coupling] dump_every)")
 
 
 def _read_summary(out_dir: str) -> dict:

@@ -264,6 +264,26 @@ def test_user_errors_exit_2_with_one_line(tmp_path, capsys, problem, expected):
     assert expected in msg and msg.count("\n") == 1, msg
 
 
+def test_a_run_that_would_fill_the_disk_is_refused_at_the_start(tmp_path, capsys, monkeypatch):
+    """The free space is checked against what is still to be written: a resume needs less."""
+    import shutil
+
+    from coupler.config import load_case
+    from coupler.coupling.planner import disk_still_needed
+    case, out = uniform_case(tmp_path), tmp_path / "out"
+    assert coupler_run(case, "--out", out, "--max-steps", 5) == 0      # to t = 0.225 of 0.45
+    fresh, rest = disk_still_needed(load_case(case)), disk_still_needed(load_case(case), 0.225)
+    assert rest < 0.75 * fresh                  # the dumps, not the checkpoints, dominate
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage._replace(free=(fresh + rest) / 2))
+    assert main(["run", str(case), "--out", str(tmp_path / "new")]) == 2
+    msg = capsys.readouterr().out
+    assert "the run would write about" in msg and "free: free some space" in msg, msg
+    assert msg.count("\n") == 1 and not list((tmp_path / "new" / "dumps").iterdir())
+    assert coupler_run(case, "--out", out, "--resume") == 0
+    assert len(read_dumps(out)[0]) == 11
+
+
 def test_read_only_run_directory(tmp_path, capsys):
     if os.geteuid() == 0:
         pytest.skip("root writes into read-only directories")
