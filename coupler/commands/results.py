@@ -80,8 +80,9 @@ def register(sub) -> None:
                    help="the report regenerated after each collection (default "
                         "docs/reproduction.md)")
     k.add_argument("--no-report", action="store_true", help="do not regenerate the report")
-    k.add_argument("--status", action="store_true", help="say where each run stands; run "
-                                                         "nothing")
+    k.add_argument("--status", action="store_true",
+                   help="say where each run stands, the wall hours spent and about how "
+                        "many are left (docs/reproduction.md); run nothing")
     k.add_argument("--hours", type=float, default=None, metavar="H",
                    help="stop after the first fluid step past H hours of wall time, with a "
                         "checkpoint (a session's or job's time limit); start again to go on")
@@ -162,6 +163,9 @@ def campaign(args) -> int:
             wall = ("" if row["wall_h"] is None else f"; {row['wall_h']:.2f} h spent")
             if row["left_h"] is not None and not row["finished"]:
                 wall += f"; about {row['left_h']:.2f} h left"
+                if row["guide"] is not None:
+                    wall += (f" (at the pace of {row['guide']}"
+                             + (f" x {row['scale']:.2f})" if row["scale"] != 1.0 else ")"))
             print(f"{row['name']:<28} {row['role']:<9} {where} (to t = {row['duration']:g});"
                   f" {got}{wall}")
         return 0

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import CaseError, load_case
-from .collect import ROLES, _progress, collect_run, progress_table
+from .collect import ROLES, _progress, collect_run, paper_case_of, progress_table
 
 
 @dataclass(frozen=True)
@@ -165,9 +165,17 @@ class _Pace:
 def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
     """Per planned run: ``name, role, duration, t`` (None: not started), ``finished``,
     ``collected`` (time of the collected results, or None), ``wall_h`` (wall hours spent,
-    None when unknown) and ``left_h``: wall hours still needed, at the pace of the most
-    advanced run of its series (itself or a sibling seed: the pace changes over a run, so
-    the sibling's record is the better guess), None when there is nothing to go by."""
+    None when unknown), ``left_h``: wall hours still needed (None when there is nothing to
+    go by), and ``guide``, ``scale``: the run whose record gave ``left_h`` and the factor
+    applied to it. The pace changes over a run (flocs grow), so the record of a run that
+    went further beats a run's own rate. A run under way follows
+
+    * the most advanced run of its series (a sibling seed) that went further, as it is;
+    * else the most advanced run of its paper case on another rung that went further,
+      scaled by the ratio of the two runs' wall hours at this run's particle time;
+    * else its own rate over its last quarter, carried on.
+
+    A run not started yet takes the whole estimated time of its series' most advanced run."""
     rows, paces = [], {}
     for p in plan:
         duration = load_case(p.case)["coupling"]["duration"]
@@ -175,19 +183,41 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         t = _where(out)
         pace = _Pace(out) if t is not None else None
         if pace is not None and pace.known:
-            paces[p.name] = (p.series, t, pace)
+            paces[p.name] = (p.series, paper_case_of(p.name), t, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": t is not None and t >= duration * (1 - 1e-9),
                      "collected": _collected_time(results_dir, p.name),
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
-                     "left_h": None})
+                     "left_h": 0.0 if t is not None and t >= duration * (1 - 1e-9) else None,
+                     "guide": None, "scale": 1.0})
+
+    def furthest(beyond: float, keep) -> str | None:
+        found = [(g_t, name) for name, (series, case, g_t, _) in paces.items()
+                 if g_t > beyond and keep(series, case)]
+        return max(found)[1] if found else None
+
+    for p, row in zip(plan, rows):          # runs under way; theirs guide those not started
+        if row["finished"] or p.name not in paces:
+            continue
+        t, own = row["t"], paces[p.name][3]
+        guide = furthest(t, lambda series, case: series == p.series)
+        if guide is None:
+            guide = furthest(t, lambda series, case: series != p.series
+                             and case == paper_case_of(p.name))
+            if guide is not None and t > 0:
+                row["scale"] = own.at(t) / paces[guide][3].at(t)
+            else:
+                guide = p.name
+        pace = paces[guide][3]
+        row.update(guide=None if guide == p.name else guide,
+                   left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t)))
+    by_name = {row["name"]: row for row in rows}
     for p, row in zip(plan, rows):
-        guides = [(t, pace) for series, t, pace in paces.values() if series == p.series]
-        if row["finished"]:
-            row["left_h"] = 0.0
-        elif guides:
-            pace = max(guides, key=lambda g: g[0])[1]
-            row["left_h"] = pace.at(row["duration"]) - pace.at(row["t"] or 0.0)
+        if not row["finished"] and p.name not in paces:
+            sibling = furthest(-1.0, lambda series, case: series == p.series)
+            if sibling is not None and by_name[sibling]["left_h"] is not None:
+                row.update(guide=sibling, left_h=by_name[sibling]["wall_h"]
+                           + by_name[sibling]["left_h"])
     return rows
 
 

@@ -363,16 +363,20 @@ def _fake_run(run_dir, t_end, wall_h_of_t, times):
 def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(tmp_path,
                                                                               capsys):
     from coupler.reproduction.campaign import campaign_status, load_plan
-    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 100.0, "Flo4_b": 100.0},
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 100.0, "Flo4_b": 100.0, "Flo9_c": 100.0},
                            '[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2, 3]\n'
-                           '[[run]]\ncase = "cases/Flo4_b.toml"\n')
+                           '[[run]]\ncase = "cases/Flo4_b.toml"\n'
+                           '[[run]]\ncase = "cases/Flo9_c.toml"\nseeds = [1, 2]\n')
     runs = tmp_path / "runs"
     # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40); seed 2 ran
-    # slower to t = 40; Flo4_b alone at a steady 0.01 h per unit time to t = 50
-    _fake_run(runs / "Flo9_a_seed1", 100.0, lambda t: (t + t * t / 100) / 100,
-              range(10, 101, 10))
+    # slower to t = 40; Flo4_b alone at a steady 0.01 h per unit time to t = 50; Flo9_c, on
+    # another rung of the same paper case, 1.5 times slower than Flo9_a, to t = 20
+    def slowing(t):
+        return (t + t * t / 100) / 100
+    _fake_run(runs / "Flo9_a_seed1", 100.0, slowing, range(10, 101, 10))
     _fake_run(runs / "Flo9_a_seed2", 40.0, lambda t: 0.7 * t / 40, range(10, 41, 10))
     _fake_run(runs / "Flo4_b", 50.0, lambda t: 0.01 * t, range(10, 51, 10))
+    _fake_run(runs / "Flo9_c_seed1", 20.0, lambda t: 1.5 * slowing(t), range(5, 21, 5))
     rows = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
                                                   str(tmp_path / "results"))}
     assert rows["Flo9_a_seed1"]["finished"] and rows["Flo9_a_seed1"]["left_h"] == 0.0
@@ -384,11 +388,23 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert rows["Flo9_a_seed3"]["wall_h"] is None
     # no sibling: its own rate over its last quarter, carried on to t = 100
     assert rows["Flo4_b"]["left_h"] == pytest.approx(0.5, abs=1e-3)
+    assert rows["Flo4_b"]["guide"] is None
+    # no sibling ahead: the furthest run of its paper case on another rung, scaled
+    assert rows["Flo9_c_seed1"]["guide"] == "Flo9_a_seed1"
+    assert rows["Flo9_c_seed1"]["scale"] == pytest.approx(1.5, rel=1e-3)
+    assert rows["Flo9_c_seed1"]["left_h"] == pytest.approx(1.5 * (2.0 - 0.24), abs=2e-3)
+    # not started: the whole estimated time of the series' furthest run
+    assert rows["Flo9_c_seed2"]["guide"] == "Flo9_c_seed1"
+    assert rows["Flo9_c_seed2"]["left_h"] == pytest.approx(3.0, abs=2e-3)
     assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
                  str(tmp_path / "results"), "--status"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert "at t = 40 (to t = 100); not collected; 0.70 h spent; about 1.44 h left" in lines[1]
-    assert lines[2].endswith("not started (to t = 100); not collected; about 2.00 h left")
+    assert lines[1].endswith("at t = 40 (to t = 100); not collected; 0.70 h spent; "
+                             "about 1.44 h left (at the pace of Flo9_a_seed1)")
+    assert lines[2].endswith("not started (to t = 100); not collected; about 2.00 h left "
+                             "(at the pace of Flo9_a_seed1)")
+    assert lines[3].endswith("about 0.50 h left")
+    assert lines[4].endswith("about 2.64 h left (at the pace of Flo9_a_seed1 x 1.50)")
 
 
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
