@@ -106,7 +106,7 @@ MUTATIONS = (
              ("tests/coupling/test_run_directory.py::"
               "test_the_fluid_ahead_of_the_particles_changes_no_bit",)),
     Mutation("claims_loose_tolerance", "an 'about x' of the paper counted as reproduced "
-             "within 75% instead of 25%", "coupler/reproduction/claims.py",
+             "within 75% instead of 25%", "coupler/reproduction/rules.py",
              "RELATIVE_TOL, PARTLY_TOL = 0.25, 0.5", "RELATIVE_TOL, PARTLY_TOL = 0.75, 0.5",
              ("tests/analysis/test_reproduction.py::"
               "test_about_x_is_reproduced_within_a_quarter_or_two_seed_spreads",)),

@@ -18,9 +18,10 @@ import numpy as np
 
 from ..analysis.ensemble_stats import combine, plot_comparison
 from ..atomic_files import write_text_atomic
-from .claims import SWEEPS, VERDICTS, evaluate_all
+from .claims import evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, campaign_by_case, load_all, rung_key, spread
+from .rules import SWEEPS, VERDICTS
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
 
@@ -107,7 +108,7 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
 def constraint_table(realisations: list[Realisation]) -> str:
     """The paper's section-4.6 statistics (Flo9) per run and role, over each run's window,
     with the paper's values in the first row."""
-    from .claims import big_growth_mean, big_whole_mean
+    from .rules import big_growth_mean, big_whole_mean
     cols = [("mean D_f/eta", "< 1", lambda r: r.frames_mean("D_f_mean") / r.eta),
             ("theta_big", "~0.2", lambda r: r.frames_mean("theta_big")),
             ("theta_big,id,shr", "~0.1", lambda r: r.transitions_mean("theta_big_id_shr")),

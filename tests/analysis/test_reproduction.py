@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from coupler.cli import main
-from coupler.reproduction.claims import CLAIMS, Outcome, approx_verdict, evaluate_all
+from coupler.reproduction.claims import CLAIMS, evaluate_all
+from coupler.reproduction.rules import Outcome, approx_verdict
 from coupler.reproduction.collect import paper_case_of, progress_table
 from coupler.reproduction.report import render, replace_block
 from coupler.reproduction.results import Spread, load_results

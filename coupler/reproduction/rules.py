@@ -1,0 +1,380 @@
+"""How the paper's findings are judged: the statistics of one realisation, the verdict
+rules, and the rule factories that :mod:`coupler.reproduction.claims` builds its findings
+from.
+
+Verdicts. ``reproduced``, ``partly``, ``not``, or ``pending`` (the case has not been run
+at the campaign rung, or its N_f has not reached a plateau yet: the value shown is then
+provisional, from the last third of the run). A value the paper gives as "about x" (read
+off a figure of one realisation) is reproduced when ours lies within the larger of twice
+the seed spread and 25% of x, partly within 50%, otherwise not. A trend across a sweep
+is reproduced when the case means are ordered as the paper says and neighbours differ by
+more than their combined spread, partly when ordered but within the spread, not when a
+pair is reversed by more than the spread.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..models.paper_cases import FLOCCULATION
+from .results import Realisation, Spread, spread
+
+VERDICTS = ("reproduced", "partly", "not", "pending")
+SWEEPS = {"cohesion": ["Flo1", "Flo2", "Flo3", "Flo4", "Flo5"],
+          "shear rate": ["Flo6", "Flo7", "Flo8", "Flo9"],
+          "Stokes": ["Flo10", "Flo11", "Flo12", "Flo13"],
+          "Flo14, Flo15": ["Flo14", "Flo15"]}
+#: The paper's parameters of each case (tab:flocculation cases).
+PARAM = {name: {"rho_s": v[2], "St": v[3], "Co": v[4], "G": v[5]}
+         for name, v in FLOCCULATION.items()}
+RELATIVE_TOL, PARTLY_TOL = 0.25, 0.5
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Our value (text, with seed spread), the verdict, and a note on how it was judged."""
+
+    ours: str
+    verdict: str
+    note: str = ""
+
+
+# ---- statistics of one realisation --------------------------------------------------------
+def t_eq(r: Realisation) -> float:
+    return float(r.summary["stage"]["t_eq"])
+
+
+def n_f_eq(r: Realisation) -> float:
+    return float(r.summary["stage"]["N_f_eq"])
+
+
+def window_mean(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.frames_mean(column)
+
+
+def over_eta(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.frames_mean(column) / r.eta
+
+
+def transitions_mean(column: str) -> Callable[[Realisation], float]:
+    return lambda r: r.transitions_mean(column)
+
+
+def big_growth_mean(r: Realisation) -> float:
+    """Mean Delta t_big,gro (T0): how long the big flocs whose episodes start in the
+    equilibrium window kept growing (those still growing at the run's end left out)."""
+    g = r.big_growth
+    if not g or "growth" not in g or g["growth"].size == 0:
+        return float("nan")
+    m = r.in_window(g["start"]) & (g["growth_censored"] == 0)
+    return float(g["growth"][m].mean()) if m.any() else float("nan")
+
+
+def big_whole_mean(r: Realisation) -> float:
+    """Mean time (T0) the big flocs whose episodes start in the equilibrium window stayed
+    big and whole (episodes cut by the run's end left out)."""
+    g = r.big_growth
+    if not g or g["duration"].size == 0:
+        return float("nan")
+    m = r.in_window(g["start"]) & (g["censored"] == 0)
+    return float(g["duration"][m].mean()) if m.any() else float("nan")
+
+
+def size_decay(r: Realisation) -> tuple[float, float, bool]:
+    """The equilibrium size distribution: decay rate of ln(pdf) per unit D_f/D_p (least
+    squares over the occupied bins), its R^2, and whether the smallest bin holds the peak."""
+    s = r.sizes
+    if not s or s["count"].size < 3:
+        return float("nan"), float("nan"), False
+    ok = s["count"] > 0
+    x = 0.5 * (s["Df_over_Dp_lo"] + s["Df_over_Dp_hi"])[ok]
+    y = np.log(s["pdf"][ok])
+    slope, icpt = np.polyfit(x, y, 1)
+    res = y - (slope * x + icpt)
+    r2 = 1.0 - res @ res / np.sum((y - y.mean()) ** 2)
+    return float(-slope), float(r2), bool(np.argmax(s["pdf"]) == 0)
+
+
+def mean_abs_cos(r: Realisation, size_class: str, pair: str) -> tuple[float, int]:
+    """Mean |cos| of an alignment pair in a size class (uniform directions: 0.5) and the
+    number of samples of the class."""
+    a = r.alignment
+    if not a:
+        return float("nan"), 0
+    m = (a["size_class"] == size_class) & (a["pair"] == pair)
+    if not m.any():
+        return float("nan"), 0
+    lo, hi, pdf = a["abs_cos_lo"][m], a["abs_cos_hi"][m], a["pdf"][m]
+    n = int(a["samples"][m][0])
+    total = np.sum(pdf * (hi - lo))
+    return (float(np.sum(pdf * (hi - lo) * 0.5 * (lo + hi)) / total) if total > 0
+            else float("nan")), n
+
+
+# ---- judging ---------------------------------------------------------------------------------
+def _pending_run(cases) -> Outcome:
+    return Outcome("-", "pending", f"not run yet ({', '.join(cases)})")
+
+
+def _provisional(s: Spread, verdict: str, note: str = "") -> Outcome:
+    if s.final:
+        return Outcome(str(s), verdict, note)
+    return Outcome(str(s), "pending",
+                   "no plateau yet; provisional value (last third of the run)"
+                   + (f"; it would be '{verdict}'" if verdict != "pending" else "")
+                   + (f"; {note}" if note else ""))
+
+
+def share_verdict(hits: int, total: int) -> str:
+    """Reproduced when every realisation shows it, not when none does, else partly."""
+    return "reproduced" if hits == total else ("not" if hits == 0 else "partly")
+
+
+def approx_verdict(s: Spread, paper: float) -> str:
+    """Reproduced within max(2 sd, 25%), partly within 50%, else not (module docstring)."""
+    if s.n == 0 or not np.isfinite(s.mean):
+        return "pending"
+    d = abs(s.mean - paper)
+    if d <= max(2.0 * s.sd, RELATIVE_TOL * abs(paper)):
+        return "reproduced"
+    return "partly" if d <= PARTLY_TOL * abs(paper) else "not"
+
+
+def one_case(rule: Callable[..., Outcome]):
+    """A rule judged on one case's realisations, ``rule(rs, *args)``, as the factory
+    ``rule(case, *args)`` of its ``evaluate(data)``: pending while the case is not in the
+    results."""
+    @functools.wraps(rule)
+    def factory(case: str, *args):
+        def evaluate(data):
+            rs = data.get(case)
+            return rule(rs, *args) if rs else _pending_run([case])
+        return evaluate
+    return factory
+
+
+@one_case
+def approx(rs, stat, paper: float) -> Outcome:
+    """"About ``paper``" in the case (:func:`one_case`)."""
+    s = spread([stat(r) for r in rs], rs)
+    return _provisional(s, approx_verdict(s, paper))
+
+
+@one_case
+def condition(rs, stat, test: Callable[[float], bool], rule: str) -> Outcome:
+    """A bound or inequality on one statistic of the case: reproduced when every
+    realisation satisfies ``test``, not when none does, partly otherwise."""
+    values = [stat(r) for r in rs]
+    s = spread(values, rs)
+    hits = sum(bool(test(v)) for v in values if np.isfinite(v))
+    verdict = share_verdict(hits, s.n)
+    return _provisional(s, verdict, rule)
+
+
+def order_verdict(spreads: list[Spread], sign: int) -> str:
+    """Verdict on ``spreads`` that should rise (``sign`` +1) or fall (-1) in the order
+    given: reproduced when every neighbouring pair differs that way by more than their
+    combined spread, not when a pair is reversed by more than it, else partly."""
+    ordered, resolved, reversed_ = True, True, False
+    for a, b in zip(spreads, spreads[1:]):
+        diff = sign * (b.mean - a.mean)
+        tol = np.hypot(a.sd, b.sd)
+        ordered &= diff > 0
+        resolved &= diff > tol
+        reversed_ |= diff < -tol
+    return "not" if reversed_ else "reproduced" if ordered and resolved else "partly"
+
+
+def trend(cases: list[str], param: str | None, stat, sign: int, label: str = ""):
+    """``stat`` grows with the case parameter ``param`` (``sign`` +1) or falls (-1)
+    across ``cases``, or along ``cases`` as listed where ``param`` is None (module
+    docstring for the verdict)."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if len(have) < 2:
+            return _pending_run([c for c in cases if c not in have] or cases)
+        if param is not None:
+            have.sort(key=lambda c: PARAM[c][param])
+        spreads = [spread([stat(r) for r in data[c]], data[c]) for c in have]
+        verdict = order_verdict(spreads, sign)
+        ours = "; ".join(f"{c} {s}" for c, s in zip(have, spreads))
+        final = all(s.final for s in spreads)
+        missing = [c for c in cases if c not in have]
+        if not final or missing:
+            why = []
+            if missing:
+                why.append(f"not run yet: {', '.join(missing)}")
+            if not final:
+                why.append("no plateau yet in some cases")
+            return Outcome(ours, "pending", "; ".join(why) + f"; so far it would be '{verdict}'")
+        return Outcome(ours, verdict, label)
+    return evaluate
+
+
+def needs(cases: list[str], evaluate: Callable[[dict], Outcome]) -> Callable[[dict], Outcome]:
+    """``evaluate`` (judged on the cases at hand), pending until every one of ``cases``
+    is in the results."""
+    def wrapped(data):
+        out = evaluate(data)
+        missing = [c for c in cases if not data.get(c)]
+        if not missing:
+            return out
+        if out.verdict == "pending":
+            return Outcome(out.ours, "pending", f"{out.note}; not run yet: {', '.join(missing)}")
+        return Outcome(out.ours, "pending", f"not run yet: {', '.join(missing)}; so far "
+                                            f"'{out.verdict}' ({out.note})")
+    return wrapped
+
+
+def not_judged(reason: str) -> Callable[[dict], Outcome]:
+    """A finding no statistic of ours tests (an anecdote, an interpretation)."""
+    return lambda data: Outcome("-", "pending", reason)
+
+
+@one_case
+def plateau(rs) -> Outcome:
+    """N_f falls from N and levels off at N_f,eq."""
+    s_n, s_t = spread([n_f_eq(r) for r in rs], rs), spread([t_eq(r) for r in rs], rs)
+    reached = sum(r.reached for r in rs)
+    ours = f"N_f,eq {s_n}, t_eq {s_t}; plateau in {reached} of {len(rs)}"
+    if reached == len(rs):
+        return Outcome(ours, "reproduced")
+    drifts = ", ".join(f"{100 * r.summary['stage']['drift']:.1f}%" for r in rs)
+    return Outcome(ours, "pending", f"N_f still drifts across the last third ({drifts}) "
+                                    f"at t = {min(r.t_end for r in rs):.0f}")
+
+
+@one_case
+def rise_and_fall(rs) -> Outcome:
+    """The counts of flocs with N_p = 2 and 3 peak, then decline."""
+    notes, ok = [], 0
+    for r in rs:
+        t = r.frames["time"]
+        good = True
+        for col in ("N_f_2", "N_f_3"):
+            k = int(np.argmax(r.frames[col]))
+            good &= 0 < k < t.size - 1 and r.frames[col][-1] < 0.7 * r.frames[col][k]
+            notes.append(f"{col[4:]}: peak {r.frames[col][k]:.0f} at t = {t[k]:.0f}, "
+                         f"last {r.frames[col][-1]:.0f}")
+        ok += good
+    verdict = share_verdict(ok, len(rs))
+    return Outcome(notes[0] + "; " + notes[1] + f" ({rs[0].name})", verdict,
+                   f"{ok} of {len(rs)} realisations peak and fall below 70% of the peak")
+
+
+@one_case
+def ad_vs_br(rs) -> Outcome:
+    """theta_ad differs from theta_br in the equilibrium stage."""
+    diffs, sig = [], 0
+    for r in rs:
+        m = r.in_window(r.transitions["t_start"])
+        d = r.transitions["theta_ad"][m] - r.transitions["theta_br"][m]
+        diffs.append(d.mean())
+        sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
+    s = spread(diffs, rs)
+    verdict = share_verdict(sig, len(rs))
+    return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
+                                    "standard errors of the interval mean")
+
+
+def psd_shape(cases: list[str]):
+    """Peak in the smallest bin, exponential decay in D_f."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        parts, good, total, final = [], 0, 0, True
+        for c in have:
+            rates = [size_decay(r) for r in data[c]]
+            total += len(rates)
+            good += sum(peak and r2 >= 0.9 for _, r2, peak in rates)
+            final &= all(r.reached for r in data[c])
+            parts.append(f"{c}: decay {spread([x[0] for x in rates], data[c])} per D_p, "
+                         f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}")
+        verdict = share_verdict(good, total)
+        if len(have) < len(cases) or not final:
+            why = "not all cases run" if len(have) < len(cases) else "no plateau yet"
+            return Outcome("; ".join(parts), "pending", f"{why}; so far '{verdict}'")
+        return Outcome("; ".join(parts), verdict, "peak in the first bin and ln(pdf) linear "
+                                                  "in D_f/D_p with R^2 >= 0.9")
+    return evaluate
+
+
+@one_case
+def alignment(rs, size_class: str, pair: str, aligned: bool) -> Outcome:
+    """Mean |cos| of an alignment pair in a size class: aligned when above 0.6, no
+    preference between 0.4 and 0.6 (uniform directions give 0.5)."""
+    vals = [mean_abs_cos(r, size_class, pair) for r in rs]
+    n = sum(v[1] for v in vals)
+    if n == 0:
+        return Outcome("no flocs in the class", "not",
+                       "every elongated floc of two or more spheres has D_f >= 2 D_p, "
+                       "which is 0.89 eta in Flo9: the class is empty by definition")
+    s = spread([v[0] for v in vals], rs)
+    hit = s.mean > 0.6 if aligned else 0.4 <= s.mean <= 0.6
+    verdict = "reproduced" if hit else "not"
+    return Outcome(f"mean |cos| {s}, {n} samples", verdict,
+                   "pooled over the whole run, as in the paper")
+
+
+@one_case
+def co_rise(rs) -> Outcome:
+    """D_f and n_f rise together (their correlation over the frames at least 0.8)."""
+    corr = []
+    for r in rs:
+        d, n = r.frames["D_f_mean"], r.frames["n_f_mean"]
+        # no floc at all (constant series): no correlation to speak of
+        corr.append(float(np.corrcoef(d, n)[0, 1]) if d.std() > 0 and n.std() > 0
+                    else float("nan"))
+    s = spread(corr, rs)
+    return Outcome(f"correlation {s}", share_verdict(sum(c >= 0.8 for c in corr), len(rs))
+                   if s.n else "pending",
+                   f"correlation of mean D_f and mean n_f over the run, {rs[0].case}")
+
+
+def k2_power_law(cases: list[str]):
+    """n_f = (D_f/D_p)^k_2 fits each case (k_1 = 1), and its k_2 against eq:fitting_k2."""
+    def evaluate(data):
+        from ..models.calibration import fit_k2
+        from ..models.fractal import k2_from_st_co_g
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        parts, good, total = [], 0, 0
+        for c in have:
+            # a single sphere has D_f = D_p; clip the rounding of the recorded diameters
+            fits = [fit_k2(np.maximum(r.frames["D_f_mean"] / r.d_p, 1.0), r.frames["n_f_mean"])
+                    for r in data[c]]
+            total += len(fits)
+            good += sum(f.r_squared >= 0.9 for f in fits)
+            law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
+            parts.append(f"{c}: k_2 {spread([f.k2 for f in fits], data[c])}, R^2 "
+                         f"{min(f.r_squared for f in fits):.2f}; eq:fitting_k2 gives {law:.3g}")
+        verdict = share_verdict(good, total)
+        if len(have) < len(cases):
+            return Outcome("; ".join(parts), "pending",
+                           f"{len(have)} of {len(cases)} cases run; so far '{verdict}' "
+                           "(R^2 >= 0.9 in every realisation)")
+        return Outcome("; ".join(parts), verdict, "R^2 >= 0.9 in every realisation")
+    return evaluate
+
+
+def gro_over_shr(cases: list[str]):
+    """theta_id,gro much larger than theta_id,shr (ratio at least 3)."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        c = have[0]
+        rs = data[c]
+        s = spread([r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr")
+                    for r in rs], rs)
+        verdict = "reproduced" if s.mean >= 3 else ("partly" if s.mean > 1 else "not")
+        out = _provisional(s, verdict, f"ratio theta_id,gro / theta_id,shr in {c} (single "
+                                       "particles that stay single count as gro, as the "
+                                       "paper defines it)")
+        return out
+    return evaluate
