@@ -4,7 +4,8 @@ Every :class:`Claim` carries the paper's statement (section and figure labels as
 paper), the cases it concerns and an ``evaluate`` function that measures the same
 statistic on the realisations of :func:`coupler.reproduction.results.load_results` and
 returns an :class:`~coupler.reproduction.rules.Outcome`: our value with its seed spread,
-and a verdict. The statistics and verdict rules are in :mod:`coupler.reproduction.rules`.
+and a verdict. The statistics and verdict rules are in :mod:`coupler.reproduction.rules`
+(section 4) and :mod:`coupler.reproduction.model_rules` (section 5).
 """
 from __future__ import annotations
 
@@ -14,9 +15,11 @@ from typing import Callable
 import numpy as np
 
 from ..models.paper_cases import FLOCCULATION
+from .model_rules import a1_robustness, calibrated, k2_differs, k2_law_refit, nf_relation_within
 from .rules import (SWEEPS, Outcome, ad_vs_br, alignment, approx, big_growth_mean, co_rise,
-                    condition, gro_over_shr, k2_power_law, n_f_eq, needs, not_judged,
-                    over_eta, plateau, psd_shape, rise_and_fall, size_decay, t_eq,
+                    condition, gro_over_shr, guarded, k2_power_law, n_f_eq, needs,
+                    no_plateau_by, not_judged, over_eta, plateau, psd_shape, rate_crossover,
+                    rise_and_fall, size_decay, stokes_rate, t_eq, transient_inversion,
                     transitions_mean, trend, window_mean)
 
 
@@ -87,13 +90,13 @@ CLAIMS: list[Claim] = [
                                                   "the paper shows Flo6"))),
     Claim("G_rate_crossover", SIZE, "fig:Df_speed_t_varying_G", "Flo6-9",
           "for t < 5 stronger turbulence grows faster; later the order reverses",
-          "crossover near t = 5", not_judged("not judged yet: needs Flo6-8")),
+          "crossover near t = 5", rate_crossover(G, 5.0)),
     Claim("St_size", SIZE, "fig:Nplocal_t_varying_St, fig:Df_t_varying_St", "Flo10-13",
           "N_p,eq and D_f,eq increase as St decreases", "D_f,eq falls with St",
           trend(ST, "St", window_mean("D_f_mean"), -1)),
     Claim("St_rate", SIZE, "fig:Df_speed_t_varying_St", "Flo10-13",
           "at first intermediate St of O(1) grows fastest; the order changes for t > 20",
-          "crossover t > 20", not_judged("not judged yet: needs Flo10-13")),
+          "crossover t > 20", stokes_rate(ST, 20.0)),
     Claim("St_t_eq", SIZE, "fig:Df_speed_t_varying_St", "Flo10-13",
           "small St gives a later onset of equilibrium", "t_eq falls with St",
           trend(ST, "St", t_eq, -1)),
@@ -102,14 +105,14 @@ CLAIMS: list[Claim] = [
           trend(ST, "St", window_mean("n_f_lar_mean"), -1)),
     Claim("Co_slow", SIZE, "fig:temporal evolution of floc Co", "Flo1-5",
           "equilibrium takes longer at small St and G; Flo5 has none by t = 20,000",
-          "no plateau in Flo5 by t = 20,000", not_judged("not judged yet: needs Flo1-5")),
+          "no plateau in Flo5 by t = 20,000", no_plateau_by("Flo5", 20000.0)),
     Claim("Co_N_p", SIZE, "fig:Nplocal_t_varying_Co", "Flo1-5",
           "higher Co gives larger N_p in all phases", "N_p grows with Co",
           trend(CO, "Co", window_mean("N_p_mean"), +1)),
     Claim("Co_transient_inversion", SIZE, "fig:Df_t_varying_Co, fig:nnf_t_varying_Co",
           "Flo4, Flo5", "in the transient Flo4 has larger D_f than Flo5 with fewer particles "
           "per floc, because Flo5's flocs are more compact", "qualitative",
-          not_judged("not judged yet: needs Flo4 and Flo5")),
+          transient_inversion("Flo4", "Flo5")),
     Claim("Co_size", SIZE, "fig:temporal evolution of floc Co", "Flo1-4",
           "higher Co gives larger flocs with more particles at equilibrium",
           "D_f,eq grows with Co", trend(CO[:4], "Co", window_mean("D_f_mean"), +1)),
@@ -194,7 +197,8 @@ CLAIMS: list[Claim] = [
           approx("Flo9", big_growth_mean, 4.8)),
     Claim("dt_big_gro_Flo14", CON, "fig:Re5e3_Ds1e6_grow_flocs_continue_time", "Flo14, Flo9",
           "Delta t_big,gro is shorter in Flo14 than in Flo9", "Flo14 < Flo9",
-          not_judged("not judged yet: needs Flo14")),
+          trend(["Flo14", "Flo9"], None, big_growth_mean, +1,
+                "mean Delta t_big,gro over the equilibrium window")),
     Claim("dt_big_gro_Flo15", CON, "fig:Re5e3_Ds1e7_grow_flocs_continue_time", "Flo15",
           "Delta t_big,gro about 20.5 in Flo15 (eta < D_p)", "20.5",
           approx("Flo15", big_growth_mean, 20.5)),
@@ -203,25 +207,23 @@ CLAIMS: list[Claim] = [
           "flocs are more compact", "qualitative", co_rise("Flo9")),
     Claim("k2_power_law", MOD, "eq:power_nf_Df, fig:typical_fitting_Df_nf", "Flo1-15",
           "n_f = k_1 (D_f/D_p)^k_2 with k_1 = 1 fits every case; k_2 depends on St, Co, G",
-          "good fit", k2_power_law(list(FLOCCULATION))),
+          "good fit", guarded(k2_power_law(list(FLOCCULATION)))),
     Claim("k2_law", MOD, "eq:fitting_k2", "Flo1-15",
           "k_2 = 0.44 St^-0.018 Co^0.096 G^-1.5 over the 15 cases", "R^2 = 0.97",
-          not_judged("not judged yet: the refit needs the 15 cases "
-                     "(coupler model refit-k2 on the results' k_2 table)")),
+          guarded(k2_law_refit(list(FLOCCULATION), "St_Co_G", 0.97))),
     Claim("k2_char_law", MOD, "eq:fitting_k2_char", "Flo1-15",
           "k_2 = St_char^-1.9 Co_char^0.1 / 1.3e5", "R^2 = 0.86",
-          not_judged("not judged yet: needs the 15 cases")),
+          guarded(k2_law_refit(list(FLOCCULATION), "char", 0.86))),
     Claim("a3", MOD, "eq:fitting_nf", "Flo1-15",
           "with a_3 = 1 eq:fitting_nf matches the simulations within 30%", "a_3 = 1",
-          not_judged("not judged yet: needs the 15 cases")),
+          guarded(nf_relation_within(list(FLOCCULATION), 0.3))),
     Claim("a1_a2_present", MOD, "fig:Comparsion_Df, tab:model list", "Flo4",
           "the present model fitted to Flo4's D_f(t): a_1 = 8, a_2 = 0.5 (a_3 = 1)",
-          "a_1 = 8, a_2 = 0.5", not_judged("not judged yet: needs Flo4 "
-                                           "(coupler model calibrate on its frames.csv)")),
+          "a_1 = 8, a_2 = 0.5", guarded(calibrated("Flo4", "present", 8.0, 0.5))),
     Claim("k2_Flo4_Flo5", MOD, "fig:typical_fitting_Df_nf, eq:k2_Khelifa", "Flo4, Flo5",
           "n_f = 2 is reached at different D_f/D_p in Flo4 and Flo5, so one constant k_2 "
           "(Khelifa and Hill) does not fit both", "qualitative",
-          not_judged("not judged yet: needs Flo4 and Flo5")),
+          guarded(k2_differs("Flo4", "Flo5"))),
     Claim("maggi_a3", MOD, "fig:nf_models_comparison", "Maggi (2007) experiments",
           "with a_3 = 4e-6 (G = 5/s) and 4e-5 (G = 40/s) the new n_f relation covers the "
           "experiments", "a_3 = 4e-6, 4e-5",
@@ -229,11 +231,10 @@ CLAIMS: list[Claim] = [
                      "(docs/models.md) reproduces the conversion and the curves")),
     Claim("a1_robust", MOD, "fig:new_model_comparsion", "Flo4",
           "the present model's prediction is reasonably robust to a_1 = 2 ... 32",
-          "qualitative", not_judged("not judged yet: needs Flo4 (coupler model predict "
-                                    "--robustness)")),
+          "qualitative", guarded(a1_robustness("Flo4"))),
     Claim("a1_a2_combined", MOD, "fig:Comparsion_Df, tab:model list", "Flo4",
           "the combined model fitted to Flo4: a_1 = 2, a_2 = 0.5, k_1 = 1",
-          "a_1 = 2, a_2 = 0.5", not_judged("not judged yet: needs Flo4")),
+          "a_1 = 2, a_2 = 0.5", guarded(calibrated("Flo4", "combined", 2.0, 0.5))),
 ]
 
 

@@ -1,6 +1,6 @@
 """How the paper's findings are judged: the statistics of one realisation, the verdict
 rules, and the rule factories that :mod:`coupler.reproduction.claims` builds its findings
-from.
+from (those of section 5 are in :mod:`coupler.reproduction.model_rules`).
 
 Verdicts. ``reproduced``, ``partly``, ``not``, or ``pending`` (the case has not been run
 at the campaign rung, or its N_f has not reached a plateau yet: the value shown is then
@@ -229,6 +229,18 @@ def needs(cases: list[str], evaluate: Callable[[dict], Outcome]) -> Callable[[di
     return wrapped
 
 
+def guarded(evaluate: Callable[[dict], Outcome]) -> Callable[[dict], Outcome]:
+    """``evaluate``, pending with the fit's message where a fit fails (a case whose
+    particles never flocculate has no k_2, no growth curve)."""
+    @functools.wraps(evaluate)
+    def wrapped(data):
+        try:
+            return evaluate(data)
+        except (ValueError, RuntimeError) as err:
+            return Outcome("-", "pending", f"no fit: {err}")
+    return wrapped
+
+
 def not_judged(reason: str) -> Callable[[dict], Outcome]:
     """A finding no statistic of ours tests (an anecdote, an interpretation)."""
     return lambda data: Outcome("-", "pending", reason)
@@ -377,4 +389,140 @@ def gro_over_shr(cases: list[str]):
                                        "particles that stay single count as gro, as the "
                                        "paper defines it)")
         return out
+    return evaluate
+
+
+@one_case
+def no_plateau_by(rs, t_paper: float) -> Outcome:
+    """N_f has not levelled off by ``t_paper`` (T0): not where every realisation reaches
+    its plateau before then, partly where some do, reproduced where none has by then and
+    the runs went that far, pending while they stop earlier without a plateau."""
+    early = [r for r in rs if r.reached and t_eq(r) < t_paper]
+    t_end = min(r.t_end for r in rs)
+    ours = (f"plateau in {len(early)} of {len(rs)} by t = {min(t_end, t_paper):.0f}"
+            + (f" (t_eq {spread([t_eq(r) for r in early], early)})" if early else ""))
+    if early:
+        return Outcome(ours, "not" if len(early) == len(rs) else "partly")
+    if t_end >= t_paper:
+        return Outcome(ours, "reproduced")
+    return Outcome(ours, "pending", f"no plateau yet at t = {t_end:.0f}; the paper's "
+                                    f"statement is about t = {t_paper:.0f}")
+
+
+def transient_window_end(rss: list[list[Realisation]]) -> float:
+    """End (T0) of the transient common to several cases' realisations: the earliest
+    onset of equilibrium, or the earliest end of a run without a plateau."""
+    return min(t_eq(r) if r.reached else r.t_end for rs in rss for r in rs)
+
+
+def transient_mean(column: str, t_end: float) -> Callable[[Realisation], float]:
+    """The mean of a frames column over the transient, insertion to ``t_end`` (T0)."""
+    def stat(r: Realisation) -> float:
+        m = r.frames["time"] <= t_end
+        return float(np.nanmean(r.frames[column][m])) if m.any() else float("nan")
+    return stat
+
+
+def transient_inversion(a: str, b: str):
+    """Over their common transient, case ``a`` has larger flocs (D_f) than ``b`` with
+    fewer particles (N_p) and a lower fractal dimension (n_f). Each inequality is judged
+    as a trend of two cases (:func:`order_verdict`); the verdict is the worst of the three."""
+    def evaluate(data):
+        missing = [c for c in (a, b) if not data.get(c)]
+        if missing:
+            return _pending_run(missing)
+        t_end = transient_window_end([data[a], data[b]])
+        parts, verdicts = [], []
+        for column, sign, label in (("D_f_mean", -1, "D_f"), ("N_p_mean", +1, "N_p"),
+                                    ("n_f_mean", +1, "n_f")):
+            stat = transient_mean(column, t_end)
+            s = [spread([stat(r) for r in data[c]], data[c]) for c in (a, b)]
+            verdicts.append(order_verdict(s, sign))
+            parts.append(f"{label} {a} {s[0]}, {b} {s[1]}")
+        worst = max(verdicts, key=("reproduced", "partly", "not").index)
+        return Outcome("; ".join(parts), worst,
+                       f"means over the transient, t <= {t_end:.0f} (the earlier onset of "
+                       f"equilibrium or end of run)")
+    return evaluate
+
+
+def growth_rate(r: Realisation, t) -> np.ndarray:
+    """dD_f/dt (L0/T0) of the eq:fitting_Df fit, D_f = b_1 (e^{b_2 t} - 1) + D_p, at ``t``
+    (T0): b_1 b_2 e^{b_2 t}; NaN where the fit failed."""
+    fit = r.summary.get("fit", {})
+    b1, b2 = float(fit.get("b1", np.nan)), float(fit.get("b2", np.nan))
+    return b1 * b2 * np.exp(b2 * np.asarray(t, float))
+
+
+def mean_growth_rate(rs: list[Realisation], t) -> np.ndarray:
+    """The realisations' mean of :func:`growth_rate` at ``t``."""
+    return np.mean([growth_rate(r, t) for r in rs], axis=0)
+
+
+def first_crossing(t, faster, slower) -> float:
+    """The first time in ``t`` at which the rate ``faster`` (ahead at ``t[0]``) falls below
+    ``slower``; NaN if it never does."""
+    behind = np.nonzero(np.asarray(faster) < np.asarray(slower))[0]
+    return float(t[behind[0]]) if behind.size else float("nan")
+
+
+def rate_crossover(cases: list[str], t_paper: float):
+    """The paper's fig:Df_speed_t_varying_G: at first the floc growth rate dD_f/dt (of the
+    eq:fitting_Df fits) rises with G; later the order reverses. Reproduced where it rises
+    with G at t = 0 and every neighbouring pair's rates cross within a factor 2 of
+    ``t_paper`` (T0), partly where they cross elsewhere, not where the early order or a
+    crossing is missing."""
+    def evaluate(data):
+        have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c]["G"])
+        if len(have) < 2:
+            return _pending_run([c for c in cases if c not in have] or cases)
+        t = np.linspace(0.0, max(r.t_end for c in have for r in data[c]), 20001)
+        rates = {c: mean_growth_rate(data[c], t) for c in have}
+        if not all(np.all(np.isfinite(v)) for v in rates.values()):
+            return Outcome("-", "pending", "an eq:fitting_Df fit failed")
+        early = all(rates[hi][0] > rates[lo][0] for lo, hi in zip(have, have[1:]))
+        cross = [first_crossing(t, rates[hi], rates[lo]) for lo, hi in zip(have, have[1:])]
+        ours = (f"initial dD_f/dt {', '.join(f'{c} {rates[c][0]:.3g}' for c in have)}; "
+                f"crossings at t = {', '.join(f'{x:.3g}' for x in cross)}")
+        if not early or not np.all(np.isfinite(cross)):
+            verdict = "not"
+        else:
+            near = all(0.5 * t_paper <= x <= 2.0 * t_paper for x in cross)
+            verdict = "reproduced" if near else "partly"
+        missing = [c for c in cases if c not in have]
+        if missing:
+            return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
+                                            f"it would be '{verdict}'")
+        return Outcome(ours, verdict, "rates of the eq:fitting_Df fits, G rising left to "
+                                      "right; crossings of neighbouring cases")
+    return evaluate
+
+
+def stokes_rate(cases: list[str], t_paper: float):
+    """The paper's fig:Df_speed_t_varying_St: at first the case with St of O(1) (the one
+    nearest 1 in log St) grows fastest, and that changes after ``t_paper`` (T0).
+    Reproduced where it is fastest at t = 0 and another case overtakes it after
+    ``t_paper``, partly where one of the two holds, not where neither does."""
+    def evaluate(data):
+        have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c]["St"])
+        if len(have) < 2:
+            return _pending_run([c for c in cases if c not in have] or cases)
+        t = np.linspace(0.0, max(r.t_end for c in have for r in data[c]), 20001)
+        rates = {c: mean_growth_rate(data[c], t) for c in have}
+        if not all(np.all(np.isfinite(v)) for v in rates.values()):
+            return Outcome("-", "pending", "an eq:fitting_Df fit failed")
+        order_one = min(have, key=lambda c: abs(np.log(PARAM[c]["St"])))
+        first = max(have, key=lambda c: rates[c][0])
+        others = np.max([rates[c] for c in have if c != first], axis=0)
+        overtaken = first_crossing(t, rates[first], others)
+        ours = (f"initial dD_f/dt {', '.join(f'{c} {rates[c][0]:.3g}' for c in have)}; "
+                f"{first} fastest until t = {overtaken:.3g}")
+        hits = (first == order_one) + (np.isfinite(overtaken) and overtaken > t_paper)
+        verdict = ("reproduced", "partly", "not")[2 - int(hits)]
+        missing = [c for c in cases if c not in have]
+        if missing:
+            return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
+                                            f"it would be '{verdict}'")
+        return Outcome(ours, verdict, f"rates of the eq:fitting_Df fits; St of O(1): "
+                                      f"{order_one}")
     return evaluate

@@ -31,9 +31,10 @@ def _csv(path, header, rows):
 
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
-                interp="linear", series=None):
+                interp="linear", series=None, k2=0.1, growth=4.8, fit=None):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
-    ``d_f``; theta_big is ``theta_big`` from then on; 1 frame per T0."""
+    ``d_f``, and n_f = (D_f/D_p)^k2; theta_big is ``theta_big`` from then on; big flocs
+    grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0."""
     rng = rng or np.random.default_rng(0)
     d = results / run / name
     d.mkdir(parents=True)
@@ -44,7 +45,7 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
     n2 = 3000 * np.sin(np.pi * np.minimum(t / 150.0, 1.0)) + 50
     _csv(d / "frames.csv", ["time", "N_f", "N_f_2", "N_f_3", "N_p_mean", "D_f_mean",
                             "n_f_mean", "n_f_lar_mean", "D_f_max", "theta_big", "overlap_p99"],
-         [[ti, n, n2i, 0.5 * n2i, 10000 / n, dfi, (dfi / D_P) ** 0.1, 1.5, 3 * ETA,
+         [[ti, n, n2i, 0.5 * n2i, 10000 / n, dfi, (dfi / D_P) ** k2, 1.5, 3 * ETA,
            theta_big * r, 0.005] for ti, n, n2i, dfi, r in zip(t, n_f, n2, df, ramp)])
     ts = np.arange(0.0, t_end - 3, 3.0)
     _csv(d / "transitions.csv", ["t_start", "t_end", "theta_id", "theta_ad", "theta_br",
@@ -54,7 +55,7 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
            0.16] for a in ts])
     _csv(d / "big_growth.csv", ["start", "end", "duration", "reason", "censored", "growth",
                                 "growth_censored"],
-         [[a, a + 9.0, 9.0, "small", 0, 4.8, 0] for a in ts[::5]])
+         [[a, a + 9.0, 9.0, "small", 0, growth, 0] for a in ts[::5]])
     edges = 1.0 + 0.7 * np.arange(8)
     pdf = np.exp(-1.5 * (edges[:-1] - 1.0))
     _csv(d / "size_distribution.csv", ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
@@ -69,7 +70,8 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
                                              "contact": "rigid", "lubrication": "stable",
                                              "n_sub": None},
                "duration": t_end, "t_reached": t_end, "finished": True, "wall_s": 2 * t_end,
-               "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage, "fit": {"r2": 0.99},
+               "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage,
+               "fit": {"r2": 0.99, **(fit or {})},
                "big_growth_mean_duration": 4.8}
     if series is not None:
         summary["series"] = series
