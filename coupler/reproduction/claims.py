@@ -36,6 +36,20 @@ class Claim:
     evaluate: Callable[[dict], Outcome]
 
 
+def all_of(ids: list[str]) -> Callable[[dict], Outcome]:
+    """The findings ``ids`` (of :data:`CLAIMS`) taken together: reproduced when every one
+    is, not when every one is not, pending while one is, else partly."""
+    def evaluate(data):
+        parts = [(c.id, c.evaluate(data).verdict) for c in CLAIMS if c.id in ids]
+        verdicts = {v for _, v in parts}
+        ours = "; ".join(f"{i} {v}" for i, v in parts)
+        if "pending" in verdicts:
+            return Outcome(ours, "pending", "judged through its parts, not all judged yet")
+        verdict = (verdicts.pop() if len(verdicts) == 1 else "partly")
+        return Outcome(ours, verdict, "judged through its parts")
+    return evaluate
+
+
 G, ST, CO = SWEEPS["shear rate"], SWEEPS["Stokes"], SWEEPS["cohesion"]
 EQ = "sec. 4.2 (Two stages of flocculation: development and equilibrium)"
 SIZE = "sec. 4.3 (Temporal evolution of the size of flocs)"
@@ -119,8 +133,7 @@ CLAIMS: list[Claim] = [
     Claim("summary_trends", SIZE, "sec. 4.3 figures", "Flo1-13",
           "at equilibrium, weaker turbulence, lower St and higher Co all give larger, more "
           "compact flocs", "qualitative",
-          not_judged("judged through its parts: G_D_f, G_n_f_lar, St_size, St_n_f_lar, "
-                     "Co_size")),
+          all_of(["G_D_f", "G_n_f_lar", "St_size", "St_n_f_lar", "Co_size"])),
     Claim("psd_shape", PSD, "fig:floc_size_distribution_varying_G_log", "Flo6-9",
           "for every G the size distribution peaks in the smallest bin and decays "
           "exponentially with D_f", "qualitative", psd_shape(G)),

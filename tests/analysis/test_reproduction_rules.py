@@ -195,3 +195,24 @@ def test_a_case_without_flocs_leaves_a_model_finding_pending(tmp_path):
     realisation(tmp_path, "Flo4_s", "run", "Flo4", d_f=D_P)     # D_f = D_p throughout
     o = outcome(tmp_path, "a1_a2_present")
     assert o.verdict == "pending" and o.note.startswith("no fit: "), o
+
+
+def test_the_summary_of_section_4_3_is_judged_through_its_parts(tmp_path):
+    from coupler.reproduction import claims
+    from coupler.reproduction.rules import Outcome
+    parts = ["G_D_f", "G_n_f_lar", "St_size", "St_n_f_lar", "Co_size"]
+    summary = claims.all_of(parts)
+
+    def judged(verdicts):
+        saved = list(claims.CLAIMS)
+        try:
+            claims.CLAIMS[:] = [claims.Claim(i, "", "", "", "", "", lambda d, v=v: Outcome("x", v))
+                                for i, v in zip(parts, verdicts)]
+            return summary({}).verdict
+        finally:
+            claims.CLAIMS[:] = saved
+    assert judged(["reproduced"] * 5) == "reproduced"
+    assert judged(["not"] * 5) == "not"
+    assert judged(["reproduced"] * 4 + ["not"]) == "partly"
+    assert judged(["reproduced"] * 4 + ["pending"]) == "pending"
+    assert outcome(tmp_path, "summary_trends").verdict == "pending"     # nothing run
