@@ -83,9 +83,14 @@ def _window_label(rs: list[Realisation], provisional: str = "provisional: ") -> 
             f"{min(r.t_end for r in rs):.0f}")
 
 
+def _signed_percent(fraction: float) -> str:
+    return f"{round(100.0 * fraction, 1) + 0.0:+.1f}%"       # + 0.0: no "-0.0%"
+
+
 def equilibrium_table(realisations: list[Realisation]) -> str:
     """Per case and run: the equilibrium (or provisional, last-third) values, seed mean
-    +- sd; the campaign's rows first, then the ladder's and the context runs'."""
+    +- sd, and the seeds' mean trend of N_f, D_f and theta_big across the window; the
+    campaign's rows first, then the ladder's and the context runs'."""
     cols = [("N_f,eq", lambda r: r.summary["stage"]["N_f_eq"]),
             ("t_eq", lambda r: r.summary["stage"]["t_eq"]),
             ("mean D_f/eta", lambda r: r.frames_mean("D_f_mean") / r.eta),
@@ -93,15 +98,20 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
             ("n_f,lar", lambda r: r.frames_mean("n_f_lar_mean")),
             ("theta_big", lambda r: r.frames_mean("theta_big")),
             ("overlap p99 / D_p", lambda r: r.frames_mean("overlap_p99"))]
-    lines = ["| case | run (role) | window | " + " | ".join(c for c, _ in cols) + " |",
-             "|---|---|---|" + "---|" * len(cols)]
+    drifts = ("N_f", "D_f_mean", "theta_big")
+    lines = ["| case | run (role) | window | " + " | ".join(c for c, _ in cols)
+             + " | drift per 1000 T0: N_f, mean D_f, theta_big |",
+             "|---|---|---|" + "---|" * (len(cols) + 1)]
     for rs in _run_groups(realisations, by_rung=True):
         s = rs[0].summary
         names = [r.label for r in rs]
         who = rs[0].series + (f" ({', '.join(names)})" if rs[0].role != "campaign"
                               and names != ["run"] else "")
+        drift = ", ".join(_signed_percent(np.mean([r.frames_drift(c)[0] for r in rs]))
+                          for c in drifts)
         lines.append(f"| {s['paper_case']} | {who} ({rs[0].role}) | {_window_label(rs)} | "
-                     + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols) + " |")
+                     + " | ".join(str(spread([f(r) for r in rs], rs)) for _, f in cols)
+                     + f" | {drift} |")
     return "\n".join(lines)
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..analysis.stages import trend
 from .collect import FILES
 
 
@@ -127,6 +128,17 @@ class Realisation:
         with warnings.catch_warnings():        # a column without values (n_f,lar): NaN
             warnings.simplefilter("ignore", RuntimeWarning)
             return float(np.nanmean(self.frames[column][m]))
+
+    def frames_drift(self, column: str) -> tuple[float, float]:
+        """Trend of a frames.csv column across the equilibrium window, relative to its mean,
+        per 1000 T0, and its standard error for correlated frames
+        (:func:`coupler.analysis.stages.trend`); NaN where the window has too few frames."""
+        m = self.in_window(self.frames["time"]) & np.isfinite(self.frames[column])
+        t, y = self.frames["time"][m], self.frames[column][m]
+        if t.size < 4 or not np.ptp(t) > 0:
+            return float("nan"), float("nan")
+        slope, err = trend(t, y)
+        return 1000.0 * slope / y.mean(), 1000.0 * err / y.mean()
 
     def transitions_mean(self, column: str) -> float:
         """Mean of a transitions.csv column over the intervals that start in the window."""

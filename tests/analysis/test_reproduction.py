@@ -481,3 +481,25 @@ def test_a_sweep_finding_judged_on_one_case_waits_for_the_others(tmp_path):
     for case in ("Flo6", "Flo7", "Flo8"):
         realisation(tmp_path, f"{case}_seeds", "seed1", case)
     assert outcome(tmp_path, "G_below_eta").verdict == "reproduced"
+
+
+def test_the_equilibrium_table_gives_the_trend_left_in_the_window(tmp_path):
+    """A slow rise at equilibrium (theta_big +3% per 1000 T0 from t_eq = 100, as in the
+    Flo9 seeds), and a flat N_f, appear as such in the table's drift column."""
+    from coupler.reproduction.report import equilibrium_table
+    from coupler.reproduction.results import Realisation
+    d = realisation(tmp_path, "Flo9_s", "run", "Flo9", t_end=2000.0, theta_big=0.5)
+    with open(d / "frames.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    k = rows[0].index("theta_big")
+    for row in rows[1:]:
+        t = float(row[0])
+        if t >= 100.0:
+            row[k] = 0.5 * (1.0 + 0.03 * (t - 1050.0) / 1000.0)
+    with open(d / "frames.csv", "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    r = Realisation.load(str(d))
+    rise, err = r.frames_drift("theta_big")
+    assert rise == pytest.approx(0.03, rel=1e-6) and err == pytest.approx(0.0, abs=1e-9)
+    assert r.frames_drift("N_f")[0] == pytest.approx(0.0, abs=1e-12)
+    assert equilibrium_table([r]).splitlines()[2].endswith("| +0.0%, +0.0%, +3.0% |")
