@@ -447,11 +447,12 @@ def transient_inversion(a: str, b: str):
 
 
 def growth_rate(r: Realisation, t) -> np.ndarray:
-    """dD_f/dt (L0/T0) of the eq:fitting_Df fit, D_f = b_1 (e^{b_2 t} - 1) + D_p, at ``t``
-    (T0): b_1 b_2 e^{b_2 t}; NaN where the fit failed."""
+    """dD_f/dt (L0/T0) of the eq:fitting_Df fit, D_f = b_1 (e^{b_2 (t - t_0)} - 1) + D_p
+    (t_0: its first frame), at ``t`` (T0): b_1 b_2 e^{b_2 (t - t_0)}; NaN where the fit
+    failed (:func:`coupler.analysis.stages.fit_early_growth`)."""
     fit = r.summary.get("fit", {})
     b1, b2 = float(fit.get("b1", np.nan)), float(fit.get("b2", np.nan))
-    return b1 * b2 * np.exp(b2 * np.asarray(t, float))
+    return b1 * b2 * np.exp(b2 * (np.asarray(t, float) - float(fit.get("t0", 0.0))))
 
 
 def mean_growth_rate(rs: list[Realisation], t) -> np.ndarray:
