@@ -184,12 +184,11 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         pace = _Pace(out) if t is not None else None
         if pace is not None and pace.known:
             paces[p.name] = (p.series, paper_case_of(p.name), t, pace)
+        finished = t is not None and t >= duration * (1 - 1e-9)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
-                     "finished": t is not None and t >= duration * (1 - 1e-9),
-                     "collected": _collected_time(results_dir, p.name),
+                     "finished": finished, "collected": _collected_time(results_dir, p.name),
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
-                     "left_h": 0.0 if t is not None and t >= duration * (1 - 1e-9) else None,
-                     "guide": None, "scale": 1.0})
+                     "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0})
 
     def furthest(beyond: float, keep) -> str | None:
         found = [(g_t, name) for name, (series, case, g_t, _) in paces.items()
