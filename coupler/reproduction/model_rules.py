@@ -16,7 +16,8 @@ from ..models.fractal import K2_CHAR_COEFFS, K2_FIT_COEFFS, new_relation_nf
 from ..models.paper_cases import paper_case
 from ..models.variable_nf import present_model
 from .results import Realisation, spread
-from .rules import PARAM, Outcome, _pending_run, _provisional, approx_verdict, one_case
+from .rules import (PARAM, Outcome, _pending_run, _provisional, approx_verdict, one_case,
+                    worst_verdict)
 
 #: The 95th percentile of |n_f,model / n_f - 1| over a run's frames stands for the paper's
 #: "maximum deviation" of eq:fitting_nf (a true maximum would be set by single frames).
@@ -39,10 +40,6 @@ def case_k2(r: Realisation) -> float:
     return fit_k2(f["D_f_mean"] / r.d_p, f["n_f_mean"]).k2
 
 
-def _worst(verdicts) -> str:
-    return max(verdicts, key=("reproduced", "partly", "not", "pending").index)
-
-
 @one_case
 def calibrated(rs, model: str, paper_a1: float, paper_a2: float) -> Outcome:
     """The model (``"present"`` with a_3 = 1, or ``"combined"`` with k_1 = 1) calibrated
@@ -54,7 +51,7 @@ def calibrated(rs, model: str, paper_a1: float, paper_a2: float) -> Outcome:
     a1 = spread([c.coefficients["a1"] for c in cal], rs)
     a2 = spread([c.coefficients["a2"] for c in cal], rs)
     r2 = min(c.r_squared["D_f_mean"] for c in cal)
-    verdict = _worst([approx_verdict(a1, paper_a1), approx_verdict(a2, paper_a2)])
+    verdict = worst_verdict([approx_verdict(a1, paper_a1), approx_verdict(a2, paper_a2)])
     out = _provisional(a1, verdict, f"calibrated on D_f(t) of the whole run (R^2 of D_f "
                                     f"{r2:.3f})")
     return Outcome(f"a_1 {a1}, a_2 {a2}", out.verdict, out.note)

@@ -133,6 +133,11 @@ def share_verdict(hits: int, total: int) -> str:
     return "reproduced" if hits == total else ("not" if hits == 0 else "partly")
 
 
+def worst_verdict(verdicts) -> str:
+    """The least favourable of several verdicts (pending the least of all)."""
+    return max(verdicts, key=VERDICTS.index)
+
+
 def approx_verdict(s: Spread, paper: float) -> str:
     """Reproduced within max(2 sd, 25%), partly within 50%, else not (module docstring)."""
     if s.n == 0 or not np.isfinite(s.mean):
@@ -439,8 +444,7 @@ def transient_inversion(a: str, b: str):
             s = [spread([stat(r) for r in data[c]], data[c]) for c in (a, b)]
             verdicts.append(order_verdict(s, sign))
             parts.append(f"{label} {a} {s[0]}, {b} {s[1]}")
-        worst = max(verdicts, key=("reproduced", "partly", "not").index)
-        return Outcome("; ".join(parts), worst,
+        return Outcome("; ".join(parts), worst_verdict(verdicts),
                        f"means over the transient, t <= {t_end:.0f} (the earlier onset of "
                        f"equilibrium or end of run)")
     return evaluate
