@@ -25,6 +25,7 @@ and under ``mpirun -np P`` every rank runs the same copies.
 from __future__ import annotations
 
 import argparse
+import glob
 import json
 import os
 import re
@@ -87,17 +88,30 @@ def with_threading(case_text: str, member_threads: int, fluid_ahead: str) -> str
                                          f"fluid_ahead = {fluid_ahead}\n", 1)
 
 
-def _set_substeps(run_dir: str, n_sub: int) -> None:
-    """Make the newest checkpoint of a run copy continue with ``n_sub`` particle steps per
-    fluid step (the run's physics then differ from its start: for timing only)."""
+def _states(run_dir: str) -> list[str]:
+    """The state.json of every checkpoint of a run copy, newest first."""
     ckpt = os.path.join(run_dir, "checkpoints")
-    with open(os.path.join(ckpt, "latest")) as fh:
-        path = os.path.join(ckpt, fh.read().strip(), "state.json")
-    with open(path) as fh:
-        state = json.load(fh)
-    state["n_sub"] = n_sub
-    with open(path, "w") as fh:
-        json.dump(state, fh)
+    return sorted(glob.glob(os.path.join(ckpt, "ckpt_*", "state.json")), reverse=True)
+
+
+def running_on(case_text: str, t_from: float, steps: int) -> str:
+    """A case as run with its duration moved past ``t_from`` (T0), so that a copy of a
+    finished run, or of one about to finish, still runs its ``steps`` timed fluid steps
+    (at most 10 T0 each)."""
+    return re.sub(r"(?m)^duration = .*$", f"duration = {t_from + 10.0 * steps!r}", case_text,
+                  count=1)
+
+
+def _set_substeps(run_dir: str, n_sub: int) -> None:
+    """Make the checkpoints of a run copy continue with ``n_sub`` particle steps per fluid
+    step (every one: a finished run resumes from the one before its last, landing step;
+    the run's physics then differ from its start: for timing only)."""
+    for path in _states(run_dir):
+        with open(path) as fh:
+            state = json.load(fh)
+        state["n_sub"] = n_sub
+        with open(path, "w") as fh:
+            json.dump(state, fh)
 
 
 def time_run(run_dir: str, steps: int, threadings, n_sub: int | None = None) -> None:
@@ -122,8 +136,11 @@ def time_run(run_dir: str, steps: int, threadings, n_sub: int | None = None) -> 
                 shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("dumps"))
                 if n_sub:
                     _set_substeps(copy, n_sub)
+                with open(_states(copy)[0]) as fh:
+                    t_from = json.load(fh)["particle_time"]
                 with open(path, "w") as fh:
-                    fh.write(with_threading(case_text, threads, ahead))
+                    fh.write(running_on(with_threading(case_text, threads, ahead), t_from,
+                                        steps))
             comm.Barrier()
             summary = run_case(path, copy, comm, resume=True, quiet=True, max_steps=steps)
             wall = summary["loop_s"] / steps
