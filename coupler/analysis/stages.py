@@ -26,7 +26,7 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     from N). The paper reads the plateau by eye; here the window is checked for a plateau:
     ``drift``, the least-squares trend of N_f across the window relative to N_f,eq, must
     be below ``drift_tol`` plus twice its standard error ``drift_err`` (the fluctuations of
-    a few dozen flocs alone make trends of several percent; :func:`trend` corrects the
+    a few dozen flocs alone make trends of several percent; :func:`slope_with_error` corrects the
     error for the frames' autocorrelation), and the fall of N_f across the window must
     be at most ``fall_share`` of its whole fall from the first frame (a slow steady
     decline, a third of it in the last third of the run, is not a plateau however small
@@ -44,7 +44,7 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
     tw, nw = t[first:], n[first:]
     n_eq = float(nw.mean())
     span = tw[-1] - tw[0]
-    slope, slope_err = trend(tw, nw) if span > 0 and tw.size > 2 else (0.0, 0.0)
+    slope, slope_err = slope_with_error(tw, nw) if span > 0 and tw.size > 2 else (0.0, 0.0)
     drift = float(slope * span / n_eq)
     drift_err = float(slope_err * span / n_eq)
     fall = n[0] - n_eq
@@ -61,7 +61,7 @@ def equilibrium_stage(time: np.ndarray, n_f: np.ndarray, window: float = 1.0 / 3
             "window_start": float(tw[0])}
 
 
-def trend(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+def slope_with_error(t: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Least-squares slope of ``y(t)`` (evenly spaced frames) and its standard error, the
     error widened for autocorrelated residuals (flocs live for tens of T0, frames are a
     few T0 apart) by ``sqrt((n - 2) / (n_eff - 2))``, with ``n_eff = T / (2 tau)`` the

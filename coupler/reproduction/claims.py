@@ -19,8 +19,8 @@ from .model_rules import a1_robustness, calibrated, k2_differs, k2_law_refit, nf
 from .rules import (SWEEPS, Outcome, ad_vs_br, alignment, approx, big_growth_mean, co_rise,
                     condition, gro_over_shr, guarded, k2_power_law, n_f_eq, needs,
                     no_plateau_by, not_judged, over_eta, plateau, psd_shape, rate_crossover,
-                    rise_and_fall, size_decay, stokes_rate, t_eq, transient_inversion,
-                    transitions_mean, trend, window_mean)
+                    rise_and_fall, size_decay, still_changing_slowly, stokes_rate, t_eq,
+                    transient_inversion, transitions_mean, trend, window_mean)
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ CLAIMS: list[Claim] = [
           "flocs form", "qualitative", rise_and_fall("Flo9")),
     Claim("np_dist_drift", EQ, "fig:Nf_t_varying_Nplocal", "Flo9",
           "near the end of the flocculation stage the N_p distribution is still changing "
-          "slowly", "qualitative", not_judged("not judged: no threshold separates 'slowly'")),
+          "slowly", "qualitative", still_changing_slowly("Flo9")),
     Claim("theta_id_majority", EQ, "fig:PDF_Nplocal, eq:PDF flocs 1", "Flo9",
           "after a transient, theta_id, theta_ad, theta_br are statistically steady; over "
           "Delta T = 3 most flocs keep their identity", "theta_id > 0.5",

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis.stages import trend
+from ..analysis.stages import slope_with_error
 from .collect import FILES
 
 
@@ -132,12 +132,13 @@ class Realisation:
     def frames_drift(self, column: str) -> tuple[float, float]:
         """Trend of a frames.csv column across the equilibrium window, relative to its mean,
         per 1000 T0, and its standard error for correlated frames
-        (:func:`coupler.analysis.stages.trend`); NaN where the window has too few frames."""
+        (:func:`coupler.analysis.stages.slope_with_error`); NaN where the window has too
+        few frames."""
         m = self.in_window(self.frames["time"]) & np.isfinite(self.frames[column])
         t, y = self.frames["time"][m], self.frames[column][m]
         if t.size < 4 or not np.ptp(t) > 0:
             return float("nan"), float("nan")
-        slope, err = trend(t, y)
+        slope, err = slope_with_error(t, y)
         return 1000.0 * slope / y.mean(), 1000.0 * err / y.mean()
 
     def transitions_mean(self, column: str) -> float:

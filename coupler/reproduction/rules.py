@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..analysis.stages import slope_with_error
 from ..models.paper_cases import FLOCCULATION
 from .results import Realisation, Spread, spread
 
@@ -531,3 +532,44 @@ def stokes_rate(cases: list[str], t_paper: float):
         return Outcome(ours, verdict, f"rates of the eq:fitting_Df fits; St of O(1): "
                                       f"{order_one}")
     return evaluate
+
+
+#: The floc counts by particle number of frames.csv (N_p = 1, 2, 3, more).
+NP_CLASSES = ("N_f_1", "N_f_2", "N_f_3", "N_f_gt3")
+
+
+def np_distribution_rate(r: Realisation, t0: float, t1: float) -> tuple[float, bool]:
+    """How fast the N_p distribution changes over ``t0 <= t <= t1`` (T0): the summed
+    |trend| per T0 of the shares N_f,k / N_f of the classes :data:`NP_CLASSES`, and
+    whether some share's trend exceeds twice its error (for correlated frames,
+    :func:`coupler.analysis.stages.slope_with_error`)."""
+    f = r.frames
+    m = (f["time"] >= t0) & (f["time"] <= t1)
+    if m.sum() < 4:
+        return float("nan"), False
+    rate, changing = 0.0, False
+    for column in NP_CLASSES:
+        slope, err = slope_with_error(f["time"][m], f[column][m] / f["N_f"][m])
+        rate += abs(slope)
+        changing |= abs(slope) > 2.0 * err
+    return rate, changing
+
+
+@one_case
+def still_changing_slowly(rs, part: float = 0.1, slow: float = 0.25) -> Outcome:
+    """Toward the end of the flocculation stage (its last ``part``, up to t_eq) the N_p
+    distribution still changes (a share's trend beyond twice its error) but slowly (at
+    less than ``slow`` times its rate over the stage's first ``part``,
+    :func:`np_distribution_rate`). Reproduced in every realisation, not in none, else
+    partly."""
+    ratios, hits = [], 0
+    for r in rs:
+        te = t_eq(r)
+        early, _ = np_distribution_rate(r, 0.0, part * te)
+        late, changing = np_distribution_rate(r, (1.0 - part) * te, te)
+        ratios.append(late / early if early > 0 else float("nan"))
+        hits += bool(changing and late < slow * early)
+    s = spread(ratios, rs)
+    out = _provisional(s, share_verdict(hits, len(rs)),
+                       f"changing and below {slow:g} of the early rate in {hits} of {len(rs)}")
+    return Outcome(f"late / early rate of change {s}", out.verdict, out.note)

@@ -43,10 +43,13 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
     n_f = 10000 - (10000 - n_f_eq) * ramp
     df = D_P + (d_f - D_P) * ramp
     n2 = 3000 * np.sin(np.pi * np.minimum(t / 150.0, 1.0)) + 50
-    _csv(d / "frames.csv", ["time", "N_f", "N_f_2", "N_f_3", "N_p_mean", "D_f_mean",
-                            "n_f_mean", "n_f_lar_mean", "D_f_max", "theta_big", "overlap_p99"],
-         [[ti, n, n2i, 0.5 * n2i, 10000 / n, dfi, (dfi / D_P) ** k2, 1.5, 3 * ETA,
-           theta_big * r, 0.005] for ti, n, n2i, dfi, r in zip(t, n_f, n2, df, ramp)])
+    _csv(d / "frames.csv", ["time", "N_f", "N_f_1", "N_f_2", "N_f_3", "N_f_gt3", "N_p_mean",
+                            "D_f_mean", "n_f_mean", "n_f_lar_mean", "D_f_max", "theta_big",
+                            "overlap_p99"],
+         [[ti, n, max(0.5 * (n - 1.5 * n2i), 0.0), n2i, 0.5 * n2i,
+           max(0.5 * (n - 1.5 * n2i), 0.0), 10000 / n,
+           dfi, (dfi / D_P) ** k2, 1.5, 3 * ETA, theta_big * r, 0.005]
+          for ti, n, n2i, dfi, r in zip(t, n_f, n2, df, ramp)])
     ts = np.arange(0.0, t_end - 3, 3.0)
     _csv(d / "transitions.csv", ["t_start", "t_end", "theta_id", "theta_ad", "theta_br",
                                  "theta_id_gro", "theta_id_shr", "theta_big_id_shr",

@@ -216,3 +216,29 @@ def test_the_summary_of_section_4_3_is_judged_through_its_parts(tmp_path):
     assert judged(["reproduced"] * 4 + ["not"]) == "partly"
     assert judged(["reproduced"] * 4 + ["pending"]) == "pending"
     assert outcome(tmp_path, "summary_trends").verdict == "pending"     # nothing run
+
+
+@pytest.mark.parametrize("late_rate,verdict", [
+    (0.02, "reproduced"),   # the shares still move, at a tenth of their early rate
+    (0.0, "not"),           # frozen before t_eq: no longer changing
+    (0.5, "not"),           # as fast as early on: not slowly
+])
+def test_the_np_distribution_still_changing_slowly_before_t_eq(tmp_path, late_rate, verdict):
+    """Shares of the N_p classes that move at 0.2 per 100 T0 over the first tenth of the
+    flocculation stage (t_eq = 100) and at ``late_rate`` times that over its last tenth."""
+    d = realisation(tmp_path, "Flo9_s", "run", "Flo9", t_end=300.0)
+    with open(d / "frames.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    col = {name: k for k, name in enumerate(rows[0])}
+    for row in rows[1:]:
+        t = float(row[0])
+        rate = 0.002 if t <= 10.0 else (0.002 * late_rate if t >= 90.0 else 0.0)
+        share2 = 0.3 + rate * (t - (10.0 if t <= 10.0 else 90.0))
+        n_f = float(row[col["N_f"]])
+        row[col["N_f_2"]] = share2 * n_f
+        row[col["N_f_1"]] = (1.0 - share2) * n_f
+        row[col["N_f_3"]] = row[col["N_f_gt3"]] = 0.0
+    with open(d / "frames.csv", "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    o = outcome(tmp_path, "np_dist_drift")
+    assert o.verdict == verdict, o
