@@ -75,9 +75,9 @@ def a1_robustness(rs, a1_values=(2.0, 32.0)) -> Outcome:
             for a1 in a1_values))
     s = spread(worst, rs)
     verdict = "reproduced" if s.mean <= 0.25 else "partly" if s.mean <= 0.5 else "not"
-    return Outcome(f"largest change of D_f {s}", verdict,
-                   f"a_1 = {', '.join(f'{a:g}' for a in a1_values)} against the calibrated "
-                   "a_1, the calibrated a_2 kept")
+    out = _provisional(s, verdict, f"a_1 = {', '.join(f'{a:g}' for a in a1_values)} against "
+                                   "the calibrated a_1, the calibrated a_2 kept")
+    return Outcome(f"largest change of D_f {s}", out.verdict, out.note)
 
 
 def k2_differs(a: str, b: str):
