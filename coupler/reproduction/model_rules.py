@@ -16,8 +16,8 @@ from ..models.fractal import K2_CHAR_COEFFS, K2_FIT_COEFFS, new_relation_nf
 from ..models.paper_cases import paper_case
 from ..models.variable_nf import present_model
 from .results import Realisation, spread
-from .rules import (PARAM, Outcome, _pending_run, _provisional, approx_verdict, one_case,
-                    worst_verdict)
+from .rules import (PARAM, Outcome, _pending_run, _provisional, approx_verdict,
+                    at_equilibrium, one_case, worst_verdict)
 
 #: The 95th percentile of |n_f,model / n_f - 1| over a run's frames stands for the paper's
 #: "maximum deviation" of eq:fitting_nf (a true maximum would be set by single frames).
@@ -107,10 +107,10 @@ def k2_differs(a: str, b: str):
             chars.append(spread([2.0 ** (1.0 / case_k2(r)) for r in data[c]], data[c]))
         verdict = ("reproduced" if max(ratios) >= 1.5 else
                    "not" if max(ratios) < 1.1 else "partly")
-        return Outcome(f"n_f = 2 at D_f/D_p {a} {chars[0]}, {b} {chars[1]}; one k_2 = "
-                       f"{common:.3g} raises the misfit {ratios[0]:.2f}x ({a}), "
-                       f"{ratios[1]:.2f}x ({b})", verdict,
-                       "k_2 fitted to both cases' frames against each case's own")
+        return at_equilibrium([data[a], data[b]], Outcome(
+            f"n_f = 2 at D_f/D_p {a} {chars[0]}, {b} {chars[1]}; one k_2 = {common:.3g} "
+            f"raises the misfit {ratios[0]:.2f}x ({a}), {ratios[1]:.2f}x ({b})", verdict,
+            "k_2 fitted to both cases' frames against each case's own"))
     return evaluate
 
 
@@ -153,7 +153,7 @@ def k2_law_refit(cases: list[str], law: str, paper_r2: float):
         if missing:
             return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
                                             f"it would be '{verdict}' ({note})")
-        return Outcome(ours, verdict, note)
+        return at_equilibrium([data[c] for c in have], Outcome(ours, verdict, note))
     return evaluate
 
 
@@ -185,6 +185,7 @@ def nf_relation_within(cases: list[str], tol: float = 0.3):
         if missing:
             return Outcome(ours, "pending", f"{len(have)} of {len(cases)} cases run; so far "
                                             f"it would be '{verdict}'")
-        return Outcome(ours, verdict, f"{DEVIATION_QUANTILE:.0%} quantile of |n_f,model/n_f - 1|"
-                                      f" over the frames with D_f > {FLOCCED:g} D_p")
+        return at_equilibrium([data[c] for c in have], Outcome(
+            ours, verdict, f"{DEVIATION_QUANTILE:.0%} quantile of |n_f,model/n_f - 1| over the "
+                           f"frames with D_f > {FLOCCED:g} D_p"))
     return evaluate

@@ -129,6 +129,16 @@ def _provisional(s: Spread, verdict: str, note: str = "") -> Outcome:
                    + (f"; {note}" if note else ""))
 
 
+def at_equilibrium(rss, out: Outcome) -> Outcome:
+    """``out`` as it is where every realisation of ``rss`` (lists of realisations) has
+    reached its plateau, else pending with what it would be (fits over a whole run change
+    while the run goes on)."""
+    if all(r.reached for rs in rss for r in rs) or out.verdict == "pending":
+        return out
+    return Outcome(out.ours, "pending", f"no plateau yet in some cases; so far it would be "
+                                        f"'{out.verdict}' ({out.note})")
+
+
 def share_verdict(hits: int, total: int) -> str:
     """Reproduced when every realisation shows it, not when none does, else partly."""
     return "reproduced" if hits == total else ("not" if hits == 0 else "partly")

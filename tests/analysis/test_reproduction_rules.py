@@ -242,3 +242,10 @@ def test_the_np_distribution_still_changing_slowly_before_t_eq(tmp_path, late_ra
         csv.writer(fh).writerows(rows)
     o = outcome(tmp_path, "np_dist_drift")
     assert o.verdict == verdict, o
+
+
+def test_a_fit_over_runs_without_a_plateau_is_provisional(tmp_path):
+    realisation(tmp_path, "Flo4_s", "run", "Flo4", k2=0.1, reached=False)
+    realisation(tmp_path, "Flo5_s", "run", "Flo5", k2=0.3)
+    o = outcome(tmp_path, "k2_Flo4_Flo5")
+    assert o.verdict == "pending" and "so far it would be 'reproduced'" in o.note, o
