@@ -155,9 +155,10 @@ def campaign(args) -> int:
         return 2
     comm = MPI.COMM_WORLD
     if args.status:
-        for row in campaign_status(plan, args.runs, args.results):
-            where = ("not started" if row["t"] is None else
-                     "finished" if row["finished"] else f"at t = {row['t']:.6g}")
+        rows = campaign_status(plan, args.runs, args.results)
+        for row in rows:
+            where = ("finished" if row["finished"] else
+                     "not started" if row["t"] is None else f"at t = {row['t']:.6g}")
             got = ("not collected" if row["collected"] is None
                    else f"collected at t = {row['collected']:.6g}")
             wall = ("" if row["wall_h"] is None else f"; {row['wall_h']:.2f} h spent")
@@ -168,6 +169,11 @@ def campaign(args) -> int:
                              + (f" x {row['scale']:.2f})" if row["scale"] != 1.0 else ")"))
             print(f"{row['name']:<28} {row['role']:<9} {where} (to t = {row['duration']:g});"
                   f" {got}{wall}")
+        todo = [r for r in rows if not r["finished"]]
+        known = [r["left_h"] for r in todo if r["left_h"] is not None]
+        print(f"left: {len(todo)} of {len(rows)} runs; about {sum(known):.1f} h for the "
+              f"{len(known)} with an estimate" + (f", {len(todo) - len(known)} without one"
+                                                  if len(known) < len(todo) else ""))
         return 0
     from coupler.config import CaseError
     from coupler.coupling.preflight import PreflightError

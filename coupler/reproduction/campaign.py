@@ -17,7 +17,8 @@ ensemble's wall time, so it can finish within one working session. The runs of a
 *series*: the report pools their realisations as one ensemble's.
 
 :func:`run_campaign` takes them in order: a finished run is collected (if its results are
-older than it) and skipped, the first unfinished one is resumed (or started) in
+older than it) and skipped (a run collected to its end counts as finished, also where its
+run directory is gone), the first unfinished one is resumed (or started) in
 ``RUNS/<case file stem>`` and run to its end, collected, and the next one follows. Killed at
 any moment, it continues where it stopped when started again, so a long campaign is split
 into as many sessions as it takes. :func:`campaign_status` says where each run stands.
@@ -184,9 +185,11 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         pace = _Pace(out) if t is not None else None
         if pace is not None and pace.known:
             paces[p.name] = (p.series, paper_case_of(p.name), t, pace)
-        finished = t is not None and t >= duration * (1 - 1e-9)
+        collected = _collected_time(results_dir, p.name)
+        # collected to its end: finished, also where its run directory is gone
+        finished = any(x is not None and x >= duration * (1 - 1e-9) for x in (t, collected))
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
-                     "finished": finished, "collected": _collected_time(results_dir, p.name),
+                     "finished": finished, "collected": collected,
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
                      "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0})
 

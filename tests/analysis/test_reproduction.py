@@ -353,6 +353,24 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     assert os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json") == stamp
 
 
+def test_a_run_collected_to_its_end_is_not_made_again(tmp_path, capsys):
+    """Its run directory may be gone (another machine, a bare one): the results stand."""
+    from mpi4py import MPI
+
+    from coupler.reproduction.campaign import load_plan, run_campaign
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 4.0}, '[[run]]\ncase = "cases/Flo9_a.toml"\n')
+    done = tmp_path / "results" / "Flo9_a" / "run"
+    done.mkdir(parents=True)
+    (done / "summary.json").write_text(json.dumps({"t_reached": 4.0}))
+    runs = tmp_path / "runs"
+    assert run_campaign(load_plan(str(plan_path)), str(runs), str(tmp_path / "results"),
+                        MPI.COMM_WORLD, quiet=True, max_steps=1)
+    assert not runs.exists()
+    assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
+                 str(tmp_path / "results"), "--status"]) == 0
+    assert "finished (to t = 4); collected at t = 4" in capsys.readouterr().out
+
+
 def _fake_run(run_dir, t_end, wall_h_of_t, times):
     """A run directory that reached ``t_end``, its coupler.log's progress lines at
     ``times`` taking ``wall_h_of_t(t)`` wall hours."""
@@ -411,6 +429,8 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
                              "(at the pace of Flo9_a_seed1)")
     assert lines[3].endswith("about 0.50 h left")
     assert lines[4].endswith("about 2.64 h left (at the pace of Flo9_a_seed1 x 1.50)")
+    # 1.44 + 2.00 + 0.50 + 2.64 + 3.00 h for the five runs still to go
+    assert lines[-1] == "left: 5 of 6 runs; about 9.6 h for the 5 with an estimate"
 
 
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
