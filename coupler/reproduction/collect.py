@@ -15,7 +15,11 @@ been done, and writes into ``RESULTS/<label>/<realisation>/``:
 * ``progress.csv`` -- the wall time at each progress line of the run (summed over its
   segments: the cost of reaching each time);
 * ``summary.json`` -- the paper case, the fidelity rung, the run's extent and wall time,
-  the equilibrium stage and the eq:fitting_Df fit.
+  the equilibrium stage, the eq:fitting_Df fit and the flow's measured statistics
+  (:func:`flow_summary`).
+
+A run's analysis (``coupler analyse``) is reused where it is newer than the run's dumps
+and gives the plateau verdict of today's rule; otherwise the run is analysed again.
 
 :mod:`coupler.reproduction.report` builds every table and figure of docs/reproduction.md
 from these files alone.
@@ -189,15 +193,59 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
         "dT": float(attrs["dT"]), "stage": stage, "fit": fit,
         "big_growth_mean_growth": float(big.get("mean_growth", float("nan"))),
         "big_growth_mean_duration": float(big.get("mean_duration", float("nan"))),
+        "flow": flow_summary(run_dir),
     }
     write_text_atomic(os.path.join(dest, "summary.json"),
                       json.dumps(summary, indent=1, default=_fmt) + "\n")
     return summary
 
 
+#: The fluid statistics of fluid_stats.csv that a summary keeps as means over the run.
+FLOW_STATS = ("G", "eta", "u_rms", "epsilon", "Re_lambda", "k_max_eta")
+
+
+def flow_summary(run_dir: str) -> dict | None:
+    """Means of :data:`FLOW_STATS` over the particles' time (t >= 0) of a realisation's
+    fluid_stats.csv, and epsilon's means over the first and the second half of that time
+    (their ratio shows whether the turbulence stayed stationary); None without the file."""
+    path = os.path.join(run_dir, "fluid_stats.csv")
+    if not os.path.isfile(path):
+        return None
+    with open(path, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if float(r["time"]) >= 0.0]
+    if not rows:
+        return None
+    col = {k: np.array([float(r[k]) for r in rows]) for k in ("time",) + FLOW_STATS}
+    half = col["time"] < 0.5 * col["time"][-1]
+    out = {k: float(col[k].mean()) for k in FLOW_STATS}
+    out["epsilon_halves"] = [float(col["epsilon"][half].mean()),
+                             float(col["epsilon"][~half].mean())]
+    return out
+
+
+STAGE_KEYS = ("N_f_eq", "t_eq", "window_start", "reached", "drift", "drift_err")
+
+
+def stage_of_frames(frames_csv: str) -> dict:
+    """The equilibrium stage (:func:`~coupler.analysis.stages.equilibrium_stage`, today's
+    rule) of the N_f series in a frames.csv."""
+    with open(frames_csv, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")            # "no plateau yet" is recorded, not shown
+        return equilibrium_stage(np.array([float(r["time"]) for r in rows]),
+                                 np.array([float(r["N_f"]) for r in rows]))
+
+
+def _same(old: dict, new: dict, keys) -> bool:
+    return all(bool(old[k]) == bool(new[k]) if k == "reached" else
+               np.isclose(float(old[k]), float(new[k]), rtol=1e-8, equal_nan=True)
+               for k in keys)
+
+
 def _stale(analysis_dir: str, run_dir: str) -> bool:
-    """No analysis yet, one from an older version without some table, or a dump newer than
-    it (the run went on)."""
+    """No analysis yet, one from an older version (without some table, or with a plateau
+    verdict that today's rule would not give), or a dump newer than it (the run went on)."""
     h5 = os.path.join(analysis_dir, "analysis.h5")
     tables = ("frames.csv", "transitions.csv", "big_growth.csv")
     if not os.path.isfile(h5) or not all(os.path.isfile(os.path.join(analysis_dir, f))
@@ -206,6 +254,10 @@ def _stale(analysis_dir: str, run_dir: str) -> bool:
     with open(os.path.join(analysis_dir, "big_growth.csv")) as fh:
         if "growth_censored" not in fh.readline():     # written before growth was recorded
             return True
+    with h5py.File(h5, "r") as h:
+        cached = dict(h["stage"].attrs)
+    if not _same(cached, stage_of_frames(os.path.join(analysis_dir, "frames.csv")), STAGE_KEYS):
+        return True
     dumps = glob.glob(os.path.join(run_dir, "dumps", "dump.*"))
     return bool(dumps) and max(os.path.getmtime(d) for d in dumps) > os.path.getmtime(h5)
 
@@ -261,22 +313,14 @@ def restage(results_dir: str) -> list[str]:
     changed, moved = [], []
     for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
         directory = os.path.dirname(path)
-        with open(os.path.join(directory, "frames.csv"), newline="") as fh:
-            rows = list(csv.DictReader(fh))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            new = equilibrium_stage(np.array([float(r["time"]) for r in rows]),
-                                    np.array([float(r["N_f"]) for r in rows]))
+        new = stage_of_frames(os.path.join(directory, "frames.csv"))
         with open(path) as fh:
             summary = json.load(fh)
         old = summary["stage"]
-        if any(not np.isclose(float(old[k]), new[k], rtol=1e-8, equal_nan=True)
-               for k in ("N_f_eq", "t_eq", "window_start")):
+        if not _same(old, new, ("N_f_eq", "t_eq", "window_start")):
             moved.append(os.path.relpath(directory, results_dir))
             continue
-        if (bool(old["reached"]) != new["reached"]
-                or any(not np.isclose(float(old[k]), new[k], rtol=1e-8, equal_nan=True)
-                       for k in ("drift", "drift_err"))):
+        if not _same(old, new, ("reached", "drift", "drift_err")):
             old.update({k: new[k] for k in ("reached", "drift", "drift_err")})
             write_text_atomic(path, json.dumps(summary, indent=1, default=_fmt) + "\n")
             changed.append(path)

@@ -21,7 +21,7 @@ from ..atomic_files import write_text_atomic
 from .claims import evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, campaign_by_case, load_all, rung_key, spread
-from .rules import SWEEPS, VERDICTS
+from .rules import PARAM, SWEEPS, VERDICTS
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
 
@@ -37,7 +37,8 @@ def runs_table(realisations: list[Realisation]) -> str:
         runs.setdefault((r.summary["run"], rung_key(r)), []).append(r)
     lines = ["| run | role | case | grid, sampling, u_f in time, contacts, substeps | realisations | "
              "t reached / planned (T0) | plateau | wall time (h) | wall to t_eq (h) |"
-             " wall per 1000 T0 and realisation (h) |", "|---|---|---|---|---|---|---|---|---|---|"]
+             " wall per 1000 T0 and realisation (h) | G measured (paper's) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for (name, _), rs in sorted(runs.items()):
         s = rs[0].summary
         rung = s["rung"]
@@ -57,8 +58,16 @@ def runs_table(realisations: list[Realisation]) -> str:
                      f"{rung['time_interpolation']}, {rung['contact']}, "
                      f"{rung.get('n_sub') or 'automatic'} | {len(rs)} | "
                      f"{t:.0f} / {s['duration']:.0f}{'' if s['finished'] else ' (running)'} | "
-                     f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} |")
+                     f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} | "
+                     f"{_measured_g(rs)} ({PARAM[s['paper_case']]['G']:g}) |")
     return "\n".join(lines)
+
+
+def _measured_g(rs: list[Realisation]) -> str:
+    """The mean shear rate G = 1/(Re eta^2) of the realisations' flow over the particles'
+    time (summary "flow", from fluid_stats.csv), "-" for results collected without it."""
+    g = [r.summary["flow"]["G"] for r in rs if r.summary.get("flow")]
+    return f"{np.mean(g):.3g}" if g else "-"
 
 
 def _run_groups(realisations: list[Realisation], keep=lambda r: True,

@@ -291,6 +291,19 @@ def test_collect_a_coupled_run_and_report_it(tmp_path):
                  "--doc", str(tmp_path / "doc.md")]) == 0
     assert (tmp_path / "reproduction" / "sweep_shear_rate.png").stat().st_size > 10000
     assert "| run | campaign | Flo9 | 16^3" in (tmp_path / "doc.md").read_text()
+    # the measured flow of the run, over the particles' time
+    assert 0.5 < s["flow"]["G"] < 5.0 and s["flow"]["eta"] == pytest.approx(s["eta"], rel=0.1)
+    assert len(s["flow"]["epsilon_halves"]) == 2
+    # a cached analysis whose plateau verdict today's rule would not give (an older rule)
+    # is made again, not copied: the summary has the rule's verdict
+    import h5py
+    with h5py.File(tmp_path / "run" / "analysis" / "analysis.h5", "r+") as h:
+        h["stage"].attrs["reached"] = not s["stage"]["reached"]
+        h["stage"].attrs["drift_err"] = 123.0
+    assert main(["results", "collect", str(tmp_path / "run"), "--results",
+                 str(tmp_path / "results"), "--quiet"]) == 0
+    again = json.loads((d / "summary.json").read_text())
+    assert again["stage"] == pytest.approx(s["stage"])
     assert main(["results", "collect", str(tmp_path / "run"), "--results",
                  str(tmp_path / "results"), "--case", "Flo99"]) == 2
     assert main(["results", "collect", str(tmp_path / "nowhere"), "--results",
