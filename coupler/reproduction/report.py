@@ -248,9 +248,9 @@ def _calibrations(r: Realisation) -> dict:
     from ..models.fractal import k2_from_characteristic, k2_from_st_co_g
     from ..models.paper_cases import paper_case
     from ..models.variable_nf import present_model
+    from .model_rules import model_frames
     params = paper_case(r.case)
-    frames = {k: r.frames[k] for k in ("time", "N_p_mean", "D_f_mean", "n_f_mean")}
-    frames["D_f_mean"] = np.maximum(frames["D_f_mean"], r.d_p)   # rounding of single spheres
+    frames = model_frames(r)
     present = calibrate(frames, params, "present")
     combined = calibrate(frames, params, "combined")
     paper = present_model(params, frames["time"], clip_to_compact=True)
