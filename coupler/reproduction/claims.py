@@ -15,9 +15,10 @@ from typing import Callable
 import numpy as np
 
 from ..models.paper_cases import FLOCCULATION
-from .model_rules import a1_robustness, calibrated, k2_differs, k2_law_refit, nf_relation_within
+from .model_rules import (a1_robustness, calibrated, k2_differs, k2_law_refit, k2_power_law,
+                          nf_relation_within)
 from .rules import (SWEEPS, Outcome, ad_vs_br, alignment, approx, big_growth_mean, co_rise,
-                    condition, gro_over_shr, guarded, k2_power_law, n_f_eq, needs,
+                    condition, gro_over_shr, guarded, n_f_eq, needs,
                     no_plateau_by, not_judged, over_eta, plateau, psd_shape, rate_crossover,
                     rise_and_fall, size_decay, still_changing_slowly, stokes_rate, t_eq,
                     transient_inversion, transitions_mean, trend, window_mean)

@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..models.calibration import calibrate, fit_k2, fit_k2_char_law, fit_k2_law
-from ..models.fractal import K2_CHAR_COEFFS, K2_FIT_COEFFS, new_relation_nf
+from ..models.fractal import K2_CHAR_COEFFS, K2_FIT_COEFFS, k2_from_st_co_g, new_relation_nf
 from ..models.paper_cases import paper_case
 from ..models.variable_nf import present_model
 from .results import Realisation, spread
 from .rules import (PARAM, Outcome, _pending_run, _provisional, approx_verdict,
-                    at_equilibrium, one_case, worst_verdict)
+                    at_equilibrium, one_case, share_verdict, worst_verdict)
 
 #: The 95th percentile of |n_f,model / n_f - 1| over a run's frames stands for the paper's
 #: "maximum deviation" of eq:fitting_nf (a true maximum would be set by single frames).
@@ -34,10 +34,40 @@ def model_frames(r: Realisation) -> dict:
     return frames
 
 
+def k2_fit(r: Realisation):
+    """eq:power_nf_Df (k_1 = 1) fitted to the run's (D_f/D_p, n_f) frames
+    (:class:`~coupler.models.calibration.PowerLawFit`)."""
+    f = model_frames(r)
+    return fit_k2(f["D_f_mean"] / r.d_p, f["n_f_mean"])
+
+
 def case_k2(r: Realisation) -> float:
     """k_2 of eq:power_nf_Df (k_1 = 1) fitted to the run's (D_f/D_p, n_f) frames."""
-    f = model_frames(r)
-    return fit_k2(f["D_f_mean"] / r.d_p, f["n_f_mean"]).k2
+    return k2_fit(r).k2
+
+
+def k2_power_law(cases: list[str]):
+    """n_f = (D_f/D_p)^k_2 fits each case (k_1 = 1): R^2 >= 0.9 in every realisation; its
+    k_2 beside what eq:fitting_k2 gives for the case."""
+    def evaluate(data):
+        have = [c for c in cases if data.get(c)]
+        if not have:
+            return _pending_run(cases)
+        parts, good, total = [], 0, 0
+        for c in have:
+            fits = [k2_fit(r) for r in data[c]]
+            total += len(fits)
+            good += sum(f.r_squared >= 0.9 for f in fits)
+            law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
+            parts.append(f"{c}: k_2 {spread([f.k2 for f in fits], data[c])}, R^2 "
+                         f"{min(f.r_squared for f in fits):.2f}; eq:fitting_k2 gives {law:.3g}")
+        verdict = share_verdict(good, total)
+        if len(have) < len(cases):
+            return Outcome("; ".join(parts), "pending",
+                           f"{len(have)} of {len(cases)} cases run; so far '{verdict}' "
+                           "(R^2 >= 0.9 in every realisation)")
+        return Outcome("; ".join(parts), verdict, "R^2 >= 0.9 in every realisation")
+    return evaluate
 
 
 @one_case

@@ -363,33 +363,6 @@ def co_rise(rs) -> Outcome:
                    f"correlation of mean D_f and mean n_f over the run, {rs[0].case}")
 
 
-def k2_power_law(cases: list[str]):
-    """n_f = (D_f/D_p)^k_2 fits each case (k_1 = 1), and its k_2 against eq:fitting_k2."""
-    def evaluate(data):
-        from ..models.calibration import fit_k2
-        from ..models.fractal import k2_from_st_co_g
-        have = [c for c in cases if data.get(c)]
-        if not have:
-            return _pending_run(cases)
-        parts, good, total = [], 0, 0
-        for c in have:
-            # a single sphere has D_f = D_p; clip the rounding of the recorded diameters
-            fits = [fit_k2(np.maximum(r.frames["D_f_mean"] / r.d_p, 1.0), r.frames["n_f_mean"])
-                    for r in data[c]]
-            total += len(fits)
-            good += sum(f.r_squared >= 0.9 for f in fits)
-            law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
-            parts.append(f"{c}: k_2 {spread([f.k2 for f in fits], data[c])}, R^2 "
-                         f"{min(f.r_squared for f in fits):.2f}; eq:fitting_k2 gives {law:.3g}")
-        verdict = share_verdict(good, total)
-        if len(have) < len(cases):
-            return Outcome("; ".join(parts), "pending",
-                           f"{len(have)} of {len(cases)} cases run; so far '{verdict}' "
-                           "(R^2 >= 0.9 in every realisation)")
-        return Outcome("; ".join(parts), verdict, "R^2 >= 0.9 in every realisation")
-    return evaluate
-
-
 def gro_over_shr(cases: list[str]):
     """theta_id,gro much larger than theta_id,shr (ratio at least 3)."""
     def evaluate(data):
