@@ -120,6 +120,19 @@ MUTATIONS = (
     Mutation("n_f_lar_over_two_particles", "n_f,lar averaged over N_p >= 2 instead of >= 3",
              "coupler/analysis/statistics.py", "lar = n_p >= 3", "lar = n_p >= 2",
              ("tests/analysis/test_analysis_flocs.py::test_frame_summary_of_a_known_frame",)),
+    Mutation("growth_crossing_anywhere", "growth-rate curves that cross ten times later than "
+             "the paper's t = 5 still counted as reproducing its crossover",
+             "coupler/reproduction/rules.py",
+             "near = all(0.5 * t_paper <= x <= 2.0 * t_paper for x in cross)",
+             "near = all(0.05 * t_paper <= x <= 20.0 * t_paper for x in cross)",
+             ("tests/analysis/test_reproduction_rules.py::"
+              "test_growth_rates_that_cross_after_the_early_stage",)),
+    Mutation("stale_plateau_verdict_reused", "a cached analysis with an older rule's plateau "
+             "verdict copied into the results instead of being made again",
+             "coupler/reproduction/collect.py",
+             "    if not _same(cached, stage_of_frames(os.path.join(analysis_dir, \"frames.csv\")), "
+             "STAGE_KEYS):\n        return True\n", "",
+             ("tests/analysis/test_reproduction.py::test_collect_a_coupled_run_and_report_it",)),
 )
 
 
