@@ -455,36 +455,52 @@ def first_crossing(t, faster, slower) -> float:
     return float(t[behind[0]]) if behind.size else float("nan")
 
 
-def rate_crossover(cases: list[str], t_paper: float):
-    """The paper's fig:Df_speed_t_varying_G: at first the floc growth rate dD_f/dt (of the
-    eq:fitting_Df fits) rises with G; later the order reverses. Reproduced where it rises
-    with G at t = 0 and every neighbouring pair's rates cross within a factor 2 of
-    ``t_paper`` (T0), partly where they cross elsewhere, not where the early order or a
-    crossing is missing."""
+def growth_rate_rule(cases: list[str], param: str, judge):
+    """A finding on the growth-rate curves of a sweep (fig:Df_speed_t_varying_G and _St):
+    the cases at hand ordered by ``param``, the seeds' mean rate of their eq:fitting_Df
+    fits on a grid ``t`` (T0) over the longest run, and ``judge(have, t, rates)``, which
+    returns our value, the verdict and a note; pending while a case is missing or a fit
+    failed."""
     def evaluate(data):
-        have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c]["G"])
+        have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c][param])
         if len(have) < 2:
             return _pending_run([c for c in cases if c not in have] or cases)
         t = np.linspace(0.0, max(r.t_end for c in have for r in data[c]), 20001)
         rates = {c: mean_growth_rate(data[c], t) for c in have}
         if not all(np.all(np.isfinite(v)) for v in rates.values()):
             return Outcome("-", "pending", "an eq:fitting_Df fit failed")
+        ours, verdict, note = judge(have, t, rates)
+        missing = [c for c in cases if c not in have]
+        if missing:
+            return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
+                                            f"it would be '{verdict}'")
+        return Outcome(ours, verdict, note)
+    return evaluate
+
+
+def _initial_rates(have, rates) -> str:
+    return f"initial dD_f/dt {', '.join(f'{c} {rates[c][0]:.3g}' for c in have)}"
+
+
+def rate_crossover(cases: list[str], t_paper: float):
+    """The paper's fig:Df_speed_t_varying_G: at first the floc growth rate dD_f/dt (of the
+    eq:fitting_Df fits) rises with G; later the order reverses. Reproduced where it rises
+    with G at t = 0 and every neighbouring pair's rates cross within a factor 2 of
+    ``t_paper`` (T0), partly where they cross elsewhere, not where the early order or a
+    crossing is missing."""
+    def judge(have, t, rates):
         early = all(rates[hi][0] > rates[lo][0] for lo, hi in zip(have, have[1:]))
         cross = [first_crossing(t, rates[hi], rates[lo]) for lo, hi in zip(have, have[1:])]
-        ours = (f"initial dD_f/dt {', '.join(f'{c} {rates[c][0]:.3g}' for c in have)}; "
-                f"crossings at t = {', '.join(f'{x:.3g}' for x in cross)}")
         if not early or not np.all(np.isfinite(cross)):
             verdict = "not"
         else:
             near = all(0.5 * t_paper <= x <= 2.0 * t_paper for x in cross)
             verdict = "reproduced" if near else "partly"
-        missing = [c for c in cases if c not in have]
-        if missing:
-            return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
-                                            f"it would be '{verdict}'")
-        return Outcome(ours, verdict, "rates of the eq:fitting_Df fits, G rising left to "
-                                      "right; crossings of neighbouring cases")
-    return evaluate
+        return (f"{_initial_rates(have, rates)}; crossings at t = "
+                f"{', '.join(f'{x:.3g}' for x in cross)}", verdict,
+                "rates of the eq:fitting_Df fits, G rising left to right; crossings of "
+                "neighbouring cases")
+    return growth_rate_rule(cases, "G", judge)
 
 
 def stokes_rate(cases: list[str], t_paper: float):
@@ -492,29 +508,16 @@ def stokes_rate(cases: list[str], t_paper: float):
     nearest 1 in log St) grows fastest, and that changes after ``t_paper`` (T0).
     Reproduced where it is fastest at t = 0 and another case overtakes it after
     ``t_paper``, partly where one of the two holds, not where neither does."""
-    def evaluate(data):
-        have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c]["St"])
-        if len(have) < 2:
-            return _pending_run([c for c in cases if c not in have] or cases)
-        t = np.linspace(0.0, max(r.t_end for c in have for r in data[c]), 20001)
-        rates = {c: mean_growth_rate(data[c], t) for c in have}
-        if not all(np.all(np.isfinite(v)) for v in rates.values()):
-            return Outcome("-", "pending", "an eq:fitting_Df fit failed")
+    def judge(have, t, rates):
         order_one = min(have, key=lambda c: abs(np.log(PARAM[c]["St"])))
         first = max(have, key=lambda c: rates[c][0])
         others = np.max([rates[c] for c in have if c != first], axis=0)
         overtaken = first_crossing(t, rates[first], others)
-        ours = (f"initial dD_f/dt {', '.join(f'{c} {rates[c][0]:.3g}' for c in have)}; "
-                f"{first} fastest until t = {overtaken:.3g}")
         hits = (first == order_one) + (np.isfinite(overtaken) and overtaken > t_paper)
-        verdict = ("reproduced", "partly", "not")[2 - int(hits)]
-        missing = [c for c in cases if c not in have]
-        if missing:
-            return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
-                                            f"it would be '{verdict}'")
-        return Outcome(ours, verdict, f"rates of the eq:fitting_Df fits; St of O(1): "
-                                      f"{order_one}")
-    return evaluate
+        return (f"{_initial_rates(have, rates)}; {first} fastest until t = {overtaken:.3g}",
+                ("reproduced", "partly", "not")[2 - int(hits)],
+                f"rates of the eq:fitting_Df fits; St of O(1): {order_one}")
+    return growth_rate_rule(cases, "St", judge)
 
 
 #: The floc counts by particle number of frames.csv (N_p = 1, 2, 3, more).
