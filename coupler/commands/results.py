@@ -69,7 +69,10 @@ def register(sub) -> None:
                                        "its last checkpoint (or started) in RUNS/<case "
                                        "name>, run to its end and collected, and so on. "
                                        "Killed at any moment, it continues there when "
-                                       "started again. Works under mpirun.")
+                                       "started again. Works under mpirun. Several "
+                                       "campaigns may share one plan (one per core): "
+                                       "each passes over the runs another one is "
+                                       "making.")
     k.add_argument("plan", nargs="?", default=os.path.join("results", "campaign.toml"),
                    help="plan file (default results/campaign.toml)")
     k.add_argument("--runs", default="runs", metavar="DIR",
@@ -159,6 +162,8 @@ def campaign(args) -> int:
         for row in rows:
             where = ("finished" if row["finished"] else
                      "not started" if row["t"] is None else f"at t = {row['t']:.6g}")
+            if row["busy"]:
+                where += ", running"
             got = ("not collected" if row["collected"] is None
                    else f"collected at t = {row['collected']:.6g}")
             wall = ("" if row["wall_h"] is None else f"; {row['wall_h']:.2f} h spent")

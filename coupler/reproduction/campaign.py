@@ -22,9 +22,18 @@ run directory is gone), the first unfinished one is resumed (or started) in
 ``RUNS/<case file stem>`` and run to its end, collected, and the next one follows. Killed at
 any moment, it continues where it stopped when started again, so a long campaign is split
 into as many sessions as it takes. :func:`campaign_status` says where each run stands.
+
+Several campaigns may work through one plan at once, for example one per core on a
+machine where a run gains little from a second rank: each holds a lock on the run it makes
+(``RUNS/.locks/run-<name>``, an advisory ``flock`` that the system drops when the process
+ends, killed or not) and passes over the runs that another one holds. Collections and
+reports take turns under ``RUNS/.locks/collect``, so a report never reads a half-collected
+run.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import tomllib
@@ -138,6 +147,36 @@ def _where(run_dir: str) -> float | None:
     return _progress(directory).get("t")
 
 
+def _lock_path(runs_dir: str, name: str) -> str:
+    """The lock of the planned run ``name`` (``name`` None: of collecting and reporting)."""
+    return os.path.join(runs_dir, ".locks", "collect" if name is None else f"run-{name}")
+
+
+@contextlib.contextmanager
+def _locked(path: str, wait: bool):
+    """Hold an exclusive ``flock`` on ``path`` (made if missing); yields False, holding
+    nothing, where another process holds it and ``wait`` is False."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def held_elsewhere(runs_dir: str, name: str) -> bool:
+    """Whether another campaign process holds the run ``name`` (is making it now)."""
+    if not os.path.exists(_lock_path(runs_dir, name)):
+        return False
+    with _locked(_lock_path(runs_dir, name), wait=False) as got:
+        return not got
+
+
 class _Pace:
     """The wall time a run took over particle time, from the progress lines of its
     coupler.log: measured where it ran, extrapolated beyond at the rate of its last quarter
@@ -191,7 +230,8 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
-                     "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0})
+                     "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0,
+                     "busy": held_elsewhere(runs_dir, p.name)})
 
     def furthest(beyond: float, keep) -> str | None:
         found = [(g_t, name) for name, (series, case, g_t, _) in paces.items()
@@ -230,35 +270,57 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
     collected. ``max_steps``: stop the current run after that many fluid steps; ``hours``:
     stop the campaign after the first fluid step past that wall time, with a checkpoint
     (then the campaign is not finished). ``report``: called after each collection (for
-    example to regenerate docs/reproduction.md)."""
+    example to regenerate docs/reproduction.md). A run that another campaign process holds
+    is passed over (then this one returns False)."""
     import time
 
     from ..runs.coupled import run_case
     deadline = (comm.bcast(time.time() + 3600.0 * hours if comm.rank == 0 else None)
                 if hours is not None else None)
-    for p, status in zip(plan, campaign_status(plan, runs_dir, results_dir)):
+    passed_over = False
+    for p in plan:
         out = os.path.join(runs_dir, p.name)
-        if not status["finished"]:
-            left = None
-            if deadline is not None:
-                left = comm.bcast((deadline - time.time()) / 3600.0 if comm.rank == 0
-                                  else None)
-                if left <= 0:
-                    return False
-            if comm.rank == 0 and not quiet:
-                print(f"campaign: {p.name} ({p.role}) "
-                      + (f"from t = {status['t']:.6g}" if status["t"] is not None
-                         else "from the start") + f" to t = {status['duration']:g}",
-                      flush=True)
-            run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
-                     max_hours=left, overrides=p.overrides())
-            if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
-                return False                    # stopped early (max_steps)
-        if status["collected"] is None or status["collected"] < (_where(out) or 0.0) - 1e-9:
-            if comm.rank == 0:
-                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
-                            series=p.series)
-                if report is not None:
-                    report()
-            comm.Barrier()
-    return True
+        with _claimed(comm, _lock_path(runs_dir, p.name), wait=False) as got:
+            if not got:
+                if comm.rank == 0 and not quiet:
+                    print(f"campaign: {p.name} is being made by another campaign; passed "
+                          "over", flush=True)
+                passed_over = True
+                continue
+            status = campaign_status([p], runs_dir, results_dir)[0]   # as of now, held
+            if not status["finished"]:
+                left = None
+                if deadline is not None:
+                    left = comm.bcast((deadline - time.time()) / 3600.0 if comm.rank == 0
+                                      else None)
+                    if left <= 0:
+                        return False
+                if comm.rank == 0 and not quiet:
+                    print(f"campaign: {p.name} ({p.role}) "
+                          + (f"from t = {status['t']:.6g}" if status["t"] is not None
+                             else "from the start") + f" to t = {status['duration']:g}",
+                          flush=True)
+                run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
+                         max_hours=left, overrides=p.overrides())
+                if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
+                    return False                    # stopped early (max_steps, hours)
+            if (status["collected"] is None
+                    or status["collected"] < (_where(out) or 0.0) - 1e-9):
+                if comm.rank == 0:
+                    with _locked(_lock_path(runs_dir, None), wait=True):
+                        collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
+                                    series=p.series)
+                        if report is not None:
+                            report()
+                comm.Barrier()
+    return not passed_over
+
+
+@contextlib.contextmanager
+def _claimed(comm, path: str, wait: bool):
+    """:func:`_locked` on rank 0, its answer on every rank of ``comm``."""
+    if comm.rank == 0:
+        with _locked(path, wait) as got:
+            yield comm.bcast(got)
+    else:
+        yield comm.bcast(None)

@@ -378,10 +378,74 @@ def test_a_run_collected_to_its_end_is_not_made_again(tmp_path, capsys):
     runs = tmp_path / "runs"
     assert run_campaign(load_plan(str(plan_path)), str(runs), str(tmp_path / "results"),
                         MPI.COMM_WORLD, quiet=True, max_steps=1)
-    assert not runs.exists()
+    assert not (runs / "Flo9_a").exists()
     assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
                  str(tmp_path / "results"), "--status"]) == 0
     assert "finished (to t = 4); collected at t = 4" in capsys.readouterr().out
+
+
+def test_a_campaign_passes_over_the_run_another_campaign_holds(tmp_path, capsys):
+    """Two campaigns on one plan (one per core) never make the same run: the one that
+    finds a run locked goes on to the next, and the run is made once the lock is free."""
+    from mpi4py import MPI
+
+    from coupler.reproduction.campaign import (_lock_path, _locked, campaign_status,
+                                               load_plan, run_campaign)
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 2.0, "Flo4_b": 2.0},
+                           '[[run]]\ncase = "cases/Flo9_a.toml"\n'
+                           '[[run]]\ncase = "cases/Flo4_b.toml"\n')
+    plan = load_plan(str(plan_path))
+    runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
+    status = ["results", "campaign", str(plan_path), "--runs", runs, "--results", results,
+              "--status"]
+    with _locked(_lock_path(runs, "Flo9_a"), wait=False) as got:      # the other campaign
+        assert got
+        assert not run_campaign(plan, runs, results, MPI.COMM_WORLD)
+        assert "campaign: Flo9_a is being made by another campaign; passed over" in (
+            capsys.readouterr().out)
+        first, second = campaign_status(plan, runs, results)
+        assert first["t"] is None and first["busy"]
+        assert second["finished"] and second["collected"] == 2.0 and not second["busy"]
+        assert main(status) == 0
+        assert "not started, running (to t = 2)" in capsys.readouterr().out
+    assert run_campaign(plan, runs, results, MPI.COMM_WORLD, quiet=True)
+    assert [(r["collected"], r["busy"]) for r in campaign_status(plan, runs, results)] == [
+        (2.0, False), (2.0, False)]
+
+
+@pytest.mark.slow
+def test_two_campaign_processes_share_a_plan(tmp_path, child_env):
+    """The real thing: a second campaign started while the first makes a run makes the
+    next one, and each run is made once, from the start to its end."""
+    import subprocess
+    import sys
+    import time
+
+    from coupler.reproduction.campaign import held_elsewhere
+    _tiny_plan(tmp_path, {"Flo9_a": 40.0, "Flo4_b": 2.0},
+               '[[run]]\ncase = "cases/Flo9_a.toml"\n[[run]]\ncase = "cases/Flo4_b.toml"\n')
+    cmd = [sys.executable, "-m", "coupler", "results", "campaign", "--runs", "runs",
+           "--no-report"]
+    first = subprocess.Popen(cmd, cwd=tmp_path, env=child_env, stdout=subprocess.PIPE,
+                             text=True)
+    deadline = time.time() + 300
+    while not held_elsewhere(str(tmp_path / "runs"), "Flo9_a") and time.time() < deadline:
+        time.sleep(0.05)
+    second = subprocess.run(cmd, cwd=tmp_path, env=child_env, capture_output=True, text=True,
+                            timeout=600)
+    still_running = first.poll() is None
+    out_first = first.communicate(timeout=600)[0]
+    assert still_running, "the first campaign ended before the second one; make Flo9_a longer"
+    assert first.returncode == 0 and second.returncode == 0, second.stderr
+    assert "Flo9_a is being made by another campaign; passed over" in second.stdout
+    assert "campaign: Flo4_b (campaign) from the start" in second.stdout
+    assert "campaign: Flo9_a (campaign) from the start" in out_first
+    assert "campaign: Flo4_b" not in out_first.replace("Flo4_b is being made", "")
+    for name, t_end in (("Flo9_a", 40.0), ("Flo4_b", 2.0)):
+        log = (tmp_path / "runs" / name / "coupler.log").read_text()
+        assert "resumed" not in log
+        summary = json.loads((tmp_path / "results" / name / "run" / "summary.json").read_text())
+        assert summary["t_reached"] == pytest.approx(t_end)
 
 
 def _fake_run(run_dir, t_end, wall_h_of_t, times):
