@@ -133,6 +133,13 @@ MUTATIONS = (
              "    if not _same(cached, stage_of_frames(os.path.join(analysis_dir, \"frames.csv\")), "
              "STAGE_KEYS):\n        return True\n", "",
              ("tests/analysis/test_reproduction.py::test_collect_a_coupled_run_and_report_it",)),
+    Mutation("campaigns_ignore_each_others_locks", "a campaign that finds a run locked by "
+             "another one makes it too (two processes writing one run directory)",
+             "coupler/reproduction/campaign.py",
+             "fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))",
+             "fcntl.flock(fh, fcntl.LOCK_SH | (0 if wait else fcntl.LOCK_NB))",
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_campaign_passes_over_the_run_another_campaign_holds",)),
 )
 
 
