@@ -170,11 +170,19 @@ def _locked(path: str, wait: bool):
 
 
 def held_elsewhere(runs_dir: str, name: str) -> bool:
-    """Whether another campaign process holds the run ``name`` (is making it now)."""
-    if not os.path.exists(_lock_path(runs_dir, name)):
+    """Whether a campaign process holds the run ``name`` (is making it now). Reads only:
+    works on a runs folder one may not write to."""
+    try:
+        fh = open(_lock_path(runs_dir, name))
+    except FileNotFoundError:
         return False
-    with _locked(_lock_path(runs_dir, name), wait=False) as got:
-        return not got
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        return False
 
 
 class _Pace:
@@ -280,7 +288,7 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
     passed_over = False
     for p in plan:
         out = os.path.join(runs_dir, p.name)
-        with _claimed(comm, _lock_path(runs_dir, p.name), wait=False) as got:
+        with _claimed(comm, _lock_path(runs_dir, p.name)) as got:
             if not got:
                 if comm.rank == 0 and not quiet:
                     print(f"campaign: {p.name} is being made by another campaign; passed "
@@ -317,10 +325,10 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
 
 
 @contextlib.contextmanager
-def _claimed(comm, path: str, wait: bool):
-    """:func:`_locked` on rank 0, its answer on every rank of ``comm``."""
+def _claimed(comm, path: str):
+    """:func:`_locked` without waiting, on rank 0; its answer on every rank of ``comm``."""
     if comm.rank == 0:
-        with _locked(path, wait) as got:
+        with _locked(path, wait=False) as got:
             yield comm.bcast(got)
     else:
         yield comm.bcast(None)
