@@ -144,7 +144,7 @@ def constraint_table(realisations: list[Realisation]) -> str:
              "| the paper | soft | equilibrium | " + " | ".join(p for _, p, _ in cols) + " |"]
     for rs in _run_groups(realisations, lambda r: r.case == "Flo9" and r.role != "ladder"):
         s = rs[0].summary
-        lines.append(f"| {s['run']} ({rs[0].role}) | {s['rung']['contact']} | "
+        lines.append(f"| {rs[0].series} ({rs[0].role}) | {s['rung']['contact']} | "
                      f"{_window_label(rs, provisional='')} | "
                      + " | ".join(str(spread([f(r) for r in rs], rs)) for _, _, f in cols) + " |")
     return "\n".join(lines)
@@ -278,11 +278,11 @@ def models_table(realisations: list[Realisation]) -> str:
         try:
             cal = [_calibrations(r) for r in rs]
         except (ValueError, RuntimeError) as err:    # too few flocs to fit, say
-            lines.append(f"| {s['paper_case']} | {s['run']} ({rs[0].role}) | "
+            lines.append(f"| {s['paper_case']} | {rs[0].series} ({rs[0].role}) | "
                          f"no calibration: {_cell(err)} | | | | |")
             continue
         sp = {k: spread([c[k] for c in cal], rs) for k in cal[0]}
-        lines.append(f"| {s['paper_case']} | {s['run']} ({rs[0].role}) | "
+        lines.append(f"| {s['paper_case']} | {rs[0].series} ({rs[0].role}) | "
                      f"{sp['k2']} (R^2 {min(c['k2_r2'] for c in cal):.2f}) | "
                      f"{cal[0]['k2_law']:.3g} / {cal[0]['k2_char']:.3g} | "
                      f"{sp['a1']}, {sp['a2']}, {sp['a3']} ({min(c['present_r2'] for c in cal):.3f})"
