@@ -185,6 +185,20 @@ def test_the_runs_of_one_series_are_pooled_as_one_ensemble(tmp_path):
     assert "solo (solo_seed0, solo_seed1, solo_seed2) (ladder)" in row and "(3)" in row
 
 
+def test_every_table_names_a_pooled_series_by_its_series(tmp_path):
+    """Two solo campaign runs of one entry: the section-4.6 and model tables pool them in
+    one row named after the series, not after its first run."""
+    from coupler.reproduction.report import constraint_table, models_table
+    from coupler.reproduction.results import load_all
+    for i in range(2):
+        realisation(tmp_path, f"Flo9_solo_seed{i}", "run", "Flo9", series="Flo9_solo",
+                    n_f_eq=1000 + 10 * i)
+    found = load_all(str(tmp_path))
+    for table in (constraint_table(found), models_table(found)):
+        row = next(line for line in table.splitlines() if "Flo9_solo" in line)
+        assert "Flo9_solo (campaign)" in row and "seed" not in row and "(2)" in row
+
+
 def test_a_ladder_figure_for_each_case_with_several_rungs(tmp_path):
     from coupler.reproduction.report import ladder_figures
     from coupler.reproduction.results import load_all
