@@ -185,6 +185,18 @@ def held_elsewhere(runs_dir: str, name: str) -> bool:
         return False
 
 
+def _state(p: PlannedRun, runs_dir: str, results_dir: str):
+    """``duration, t, finished, collected`` of a planned run: its case's duration, the
+    particle time its directory reached (None: not started), whether it is finished (also
+    where it is collected to its end and its run directory is gone) and the time its
+    results were collected at (None: never)."""
+    duration = load_case(p.case)["coupling"]["duration"]
+    t = _where(os.path.join(runs_dir, p.name))
+    collected = _collected_time(results_dir, p.name)
+    finished = any(x is not None and x >= duration * (1 - 1e-9) for x in (t, collected))
+    return duration, t, finished, collected
+
+
 class _Pace:
     """The wall time a run took over particle time, from the progress lines of its
     coupler.log: measured where it ran, extrapolated beyond at the rate of its last quarter
@@ -226,15 +238,11 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     A run not started yet takes the whole estimated time of its series' most advanced run."""
     rows, paces = [], {}
     for p in plan:
-        duration = load_case(p.case)["coupling"]["duration"]
+        duration, t, finished, collected = _state(p, runs_dir, results_dir)
         out = os.path.join(runs_dir, p.name)
-        t = _where(out)
         pace = _Pace(out) if t is not None else None
         if pace is not None and pace.known:
             paces[p.name] = (p.series, paper_case_of(p.name), t, pace)
-        collected = _collected_time(results_dir, p.name)
-        # collected to its end: finished, also where its run directory is gone
-        finished = any(x is not None and x >= duration * (1 - 1e-9) for x in (t, collected))
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
@@ -282,46 +290,55 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
     is passed over (then this one returns False)."""
     import time
 
-    from ..runs.coupled import run_case
     deadline = (comm.bcast(time.time() + 3600.0 * hours if comm.rank == 0 else None)
                 if hours is not None else None)
     passed_over = False
     for p in plan:
-        out = os.path.join(runs_dir, p.name)
         with _claimed(comm, _lock_path(runs_dir, p.name)) as got:
             if not got:
                 if comm.rank == 0 and not quiet:
                     print(f"campaign: {p.name} is being made by another campaign; passed "
                           "over", flush=True)
                 passed_over = True
-                continue
-            status = campaign_status([p], runs_dir, results_dir)[0]   # as of now, held
-            if not status["finished"]:
-                left = None
-                if deadline is not None:
-                    left = comm.bcast((deadline - time.time()) / 3600.0 if comm.rank == 0
-                                      else None)
-                    if left <= 0:
-                        return False
-                if comm.rank == 0 and not quiet:
-                    print(f"campaign: {p.name} ({p.role}) "
-                          + (f"from t = {status['t']:.6g}" if status["t"] is not None
-                             else "from the start") + f" to t = {status['duration']:g}",
-                          flush=True)
-                run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
-                         max_hours=left, overrides=p.overrides())
-                if _where(out) is None or _where(out) < status["duration"] * (1 - 1e-9):
-                    return False                    # stopped early (max_steps, hours)
-            if (status["collected"] is None
-                    or status["collected"] < (_where(out) or 0.0) - 1e-9):
-                if comm.rank == 0:
-                    with _locked(_lock_path(runs_dir, None), wait=True):
-                        collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
-                                    series=p.series)
-                        if report is not None:
-                            report()
-                comm.Barrier()
+            elif not _advance(p, runs_dir, results_dir, comm, quiet, max_steps, report,
+                              deadline):
+                return False
     return not passed_over
+
+
+def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
+             max_steps: int | None, report, deadline: float | None) -> bool:
+    """Make the run ``p`` (its lock held) to its end and collect it; False where it stopped
+    before its end (``max_steps``, the ``deadline``: wall-clock seconds since the epoch)."""
+    import time
+
+    from ..runs.coupled import run_case
+    out = os.path.join(runs_dir, p.name)
+    duration, t, finished, collected = _state(p, runs_dir, results_dir)   # as of now, held
+    if not finished:
+        left = None
+        if deadline is not None:
+            left = comm.bcast((deadline - time.time()) / 3600.0 if comm.rank == 0 else None)
+            if left <= 0:
+                return False
+        if comm.rank == 0 and not quiet:
+            print(f"campaign: {p.name} ({p.role}) "
+                  + (f"from t = {t:.6g}" if t is not None else "from the start")
+                  + f" to t = {duration:g}", flush=True)
+        run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
+                 max_hours=left, overrides=p.overrides())
+        duration, t, finished, collected = _state(p, runs_dir, results_dir)
+        if not finished:
+            return False
+    if collected is None or collected < (t or 0.0) - 1e-9:
+        if comm.rank == 0:
+            with _locked(_lock_path(runs_dir, None), wait=True):
+                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
+                            series=p.series)
+                if report is not None:
+                    report()
+        comm.Barrier()
+    return True
 
 
 @contextlib.contextmanager
