@@ -140,6 +140,12 @@ MUTATIONS = (
              "fcntl.flock(fh, fcntl.LOCK_SH | (0 if wait else fcntl.LOCK_NB))",
              ("tests/analysis/test_reproduction.py::"
               "test_a_campaign_passes_over_the_run_another_campaign_holds",)),
+    Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
+             "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
+             "a larger error than the tolerance", "coupler/reproduction/ladder.py",
+             "abs(self.difference(s)) + self.allowed(s) for s", "abs(self.difference(s)) for s",
+             ("tests/analysis/test_reproduction.py::"
+              "test_plan_takes_the_cheapest_judged_rung_whose_bound_meets_the_tolerance",)),
 )
 
 

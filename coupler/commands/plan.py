@@ -1,6 +1,8 @@
 """``coupler plan CASE.toml``: stability numbers, cost and the cheapest adequate fidelity."""
 from __future__ import annotations
 
+import os
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -13,8 +15,13 @@ def register(sub) -> None:
                     "if the case would be refused.")
     p.add_argument("case")
     p.add_argument("--tolerance", type=float, default=None,
-                   help="largest relative error accepted in N_f, mean D_f and n_f,lar "
-                        "(against the most faithful rung)")
+                   help="largest relative error accepted against the most faithful rung: in "
+                        "N_f, mean D_f and n_f,lar early on (the shipped ladder of "
+                        "benchmarks/fidelity.py), and at equilibrium in these and theta_big, "
+                        "seed spread included (the ladder of the results folder)")
+    p.add_argument("--results", default="results", metavar="DIR",
+                   help="the campaign's results folder whose equilibrium ladder --tolerance "
+                        "reads (default: results)")
     p.add_argument("--no-calibrate", action="store_true",
                    help="skip the timing calibration (seconds to a minute at 128^3)")
     p.set_defaults(func=run)
@@ -80,15 +87,46 @@ def run(args) -> int:
         else:
             best = planner.cheapest_rung(ladder, scene, args.tolerance)
             if best is None:
-                print(f"no measured rung of the {scene} ladder meets tolerance {args.tolerance:g}: "
-                      f"use the most faithful configuration")
+                print(f"early stage (t <= 10, one realisation): no measured rung of the {scene} "
+                      f"ladder meets tolerance {args.tolerance:g}: use the most faithful "
+                      f"configuration")
             else:
-                print(f"cheapest rung of the {scene} ladder within {args.tolerance:g}: "
+                print(f"early stage (t <= 10, one realisation): cheapest rung of the {scene} "
+                      f"ladder within {args.tolerance:g}: "
                       f"{best['rung']} ({best['settings']}); measured cost "
                       f"{float(best['cost_ratio']):.2f} x the most faithful, errors N_f "
                       f"{float(best['err_N_f']):.3f}, D_f {float(best['err_D_f']):.3f}, n_f,lar "
                       f"{float(best['err_n_f_lar']):.3f}")
+        print(_equilibrium_rung(args.results, scene, args.tolerance))
     return 2 if refused else 0
+
+
+def _equilibrium_rung(results: str, scene: str, tolerance: float) -> str:
+    """The line on the cheapest rung of ``scene``'s equilibrium-stage ladder in the results
+    folder whose error bound, seed spread included, is within ``tolerance``
+    (:func:`coupler.reproduction.ladder.cheapest_within`)."""
+    from ..reproduction.ladder import MIN_REALISATIONS, cheapest_within, compare_rungs
+    from ..reproduction.results import load_all
+
+    head = f"equilibrium stage ({results}/, docs/reproduction.md):"
+    if not os.path.isdir(results):
+        return f"{head} no results folder; run from the repository root or give --results"
+    rows = compare_rungs(load_all(results)).get(scene)
+    if not rows:
+        return f"{head} no {scene} rungs to compare"
+    ref = rows[0]
+    against = f"against {ref.label} ({ref.series}, {len(ref.realisations)} realisations)"
+    best = cheapest_within(rows, tolerance)
+    if best is None:
+        return (f"{head} no {scene} rung judged yet {against}: it takes "
+                f"{MIN_REALISATIONS} realisations per rung at equilibrium")
+    if best.reference:
+        return (f"{head} no cheaper {scene} rung within {tolerance:g} {against}: "
+                f"use the reference rung")
+    return (f"{head} cheapest {scene} rung within {tolerance:g} {against}: {best.label} "
+            f"({best.series}, {len(best.realisations)} realisations, {best.verdict}); "
+            f"cost {best.cost_ratio:.2f} x the reference per realisation, error bound "
+            f"{100 * best.bound():.1f}%")
 
 
 def _refusal(nums) -> str:

@@ -3,10 +3,12 @@
 :func:`write_report` evaluates every claim of :mod:`coupler.reproduction.claims`, and
 replaces the generated blocks of the document (between ``<!-- BEGIN name -->`` and
 ``<!-- END name -->``): ``runs`` (what was run, how far, at what cost), ``equilibrium``
-(the equilibrium values per case with seed spread), ``claims`` (the claims table) and
-``verdicts`` (their count). The figures go next to the document, into ``reproduction/``:
-one per sweep with the cases as lines and their seed spread shaded, the equilibrium
-size distributions, Flo9 against the paper, and one per case with several fidelity rungs.
+(the equilibrium values per case with seed spread), ``constraint`` (section 4.6 for Flo9),
+``ladder`` (the fidelity rungs against each other, :mod:`coupler.reproduction.ladder`),
+``models`` (section 5), ``claims`` (the claims table) and ``verdicts`` (their count). The
+figures go next to the document, into ``reproduction/``: one per sweep with the cases as
+lines and their seed spread shaded, the equilibrium size distributions, Flo9 against the
+paper, and two per case with several fidelity rungs (against time; cost against accuracy).
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from ..atomic_files import write_text_atomic
 from .claims import evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .results import Realisation, campaign_by_case, load_all, rung_key, spread
+from .ladder import LADDER_STATS, compare_rungs
 from .rules import PARAM, SWEEPS, VERDICTS
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
@@ -49,7 +52,8 @@ def runs_table(realisations: list[Realisation]) -> str:
         wall = max([w for w in (s.get("wall_s"), logged) if w and np.isfinite(w)],
                    default=None)
         wall_h = f"{wall / 3600:.2f}" if wall else "-"
-        per = (f"{wall / 3600 / (t / 1000) / len(rs):.2f}" if wall and t > 0 else "-")
+        members = s.get("members_in_run") or len(rs)     # they share one wall clock
+        per = (f"{wall / 3600 / (t / 1000) / members:.2f}" if wall and t > 0 else "-")
         at_eq = [r.wall_at(float(r.summary["stage"]["t_eq"])) for r in rs if r.reached]
         at_eq = f"{max(at_eq) / 3600:.2f}" if at_eq and all(map(np.isfinite, at_eq)) else "-"
         several = sum(key[0] == name for key in runs) > 1   # members at different rungs
@@ -150,94 +154,30 @@ def constraint_table(realisations: list[Realisation]) -> str:
     return "\n".join(lines)
 
 
-LADDER_STATS = (("N_f", "N_f"), ("mean D_f", "D_f_mean"), ("n_f,lar", "n_f_lar_mean"),
-                ("theta_big", "theta_big"))
-
-
-def rung_label(rung: dict) -> str:
-    return (f"{rung['grid']}^3 {rung['sampling']}, u_f {rung['time_interpolation']}, "
-            f"{rung['contact']} contacts" + (f", n_sub {rung['n_sub']}" if rung.get("n_sub")
-                                             else ""))
-
-
-def _faithfulness(rung: dict) -> tuple:
-    """Order of rungs, most faithful last: finer grid, volume sampling, u_f linear, rigid
-    contacts, automatic substeps."""
-    return (rung["grid"] or 0, rung["sampling"] in ("volume", "auto"),
-            rung["time_interpolation"] == "linear", rung["contact"] == "rigid",
-            rung.get("n_sub") is None)
-
-
-def ladder_rungs(realisations: list[Realisation]) -> dict[str, tuple[str, dict]]:
-    """Per case with at least two fidelity rungs in the results (context runs left out): the
-    key of its most faithful rung (:func:`_faithfulness`) and, per rung key, the
-    realisations of one series (a run, or a campaign entry's runs with several seeds: the
-    series with most of them, then the longest), so that a rung's realisations share a
-    flow and a stage."""
-    cases: dict[str, dict[str, dict[str, list[Realisation]]]] = {}
-    for r in realisations:
-        if r.role == "context":
-            continue
-        cases.setdefault(r.case, {}).setdefault(rung_key(r), {}).setdefault(
-            r.series, []).append(r)
-    out = {}
-    for case in sorted(cases, key=lambda c: int(c[3:])):
-        rungs = {k: max(runs.values(), key=lambda rs: (len(rs), min(r.t_end for r in rs)))
-                 for k, runs in cases[case].items()}
-        if len(rungs) >= 2:
-            out[case] = (max(rungs, key=lambda k: _faithfulness(rungs[k][0].summary["rung"])),
-                         rungs)
-    return out
-
-
 def ladder_table(realisations: list[Realisation]) -> str:
-    """The fidelity rungs of each case against its most faithful rung (:func:`ladder_rungs`).
-    Where every rung of the comparison is at equilibrium, each is averaged over its own
-    equilibrium window; else all over the window of the shorter run (the longer one's frames
-    at those times). A rung is adequate where every difference is within twice the combined
-    seed spread, with at least three realisations per rung at equilibrium; otherwise
-    pending."""
+    """The fidelity rungs of each case against its most faithful rung
+    (:func:`coupler.reproduction.ladder.compare_rungs`): window means with seed spread,
+    their differences, the cost per realisation, the error bound and the verdict."""
     lines = ["| case | rung | run (realisations) | window | "
-             + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS) + " | verdict |",
-             "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|"]
-    for case, (ref_key, rungs) in ladder_rungs(realisations).items():
-        for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
-            pair = rungs[ref_key] + rungs[key]
-            final = all(r.reached for r in pair)
-            short = min(pair, key=lambda r: r.t_end)
-
-            def mean(rs, col):
-                vals = []
-                for r in rs:
-                    t0, t1 = r.window if final else short.window
-                    m = (r.frames["time"] >= t0 - 1e-9) & (r.frames["time"] <= t1 + 1e-9)
-                    vals.append(float(np.nanmean(r.frames[col][m])) if m.any() else np.nan)
-                return spread(vals, rs)
-
-            rs = rungs[key]
-            cells, adequate = [], True
-            for _, col in LADDER_STATS:
-                m = mean(rs, col)
-                if key == ref_key:
-                    cells.append(f"{m} (reference)")
-                    continue
-                ref = mean(rungs[ref_key], col)
-                diff = m.mean - ref.mean
-                adequate &= abs(diff) <= 2.0 * np.hypot(m.sd, ref.sd)
-                # against the reference over this comparison's window
-                cells.append(f"{m} ({100 * diff / ref.mean:+.1f}% of {ref.mean:.4g})"
+             + " | ".join(f"{n} (difference)" for n, _ in LADDER_STATS)
+             + " | wall per 1000 T0 and realisation (h) | error bound | verdict |",
+             "|---|---|---|---|" + "---|" * len(LADDER_STATS) + "---|---|---|"]
+    for case, rows in compare_rungs(realisations).items():
+        for row in rows:
+            cells = []
+            for name, _ in LADDER_STATS:
+                m, ref = row.stats[name], row.ref_stats[name]
+                cells.append(f"{m} (reference)" if row.reference else
+                             f"{m} ({100 * row.difference(name):+.1f}% of {ref.mean:.4g})"
                              if ref.mean else f"{m}")
-            known = final and len(rs) >= 3 and len(rungs[ref_key]) >= 3
-            verdict = ("reference" if key == ref_key else
-                       ("adequate" if adequate else "differs") if known else
-                       "pending (fewer than 3 realisations per rung at equilibrium)")
-            window = ("equilibrium" if final else
-                      f"t = {short.window[0]:.0f}-{short.window[1]:.0f}")
-            lines.append(f"| {case} | {rung_label(rs[0].summary['rung'])} | "
-                         f"{rs[0].series} ({len(rs)}) | {window} | "
-                         + " | ".join(cells) + f" | {verdict} |")
+            cost = (f"{row.cost}" if row.reference else
+                    f"{row.cost} ({row.cost_ratio:.2f} x)")
+            bound = "-" if row.reference else f"{100 * row.bound():.1f}%"
+            lines.append(f"| {case} | {row.label} | {row.series} ({len(row.realisations)}) | "
+                         f"{row.window} | " + " | ".join(cells)
+                         + f" | {cost} | {bound} | {row.verdict} |")
     if len(lines) == 2:
-        lines.append("| (no case with several rungs yet) |" + " |" * (len(LADDER_STATS) + 4))
+        lines.append("| (no case with several rungs yet) |" + " |" * (len(LADDER_STATS) + 6))
     return "\n".join(lines)
 
 
@@ -358,9 +298,10 @@ def _plot_mean_and_spread(ax, rs: list[Realisation], series, **line):
 
 
 def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
-    """reproduction/ladder_<case>.png for every case with several rungs
-    (:func:`ladder_rungs`): the statistics of the ladder table against time, one line per
-    rung (mean of its realisations, seed spread shaded), the most faithful rung in black."""
+    """For every case with several rungs (:func:`coupler.reproduction.ladder.compare_rungs`):
+    reproduction/ladder_<case>.png, the statistics of the ladder table against time, one
+    line per rung (mean of its realisations, seed spread shaded), the most faithful rung in
+    black; and reproduction/ladder_pareto_<case>.png (:func:`_pareto_figure`)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -371,15 +312,13 @@ def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
               (r"$\theta_{big}$", lambda r: (r.frames["time"], r.frames["theta_big"]))]
     os.makedirs(fig_dir, exist_ok=True)
     written = []
-    for case, (ref_key, rungs) in ladder_rungs(realisations).items():
+    for case, rows in compare_rungs(realisations).items():
         fig, axs = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 4.2))
         for ax, (label, series) in zip(axs, panels):
-            for key in [ref_key] + sorted(k for k in rungs if k != ref_key):
-                rs = rungs[key]
-                name = (f"{rung_label(rs[0].summary['rung'])}: {rs[0].series} "
-                        f"({len(rs)})")
-                _plot_mean_and_spread(ax, rs, series, lw=1.0, label=name,
-                                      **({"color": "k"} if key == ref_key else {}))
+            for row in rows:
+                _plot_mean_and_spread(ax, row.realisations, series, lw=1.0,
+                                      label=f"{row.label}: {row.series} ({len(row.realisations)})",
+                                      **({"color": "k"} if row.reference else {}))
             ax.set(xlabel="$t$ ($T_0$)", ylabel=label)
         axs[0].set_yscale("log")                     # the slow approach to the plateau
         handles, labels = axs[0].get_legend_handles_labels()
@@ -391,8 +330,45 @@ def ladder_figures(realisations: list[Realisation], fig_dir: str) -> list[str]:
         path = os.path.join(fig_dir, f"ladder_{case}.png")
         fig.savefig(path, dpi=110)
         plt.close(fig)
-        written.append(path)
+        written += [path, _pareto_figure(case, rows,
+                                         os.path.join(fig_dir, f"ladder_pareto_{case}.png"))]
     return written
+
+
+def _pareto_figure(case: str, rows, path: str) -> str:
+    """Cost against accuracy of a case's rungs: the wall time per realisation relative to the
+    reference rung's over the same times (the runs' spread as bars) against the largest
+    |difference| from the reference rung over the ladder's statistics, its bar reaching the
+    error bound (the difference plus twice the combined seed spread). Filled: judged
+    (adequate green, differs red); open: pending. Numbered, with the rungs in the legend."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    colours = {"reference": "k", "adequate": "tab:green", "differs": "tab:red"}
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    for i, row in enumerate(rows, 1):
+        y = 0.0 if row.reference else 100 * max(abs(row.difference(s)) for s, _ in LADDER_STATS)
+        top = 0.0 if row.reference else 100 * row.bound() - y
+        verdict = row.verdict.split(" ")[0]
+        colour = colours.get(verdict, "0.5")
+        x, dx = row.cost_ratio, row.cost.sd / row.ref_cost.mean
+        ax.errorbar([x], [y], xerr=[[dx], [dx]], yerr=[[0.0], [top]],
+                    fmt="*" if row.reference else "o", ms=10, color=colour,
+                    mfc=colour if verdict in colours else "white", capsize=3,
+                    label=f"{i}: {row.label}; {row.series} ({len(row.realisations)}, "
+                          f"{row.window}): {verdict}")
+        ax.annotate(str(i), (x, y), xytext=(7, 3), textcoords="offset points", fontsize=9)
+    ax.set_xscale("log")
+    ax.set(xlabel="wall time per realisation / the reference rung's (same times, this machine)",
+           ylabel="largest |difference| from the reference rung (%)",
+           title=f"{case}: fidelity rungs, cost against accuracy (bars to the error bound)")
+    ax.set_ylim(bottom=-0.5)
+    ax.margins(x=0.25)
+    ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _flo9_figure(realisations: list[Realisation], path: str) -> str:

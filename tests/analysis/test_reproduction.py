@@ -31,10 +31,12 @@ def _csv(path, header, rows):
 
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
-                interp="linear", series=None, k2=0.1, growth=4.8, fit=None):
+                interp="linear", series=None, k2=0.1, growth=4.8, fit=None, wall_rate=2.0,
+                members=3):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``, and n_f = (D_f/D_p)^k2; theta_big is ``theta_big`` from then on; big flocs
-    grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0."""
+    grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0; its run
+    of ``members`` realisations takes ``wall_rate`` wall seconds per T0."""
     rng = rng or np.random.default_rng(0)
     d = results / run / name
     d.mkdir(parents=True)
@@ -64,15 +66,16 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
     _csv(d / "size_distribution.csv", ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
          [[edges[i], edges[i + 1], 100, pdf[i]] for i in range(7)])
     _csv(d / "progress.csv", ["time", "fluid_step", "wall_s"],
-         [[ti, int(20 * ti), 2.0 * ti] for ti in t[::10]])
+         [[ti, int(20 * ti), wall_rate * ti] for ti in t[::10]])
     stage = {"reached": reached, "N_f_eq": n_f_eq, "t_eq": 100.0,
              "window_start": 2 * t_end / 3, "drift": 0.0 if reached else -0.2}
     summary = {"paper_case": case, "run": run, "realisation": name, "role": role,
-               "members_in_run": 3, "rung": {"grid": rung_grid, "sampling": "trilinear",
+               "members_in_run": members, "rung": {"grid": rung_grid, "sampling": "trilinear",
                                              "time_interpolation": interp,
                                              "contact": "rigid", "lubrication": "stable",
                                              "n_sub": None},
-               "duration": t_end, "t_reached": t_end, "finished": True, "wall_s": 2 * t_end,
+               "duration": t_end, "t_reached": t_end, "finished": True,
+               "wall_s": wall_rate * t_end,
                "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage,
                "fit": {"r2": 0.99, **(fit or {})},
                "big_growth_mean_duration": 4.8}
@@ -199,6 +202,63 @@ def test_every_table_names_a_pooled_series_by_its_series(tmp_path):
         assert "Flo9_solo (campaign)" in row and "seed" not in row and "(2)" in row
 
 
+def _two_rungs(tmp_path, offset=0.0, seeds=3, wall_rate=1.0, t_end=300.0):
+    """The reference rung (u_f linear: a three-member ensemble at 2 wall s per T0, N_f,eq
+    1000 +- 10) and a cheaper one (u_f held: solo seeds at ``wall_rate``, N_f,eq shifted by
+    ``offset``)."""
+    from coupler.reproduction.results import load_all
+    for i, jitter in enumerate((-10.0, 0.0, 10.0)):
+        realisation(tmp_path, "ensemble", f"seed{i}", "Flo9", n_f_eq=1000 + jitter,
+                    role="ladder", t_end=t_end)
+    for i, jitter in enumerate((-10.0, 0.0, 10.0)[:seeds]):
+        realisation(tmp_path, f"held_seed{i}", "run", "Flo9", n_f_eq=1000 + jitter + offset,
+                    interp="held", role="ladder", series="held", members=1,
+                    wall_rate=wall_rate, t_end=t_end)
+    return load_all(str(tmp_path))
+
+
+def test_the_ladder_costs_each_realisation_over_the_same_times(tmp_path):
+    """The ensemble's 3 members share 2 wall s per T0 (0.185 h per 1000 T0 each); a solo
+    seed at 1 s per T0 costs 0.278 h, 1.5 times as much. Against a shorter run, both are
+    costed to the shorter run's end."""
+    from coupler.reproduction.ladder import compare_rungs
+    ref, held = compare_rungs(_two_rungs(tmp_path))["Flo9"]
+    assert ref.reference and held.series == "held"
+    assert ref.cost.mean == pytest.approx(2.0 / 3 * 1000 / 3600, rel=1e-3)
+    assert held.cost.mean == pytest.approx(1000 / 3600, rel=1e-3) and held.cost.n == 3
+    assert held.cost_ratio == pytest.approx(1.5, rel=1e-3)
+
+
+@pytest.mark.parametrize("tolerance,offset,seeds,verdict,chosen", [
+    (0.05, 0.0, 3, "adequate", "held"),      # bound 0 + 2 hypot(10, 10) / 1000 = 2.8% <= 5%
+    (0.02, 0.0, 3, "adequate", "ensemble"),  # 2.8% > 2%: the reference rung
+    (0.05, 25.0, 3, "adequate", "ensemble"),  # 2.5% <= 2.8%, but the bound 5.3% > 5%
+    (0.07, 40.0, 3, "differs", "held"),      # 4% > 2.8%, but the bound 6.8% <= 7%
+    (0.05, 0.0, 2, "pending", None),         # two seeds: not judged
+])
+def test_plan_takes_the_cheapest_judged_rung_whose_bound_meets_the_tolerance(
+        tmp_path, tolerance, offset, seeds, verdict, chosen):
+    from coupler.reproduction.ladder import cheapest_within, compare_rungs
+    rows = compare_rungs(_two_rungs(tmp_path, offset, seeds, wall_rate=0.5))["Flo9"]
+    assert rows[1].verdict.startswith(verdict)
+    best = cheapest_within(rows, tolerance)
+    assert (best.series if best else None) == chosen
+
+
+def test_plan_prints_the_equilibrium_ladder_of_the_results_folder(tmp_path, capsys):
+    _two_rungs(tmp_path / "results", wall_rate=0.5)
+    case = os.path.join(REPO, "cases", "Flo9_48_nsub12.toml")
+    assert main(["plan", case, "--no-calibrate", "--tolerance", "0.05",
+                 "--results", str(tmp_path / "results")]) == 0
+    out = capsys.readouterr().out
+    assert ("cheapest Flo9 rung within 0.05 against 64^3 trilinear, u_f linear, rigid "
+            "contacts (ensemble, 3 realisations): 64^3 trilinear, u_f held, rigid contacts "
+            "(held, 3 realisations, adequate); cost 0.75 x the reference") in out
+    assert main(["plan", case, "--no-calibrate", "--tolerance", "0.05",
+                 "--results", str(tmp_path / "nowhere")]) == 0
+    assert "no results folder" in capsys.readouterr().out
+
+
 def test_a_ladder_figure_for_each_case_with_several_rungs(tmp_path):
     from coupler.reproduction.report import ladder_figures
     from coupler.reproduction.results import load_all
@@ -207,8 +267,9 @@ def test_a_ladder_figure_for_each_case_with_several_rungs(tmp_path):
         realisation(tmp_path, "ladder", f"held{i}", "Flo9", n_f_eq=1100, interp="held")
     realisation(tmp_path, "flo6", "seed1", "Flo6")      # one rung only: no figure
     written = ladder_figures(load_all(str(tmp_path)), str(tmp_path / "figures"))
-    assert [os.path.basename(p) for p in written] == ["ladder_Flo9.png"]
-    assert os.path.getsize(written[0]) > 10000
+    assert [os.path.basename(p) for p in written] == ["ladder_Flo9.png",
+                                                      "ladder_pareto_Flo9.png"]
+    assert all(os.path.getsize(p) > 10000 for p in written)
 
 
 def test_every_claim_is_judged_without_any_run(tmp_path):
