@@ -32,7 +32,7 @@ def _csv(path, header, rows):
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
                 interp="linear", series=None, k2=0.1, growth=4.8, fit=None, wall_rate=2.0,
-                members=3):
+                members=3, finished=True):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``, and n_f = (D_f/D_p)^k2; theta_big is ``theta_big`` from then on; big flocs
     grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0; its run
@@ -74,7 +74,7 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
                                              "time_interpolation": interp,
                                              "contact": "rigid", "lubrication": "stable",
                                              "n_sub": None},
-               "duration": t_end, "t_reached": t_end, "finished": True,
+               "duration": t_end, "t_reached": t_end, "finished": finished,
                "wall_s": wall_rate * t_end,
                "eta": ETA, "d_p": D_P, "dT": 3.0, "stage": stage,
                "fit": {"r2": 0.99, **(fit or {})},
@@ -243,6 +243,18 @@ def test_plan_takes_the_cheapest_judged_rung_whose_bound_meets_the_tolerance(
     assert rows[1].verdict.startswith(verdict)
     best = cheapest_within(rows, tolerance)
     assert (best.series if best else None) == chosen
+
+
+def test_a_rung_with_a_run_under_way_is_not_judged(tmp_path):
+    """A run collected before its end may have a plateau that its continuation moves."""
+    from coupler.reproduction.ladder import compare_rungs
+    from coupler.reproduction.results import load_all
+    _two_rungs(tmp_path)
+    realisation(tmp_path, "held_seed3", "run", "Flo9", n_f_eq=1000, interp="held",
+                role="ladder", series="held", members=1, finished=False)
+    held = compare_rungs(load_all(str(tmp_path)))["Flo9"][1]
+    assert len(held.realisations) == 4 and held.window == "equilibrium"
+    assert held.verdict == "pending (a run is still under way)"
 
 
 def test_plan_prints_the_equilibrium_ladder_of_the_results_folder(tmp_path, capsys):
