@@ -99,7 +99,7 @@ def _progress(run_dir: str) -> dict:
         with open(summary) as fh:
             s = json.load(fh)
         out = {"t": s["t_end"], "fluid_steps": s["fluid_steps"], "wall_s": s.get("wall_s"),
-               "segments": s.get("segments")}
+               "segments": s.get("segments"), "cpus": s.get("cpus")}
     newest = RunDirectory(run_dir).checkpoints()
     if newest:
         state_path = os.path.join(newest[0], "state.json")
@@ -109,7 +109,8 @@ def _progress(run_dir: str) -> dict:
             if st.get("t", -1.0) > out.get("t", -1.0):
                 totals = st.get("totals", {})
                 out = {"t": st["t"], "fluid_steps": st["fluid_steps"],
-                       "wall_s": totals.get("wall_s"), "segments": totals.get("segments")}
+                       "wall_s": totals.get("wall_s"), "segments": totals.get("segments"),
+                       "cpus": totals.get("cpus")}
     return out
 
 
@@ -188,7 +189,7 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
         "finished": bool(progress.get("t") is not None
                          and progress["t"] >= c["duration"] * (1 - 1e-9)),
         "fluid_steps": progress.get("fluid_steps"), "wall_s": progress.get("wall_s"),
-        "segments": progress.get("segments"),
+        "segments": progress.get("segments"), "cpus": progress.get("cpus"),
         "eta": float(attrs["eta"]) if "eta" in attrs else None, "d_p": float(attrs["d_p"]),
         "dT": float(attrs["dT"]), "stage": stage, "fit": fit,
         "big_growth_mean_growth": float(big.get("mean_growth", float("nan"))),

@@ -40,8 +40,8 @@ def runs_table(realisations: list[Realisation]) -> str:
         runs.setdefault((r.summary["run"], rung_key(r)), []).append(r)
     lines = ["| run | role | case | grid, sampling, u_f in time, contacts, substeps | realisations | "
              "t reached / planned (T0) | plateau | wall time (h) | wall to t_eq (h) |"
-             " wall per 1000 T0 and realisation (h) | G measured (paper's) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             " wall per 1000 T0 and realisation (h) | G measured (paper's) | CPU |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for (name, _), rs in sorted(runs.items()):
         s = rs[0].summary
         rung = s["rung"]
@@ -63,7 +63,8 @@ def runs_table(realisations: list[Realisation]) -> str:
                      f"{rung.get('n_sub') or 'automatic'} | {len(rs)} | "
                      f"{t:.0f} / {s['duration']:.0f}{'' if s['finished'] else ' (running)'} | "
                      f"{sum(r.reached for r in rs)} of {len(rs)} | {wall_h} | {at_eq} | {per} | "
-                     f"{_measured_g(rs)} ({PARAM[s['paper_case']]['G']:g}) |")
+                     f"{_measured_g(rs)} ({PARAM[s['paper_case']]['G']:g}) | "
+                     f"{'; '.join(s.get('cpus') or ['-'])} |")
     return "\n".join(lines)
 
 

@@ -55,6 +55,20 @@ from .stepping import CoupledSteps
 RUN_SUBDIRS = ("dumps", "checkpoints")
 
 
+
+def this_cpu() -> str:
+    """This machine's CPU, as ``"<model name>, <n> cores"`` (Linux /proc/cpuinfo, else the
+    platform's processor string)."""
+    import platform
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            model = next((line.split(":", 1)[1].strip() for line in fh
+                          if line.startswith("model name")), model)
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores"
+
 class ParticleBlowUp(RuntimeError):
     """Particle velocities or positions became non-finite."""
 
@@ -319,7 +333,9 @@ class CoupledRun:
                "spinup_s": base.get("spinup_s", 0.0) + self.spinup_s,
                "segments": base.get("segments", 0) + 1,
                # fluid steps computed while the particles stepped (their time overlaps)
-               "fluid_ahead_steps": base.get("fluid_ahead_steps", 0) + self.fluid_ahead_steps}
+               "fluid_ahead_steps": base.get("fluid_ahead_steps", 0) + self.fluid_ahead_steps,
+               # the machines' CPUs: a run resumed on another machine mixes their speeds
+               "cpus": list(dict.fromkeys(base.get("cpus", []) + [this_cpu()]))}
         now["timers_s"] = {k: base.get("timers_s", {}).get(k, 0.0) +
                            self.comm.allreduce(v) / self.comm.size for k, v in self.timers.items()}
         return now

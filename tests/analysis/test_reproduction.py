@@ -369,6 +369,8 @@ def test_collect_a_coupled_run_and_report_it(tmp_path):
     s = json.loads((d / "summary.json").read_text())
     assert (s["paper_case"], s["finished"], s["t_reached"]) == ("Flo9", True, 12.0)
     assert s["rung"]["grid"] == 16 and s["eta"] > 0 and s["wall_s"] > 0
+    from coupler.runs.coupled import this_cpu
+    assert s["cpus"] == [this_cpu()]
     with open(d / "frames.csv") as fh:
         assert sum(1 for _ in fh) == 14                   # header + t = 0 ... 12
     with open(d / "progress.csv") as fh:

@@ -86,6 +86,19 @@ def test_checkpoints_and_interruptions_leave_the_trajectory_bit_for_bit(tmp_path
     assert log.count("Created orthogonal box") == 1 and log.count("Reading restart file") == 1
 
 
+def test_a_run_resumed_on_another_machine_names_both_cpus(tmp_path, monkeypatch):
+    """Wall times of segments on different CPUs do not compare: summary.json lists each
+    kind of CPU the run's segments ran on, once, in order."""
+    import coupler.runs.coupled as coupled
+    case = turbulent_case(tmp_path, "cpus", duration=1.0)
+    assert coupled.this_cpu().endswith(f", {os.cpu_count()} cores")
+    for cpu, extra in (("CPU A, 2 cores", ("--max-steps", 3)), ("CPU B, 16 cores", ("--resume",))):
+        monkeypatch.setattr(coupled, "this_cpu", lambda cpu=cpu: cpu)
+        assert coupler_run(case, "--out", tmp_path / "cpus", *extra) == 0
+    summary = json.loads((tmp_path / "cpus" / "summary.json").read_text())
+    assert summary["segments"] == 2 and summary["cpus"] == ["CPU A, 2 cores", "CPU B, 16 cores"]
+
+
 def test_the_fluid_ahead_of_the_particles_changes_no_bit(tmp_path):
     """[coupling] fluid_ahead = true: the fluid computes its next step in a thread while
     LAMMPS takes the particles' substeps. With checkpoints every 0.5, a stop at fluid step
