@@ -179,10 +179,10 @@ def _window_mean(rs: list[Realisation], column: str, window) -> Spread:
 
 
 def cheapest_within(rows: list[RungComparison], tolerance: float) -> RungComparison | None:
-    """The judged rung (or the reference) of least cost whose :meth:`RungComparison.bound`
-    is within ``tolerance``; None when the reference itself is not judged against any
-    rung."""
+    """The judged rung (or the reference) of least cost relative to the reference (each
+    costed over the times of its comparison) whose :meth:`RungComparison.bound` is within
+    ``tolerance``; None when no rung is judged against the reference yet."""
     if not any(r.judged for r in rows if not r.reference):
         return None
     ok = [r for r in rows if r.reference or (r.judged and r.bound() <= tolerance)]
-    return min(ok, key=lambda r: r.cost.mean if np.isfinite(r.cost.mean) else np.inf)
+    return min(ok, key=lambda r: r.cost_ratio if np.isfinite(r.cost_ratio) else np.inf)
