@@ -219,8 +219,9 @@ def flow_summary(run_dir: str) -> dict | None:
     col = {k: np.array([float(r[k]) for r in rows]) for k in ("time",) + FLOW_STATS}
     half = col["time"] < 0.5 * col["time"][-1]
     out = {k: float(col[k].mean()) for k in FLOW_STATS}
-    out["epsilon_halves"] = [float(col["epsilon"][half].mean()),
-                             float(col["epsilon"][~half].mean())]
+    # a run of one fluid-statistics row has an empty first half: NaN, not a warning
+    out["epsilon_halves"] = [float(e.mean()) if e.size else float("nan")
+                             for e in (col["epsilon"][half], col["epsilon"][~half])]
     return out
 
 
