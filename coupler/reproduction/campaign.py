@@ -33,7 +33,9 @@ run.
 from __future__ import annotations
 
 import contextlib
+import csv
 import fcntl
+import glob
 import json
 import os
 import tomllib
@@ -198,28 +200,51 @@ def _state(p: PlannedRun, runs_dir: str, results_dir: str):
 
 
 class _Pace:
-    """The wall time a run took over particle time, from the progress lines of its
-    coupler.log: measured where it ran, extrapolated beyond at the rate of its last quarter
-    (a run gets slower as its flocs grow: more contacts per step)."""
+    """The wall time a run took over particle time, from its progress lines: measured where
+    it ran, extrapolated beyond at the rate of its last quarter (a run gets slower as its
+    flocs grow: more contacts per step)."""
 
-    def __init__(self, run_dir: str):
-        rows = progress_table(os.path.join(run_dir, "coupler.log"))
-        self.t = [r[0] for r in rows]
-        self.wall_h = [r[2] / 3600.0 for r in rows]
+    def __init__(self, rows):
+        self.t = [float(r[0]) for r in rows]
+        self.wall_h = [float(r[2]) / 3600.0 for r in rows]
+
+    @classmethod
+    def of_run(cls, name: str, runs_dir: str, results_dir: str) -> "_Pace":
+        """From the progress lines of the run directory's coupler.log, else (a machine
+        without the directory) from the progress.csv that its collection kept."""
+        log = os.path.join(runs_dir, name, "coupler.log")
+        if os.path.isfile(log):
+            return cls(progress_table(log))
+        kept = sorted(glob.glob(os.path.join(results_dir, name, "*", "progress.csv")))
+        if not kept:
+            return cls([])
+        with open(kept[0], newline="") as fh:
+            return cls([(r["time"], r["fluid_step"], r["wall_s"]) for r in csv.DictReader(fh)])
 
     @property
     def known(self) -> bool:
         return len(self.t) >= 2 and self.t[-1] > self.t[0]
 
+    def _last_quarter(self) -> int:
+        """Index of the first progress line of the last quarter of the run's time."""
+        k = next(i for i, ti in enumerate(self.t) if ti >= self.t[-1]
+                 - 0.25 * (self.t[-1] - self.t[0]))
+        return min(k, len(self.t) - 2)
+
     def at(self, t: float) -> float:
         """Wall hours at particle time ``t`` (requires :attr:`known`)."""
         if t <= self.t[-1]:
             return float(np.interp(t, [0.0] + self.t, [0.0] + self.wall_h))
-        k = next(i for i, ti in enumerate(self.t) if ti >= self.t[-1]
-                 - 0.25 * (self.t[-1] - self.t[0]))
-        k = min(k, len(self.t) - 2)
+        k = self._last_quarter()
         rate = (self.wall_h[-1] - self.wall_h[k]) / (self.t[-1] - self.t[k])
         return self.wall_h[-1] + (t - self.t[-1]) * rate
+
+    def speed_against(self, guide: "_Pace") -> float:
+        """This run's wall time over ``guide``'s across this run's last quarter: the
+        machine and the load it runs with now, against the guide's at the same times."""
+        k = self._last_quarter()
+        t0, t1 = self.t[k], self.t[-1]
+        return (self.wall_h[-1] - self.wall_h[k]) / (guide.at(t1) - guide.at(t0))
 
 
 def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
@@ -230,49 +255,55 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     applied to it. The pace changes over a run (flocs grow), so the record of a run that
     went further beats a run's own rate. A run under way follows
 
-    * the most advanced run of its series (a sibling seed) that went further, as it is;
-    * else the most advanced run of its paper case on another rung that went further,
-      scaled by the ratio of the two runs' wall hours at this run's particle time;
+    * the most advanced run of its series (a sibling seed) that went further;
+    * else the most advanced run of its paper case on another rung that went further;
     * else its own rate over its last quarter, carried on.
 
-    A run not started yet takes the whole estimated time of its series' most advanced run."""
+    A guide's record is scaled by the ratio of the two runs' wall hours across this run's
+    last quarter (:meth:`_Pace.speed_against`): another machine, another rung, or other
+    work beside it. A run's record is read from its directory, or from its collected
+    results where the directory is gone. A run not started yet takes the whole estimated
+    time of its series' most advanced run."""
     rows, paces = [], {}
     for p in plan:
         duration, t, finished, collected = _state(p, runs_dir, results_dir)
-        out = os.path.join(runs_dir, p.name)
-        pace = _Pace(out) if t is not None else None
+        reached = t if t is not None else collected
+        pace = _Pace.of_run(p.name, runs_dir, results_dir) if reached is not None else None
         if pace is not None and pace.known:
-            paces[p.name] = (p.series, paper_case_of(p.name), t, pace)
+            paces[p.name] = (p.series, paper_case_of(p.name), reached, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
-                     "wall_h": pace.wall_h[-1] if pace is not None and pace.known else None,
+                     # a run collected part-way elsewhere starts afresh here: no hours
+                     "wall_h": pace.wall_h[-1] if pace is not None and pace.known
+                     and (finished or t is not None) else None,
                      "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0,
                      "busy": held_elsewhere(runs_dir, p.name)})
 
     def furthest(beyond: float, keep) -> str | None:
+        """The run past ``beyond`` that went furthest among those ``keep(name, series,
+        case)`` accepts."""
         found = [(g_t, name) for name, (series, case, g_t, _) in paces.items()
-                 if g_t > beyond and keep(series, case)]
+                 if g_t > beyond and keep(name, series, case)]
         return max(found)[1] if found else None
 
     for p, row in zip(plan, rows):          # runs under way; theirs guide those not started
-        if row["finished"] or p.name not in paces:
+        if row["finished"] or row["t"] is None or p.name not in paces:
             continue
         t, own = row["t"], paces[p.name][3]
-        guide = furthest(t, lambda series, case: series == p.series)
+        guide = (furthest(t, lambda name, series, case: series == p.series)
+                 or furthest(t, lambda name, series, case: case == paper_case_of(p.name)))
         if guide is None:
-            guide = furthest(t, lambda series, case: series != p.series
-                             and case == paper_case_of(p.name))
-            if guide is not None and t > 0:
-                row["scale"] = own.at(t) / paces[guide][3].at(t)
-            else:
-                guide = p.name
+            guide = p.name
+        else:
+            row["scale"] = own.speed_against(paces[guide][3])
         pace = paces[guide][3]
         row.update(guide=None if guide == p.name else guide,
                    left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t)))
     by_name = {row["name"]: row for row in rows}
-    for p, row in zip(plan, rows):
-        if not row["finished"] and p.name not in paces:
-            sibling = furthest(-1.0, lambda series, case: series == p.series)
+    for p, row in zip(plan, rows):         # not started (here: collected part-way elsewhere)
+        if not row["finished"] and row["t"] is None:
+            sibling = furthest(-1.0, lambda name, series, case: series == p.series
+                               and name != p.name)
             if sibling is not None and by_name[sibling]["left_h"] is not None:
                 row.update(guide=sibling, left_h=by_name[sibling]["wall_h"]
                            + by_name[sibling]["left_h"])

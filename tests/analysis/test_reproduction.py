@@ -558,22 +558,30 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
                            '[[run]]\ncase = "cases/Flo4_b.toml"\n'
                            '[[run]]\ncase = "cases/Flo9_c.toml"\nseeds = [1, 2]\n')
     runs = tmp_path / "runs"
-    # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40); seed 2 ran
-    # slower to t = 40; Flo4_b alone at a steady 0.01 h per unit time to t = 50; Flo9_c, on
-    # another rung of the same paper case, 1.5 times slower than Flo9_a, to t = 20
+    # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40), and was
+    # collected on another machine (no run directory here: its progress.csv is read);
+    # seed 2 ran slower to t = 40, 1.03 times seed 1 over its last quarter (t = 30-40);
+    # Flo4_b alone at a steady 0.01 h per unit time to t = 50; Flo9_c, on another rung of
+    # the same paper case, 1.5 times slower than Flo9_a, to t = 40
     def slowing(t):
         return (t + t * t / 100) / 100
-    _fake_run(runs / "Flo9_a_seed1", 100.0, slowing, range(10, 101, 10))
+    kept = tmp_path / "results" / "Flo9_a_seed1" / "run"
+    kept.mkdir(parents=True)
+    (kept / "summary.json").write_text(json.dumps({"t_reached": 100.0}))
+    _csv(kept / "progress.csv", ["time", "fluid_step", "wall_s"],
+         [[t, t, 3600 * slowing(t)] for t in range(10, 101, 10)])
     _fake_run(runs / "Flo9_a_seed2", 40.0, lambda t: 0.7 * t / 40, range(10, 41, 10))
     _fake_run(runs / "Flo4_b", 50.0, lambda t: 0.01 * t, range(10, 51, 10))
-    _fake_run(runs / "Flo9_c_seed1", 20.0, lambda t: 1.5 * slowing(t), range(5, 21, 5))
+    _fake_run(runs / "Flo9_c_seed1", 40.0, lambda t: 1.5 * slowing(t), range(10, 41, 10))
     rows = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
                                                   str(tmp_path / "results"))}
     assert rows["Flo9_a_seed1"]["finished"] and rows["Flo9_a_seed1"]["left_h"] == 0.0
     assert rows["Flo9_a_seed1"]["wall_h"] == pytest.approx(2.0, abs=1e-3)
     assert rows["Flo9_a_seed2"]["wall_h"] == pytest.approx(0.7, abs=1e-3)
-    # seed 1's record from t = 40 on, not seed 2's own (slower, earlier) rate
-    assert rows["Flo9_a_seed2"]["left_h"] == pytest.approx(2.0 - 0.56, abs=1e-3)
+    # seed 1's record from t = 40 on, scaled to seed 2's recent pace, not seed 2's own rate
+    assert rows["Flo9_a_seed2"]["scale"] == pytest.approx(0.175 / 0.17, rel=1e-3)
+    assert rows["Flo9_a_seed2"]["left_h"] == pytest.approx(0.175 / 0.17 * (2.0 - 0.56),
+                                                           abs=1e-3)
     assert rows["Flo9_a_seed3"]["left_h"] == pytest.approx(2.0, abs=1e-3)
     assert rows["Flo9_a_seed3"]["wall_h"] is None
     # no sibling: its own rate over its last quarter, carried on to t = 100
@@ -582,21 +590,22 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     # no sibling ahead: the furthest run of its paper case on another rung, scaled
     assert rows["Flo9_c_seed1"]["guide"] == "Flo9_a_seed1"
     assert rows["Flo9_c_seed1"]["scale"] == pytest.approx(1.5, rel=1e-3)
-    assert rows["Flo9_c_seed1"]["left_h"] == pytest.approx(1.5 * (2.0 - 0.24), abs=2e-3)
+    assert rows["Flo9_c_seed1"]["left_h"] == pytest.approx(1.5 * (2.0 - 0.56), abs=2e-3)
     # not started: the whole estimated time of the series' furthest run
     assert rows["Flo9_c_seed2"]["guide"] == "Flo9_c_seed1"
     assert rows["Flo9_c_seed2"]["left_h"] == pytest.approx(3.0, abs=2e-3)
     assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
                  str(tmp_path / "results"), "--status"]) == 0
     lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith("finished (to t = 100); collected at t = 100; 2.00 h spent")
     assert lines[1].endswith("at t = 40 (to t = 100); not collected; 0.70 h spent; "
-                             "about 1.44 h left (at the pace of Flo9_a_seed1)")
+                             "about 1.48 h left (at the pace of Flo9_a_seed1 x 1.03)")
     assert lines[2].endswith("not started (to t = 100); not collected; about 2.00 h left "
                              "(at the pace of Flo9_a_seed1)")
     assert lines[3].endswith("about 0.50 h left")
-    assert lines[4].endswith("about 2.64 h left (at the pace of Flo9_a_seed1 x 1.50)")
-    # 1.44 + 2.00 + 0.50 + 2.64 + 3.00 h for the five runs still to go
-    assert lines[-1] == "left: 5 of 6 runs; about 9.6 h for the 5 with an estimate"
+    assert lines[4].endswith("about 2.16 h left (at the pace of Flo9_a_seed1 x 1.50)")
+    # 1.48 + 2.00 + 0.50 + 2.16 + 3.00 h for the five runs still to go
+    assert lines[-1] == "left: 5 of 6 runs; about 9.1 h for the 5 with an estimate"
 
 
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
