@@ -6,8 +6,8 @@ A rung is a set of model choices (grid, sampling, u_f in time, contacts, substep
 runs with one placement seed each), so they share a flow and a stage. A rung is
 **adequate** where every difference from the reference rung lies within twice the combined
 seed spread, 2 hypot(sd, sd_ref), and the comparison is **judged** only with at least
-three realisations per rung, all at equilibrium and their runs finished (the plateau of a
-run under way may still move). The **bound** of a difference is
+three realisations per rung, all at equilibrium in finished runs (the plateau of a run
+under way may still move). The **bound** of a difference is
 (|difference| + 2 hypot(sd, sd_ref)) / |reference|: the largest relative error the seeds
 admit. ``coupler plan --tolerance`` takes the cheapest judged rung whose bound meets the
 tolerance.
@@ -96,16 +96,10 @@ class RungComparison:
         return rung_label(self.rung)
 
     @property
-    def under_way(self) -> bool:
-        """Is a run of either rung still to be continued? Its plateau may yet move."""
-        return not all(r.summary["finished"] for r in self.realisations + self.reference_of)
-
-    @property
     def judged(self) -> bool:
-        """At least three realisations per rung, every one of both rungs at equilibrium and
-        its run finished."""
-        return (self.window == "equilibrium" and not self.under_way
-                and len(self.realisations) >= MIN_REALISATIONS
+        """At least three realisations per rung, every one of both rungs at equilibrium (in
+        a finished run: :attr:`coupler.reproduction.results.Realisation.reached`)."""
+        return (self.window == "equilibrium" and len(self.realisations) >= MIN_REALISATIONS
                 and len(self.reference_of) >= MIN_REALISATIONS)
 
     def difference(self, stat: str) -> float:
@@ -132,7 +126,9 @@ class RungComparison:
         if self.reference:
             return "reference"
         if not self.judged:
-            return ("pending (a run is still under way)" if self.under_way else
+            under_way = not all(r.summary["finished"]
+                                for r in self.realisations + self.reference_of)
+            return ("pending (a run is still under way)" if under_way else
                     f"pending (fewer than {MIN_REALISATIONS} realisations per rung at "
                     f"equilibrium)")
         ok = all(abs(self.difference(s)) <= self.allowed(s) for s, _ in LADDER_STATS)

@@ -103,8 +103,11 @@ class Realisation:
 
     @property
     def reached(self) -> bool:
-        """Has N_f reached its plateau (equilibrium stage)?"""
-        return bool(self.summary["stage"].get("reached"))
+        """Has N_f reached its plateau (equilibrium stage) in a finished run? A run
+        collected part-way may show a plateau that its continuation moves (the test looks
+        at the last third of the run), so its values stay provisional."""
+        return bool(self.summary["stage"].get("reached")) and bool(
+            self.summary.get("finished", True))
 
     @property
     def t_end(self) -> float:

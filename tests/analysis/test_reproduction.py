@@ -115,6 +115,10 @@ def test_a_plateau_value_is_judged_only_at_equilibrium(tmp_path):
     assert o.verdict == "pending" and "would be 'reproduced'" in o.note
     assert outcome(tmp_path / "running", "nf_plateau").verdict == "pending"
 
+    # a plateau in a run collected part-way: provisional until the run is finished
+    realisation(tmp_path / "part", "Flo9_seeds", "seed1", "Flo9", finished=False)
+    assert outcome(tmp_path / "part", "theta_big").verdict == "pending"
+
 
 @pytest.mark.parametrize("sizes,verdict", [
     ((0.010, 0.011, 0.012, 0.013), "reproduced"),     # D_f grows as G falls (Flo6 -> Flo9)
@@ -253,8 +257,9 @@ def test_a_rung_with_a_run_under_way_is_not_judged(tmp_path):
     realisation(tmp_path, "held_seed3", "run", "Flo9", n_f_eq=1000, interp="held",
                 role="ladder", series="held", members=1, finished=False)
     held = compare_rungs(load_all(str(tmp_path)))["Flo9"][1]
-    assert len(held.realisations) == 4 and held.window == "equilibrium"
+    assert len(held.realisations) == 4 and held.window != "equilibrium"
     assert held.verdict == "pending (a run is still under way)"
+    assert not any(r.reached for r in held.realisations if not r.summary["finished"])
 
 
 def test_plan_prints_the_equilibrium_ladder_of_the_results_folder(tmp_path, capsys):
