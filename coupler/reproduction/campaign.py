@@ -243,8 +243,8 @@ class _Pace:
         """This run's wall time over ``guide``'s across this run's last quarter: the
         machine and the load it runs with now, against the guide's at the same times."""
         k = self._last_quarter()
-        t0, t1 = self.t[k], self.t[-1]
-        return (self.wall_h[-1] - self.wall_h[k]) / (guide.at(t1) - guide.at(t0))
+        theirs = guide.at(self.t[-1]) - guide.at(self.t[k])
+        return (self.wall_h[-1] - self.wall_h[k]) / theirs if theirs > 0 else 1.0
 
 
 def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
