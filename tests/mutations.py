@@ -140,6 +140,14 @@ MUTATIONS = (
              "fcntl.flock(fh, fcntl.LOCK_SH | (0 if wait else fcntl.LOCK_NB))",
              ("tests/analysis/test_reproduction.py::"
               "test_a_campaign_passes_over_the_run_another_campaign_holds",)),
+    Mutation("plateau_of_a_run_under_way", "the plateau of a run collected part-way counted "
+             "as its equilibrium, though the run's continuation moves the plateau test's last "
+             "third", "coupler/reproduction/results.py",
+             'return bool(self.summary["stage"].get("reached")) and bool(\n'
+             '            self.summary.get("finished", True))',
+             'return bool(self.summary["stage"].get("reached"))',
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_plateau_value_is_judged_only_at_equilibrium",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",
