@@ -22,8 +22,8 @@ from ..analysis.ensemble_stats import combine, plot_comparison
 from ..atomic_files import write_text_atomic
 from .claims import evaluate_all
 from .collect import ROLES as ROLE_ORDER
-from .results import Realisation, campaign_by_case, load_all, rung_key, spread
 from .ladder import LADDER_STATS, compare_rungs
+from .results import Realisation, campaign_by_case, load_all, rung_key, spread
 from .rules import PARAM, SWEEPS, VERDICTS
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
