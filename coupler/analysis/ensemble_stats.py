@@ -30,22 +30,32 @@ def _frames(analysis_dir: str) -> dict:
     return {k: np.array([float(r[k]) for r in rows]) for k in ("time",) + SERIES}
 
 
+def _nearest(times: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Index of the entry of the increasing ``times`` nearest to each of ``at``."""
+    if times.size == 1:
+        return np.zeros(at.size, int)
+    i = np.clip(np.searchsorted(times, at), 1, times.size - 1)
+    return i - ((at - times[i - 1]) < (times[i] - at))
+
+
 def combine(analysis_dirs) -> dict:
     """Mean, sample standard deviation (ddof 1; 0 for one realisation) and count of every
-    series of :data:`SERIES` over the realisations, at the frame times they share (times
-    equal to 1e-9; each realisation's NaN, e.g. n_f,lar before flocs of three exist, is
-    left out). Returns dict ``time, count`` and ``<series>_mean, <series>_std``."""
+    series of :data:`SERIES` over the realisations, at the first realisation's frame times
+    where every other one has a frame within half the frame interval (an ensemble's
+    members share their frame times; solo runs dump at the first fluid step past each dump
+    time, so theirs differ by up to a fluid step). Each realisation's NaN, e.g. n_f,lar
+    before flocs of three exist, is left out. Returns dict ``time, count`` and
+    ``<series>_mean, <series>_std``."""
     tables = [_frames(d) for d in analysis_dirs]
     times = tables[0]["time"]
+    half = 0.5 * float(np.median(np.diff(times))) if times.size > 1 else 0.0
     for t in tables[1:]:
-        keep = np.isclose(times[:, None], t["time"][None, :], rtol=0, atol=1e-9).any(axis=1)
-        times = times[keep]
+        times = times[np.abs(t["time"][_nearest(t["time"], times)] - times) <= half + 1e-9]
     out = {"time": times}
     for key in SERIES:
         stack = np.full((len(tables), times.size), np.nan)
         for i, t in enumerate(tables):
-            idx = np.abs(t["time"][None, :] - times[:, None]).argmin(axis=1)
-            stack[i] = t[key][idx]
+            stack[i] = t[key][_nearest(t["time"], times)]
         count = np.sum(np.isfinite(stack), axis=0)
         with warnings.catch_warnings():          # all-NaN columns: mean NaN, no warning
             warnings.simplefilter("ignore", RuntimeWarning)

@@ -360,7 +360,8 @@ def _pareto_figure(case: str, rows, path: str) -> str:
                           f"{row.window}): {verdict}")
         ax.annotate(str(i), (x, y), xytext=(7, 3), textcoords="offset points", fontsize=9)
     ax.set_xscale("log")
-    ax.set(xlabel="wall time per realisation / the reference rung's (same times, this machine)",
+    ax.set(xlabel="wall time per realisation / the reference rung's, over the same times "
+                  "(the runs' CPUs: runs table)",
            ylabel="largest |difference| from the reference rung (%)",
            title=f"{case}: fidelity rungs, cost against accuracy (bars to the error bound)")
     ax.set_ylim(bottom=-0.5)

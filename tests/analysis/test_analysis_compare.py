@@ -39,6 +39,22 @@ def test_mean_and_spread_over_realisations(tmp_path):
     assert row["N_f_eq_std"] == pytest.approx(np.sqrt(2.0))
 
 
+def test_solo_runs_whose_frame_times_differ_by_a_fluid_step_are_combined(tmp_path):
+    """Solo runs dump at the first fluid step past each dump time: frames 0.03 apart are the
+    same frame; a frame with no partner within half the frame interval is left out."""
+    a = fake_analysis(tmp_path / "a", [100, 90, 80, 70], [1.0, 1.1, 1.2, 1.3], reached=False)
+    b = fake_analysis(tmp_path / "b", [100, 92, 82], [1.0, 1.1, 1.2], reached=False)
+    with open(b / "frames.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    for row in rows[1:]:
+        row[0] = str(float(row[0]) + 0.03)
+    with open(b / "frames.csv", "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    c = combine([a, b])
+    np.testing.assert_allclose(c["time"], [0, 1, 2])             # t = 3: b has none near
+    np.testing.assert_allclose(c["N_f_mean"], [100, 91, 81])
+
+
 def test_realisations_of_an_ensemble_are_its_members(tmp_path):
     for name in ("b", "a"):
         (tmp_path / "ens" / "members" / name).mkdir(parents=True)
