@@ -119,7 +119,7 @@ def _equilibrium_rung(results: str, scene: str, tolerance: float) -> str:
     best = cheapest_within(rows, tolerance)
     if best is None:
         return (f"{head} no {scene} rung judged yet {against}: it takes "
-                f"{MIN_REALISATIONS} realisations per rung at equilibrium")
+                f"{MIN_REALISATIONS} realisations per rung at equilibrium, in finished runs")
     if best.reference:
         return (f"{head} no cheaper {scene} rung within {tolerance:g} {against}: "
                 f"use the reference rung")
