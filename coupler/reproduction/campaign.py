@@ -33,7 +33,6 @@ run.
 from __future__ import annotations
 
 import contextlib
-import csv
 import fcntl
 import glob
 import json
@@ -45,6 +44,7 @@ import numpy as np
 
 from ..config import CaseError, load_case
 from .collect import ROLES, _progress, collect_run, paper_case_of, progress_table
+from .results import read_columns
 
 
 @dataclass(frozen=True)
@@ -216,10 +216,8 @@ class _Pace:
         if os.path.isfile(log):
             return cls(progress_table(log))
         kept = sorted(glob.glob(os.path.join(results_dir, name, "*", "progress.csv")))
-        if not kept:
-            return cls([])
-        with open(kept[0], newline="") as fh:
-            return cls([(r["time"], r["fluid_step"], r["wall_s"]) for r in csv.DictReader(fh)])
+        p = read_columns(kept[0]) if kept else {}
+        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])) if p else [])
 
     @property
     def known(self) -> bool:

@@ -90,6 +90,10 @@ def paper_case_of(name: str) -> str | None:
     return "Flo" + m.group(1)[3:] if m else None
 
 
+#: What a run's summary.json, or its newest checkpoint's totals, say of all its segments.
+RUN_TOTALS = ("wall_s", "segments", "cpus")
+
+
 def _progress(run_dir: str) -> dict:
     """How far a run got and its wall time: summary.json when the run ended there, else
     the newest checkpoint's state (a run still under way or stopped)."""
@@ -98,8 +102,8 @@ def _progress(run_dir: str) -> dict:
     if os.path.isfile(summary):
         with open(summary) as fh:
             s = json.load(fh)
-        out = {"t": s["t_end"], "fluid_steps": s["fluid_steps"], "wall_s": s.get("wall_s"),
-               "segments": s.get("segments"), "cpus": s.get("cpus")}
+        out = {"t": s["t_end"], "fluid_steps": s["fluid_steps"],
+               **{k: s.get(k) for k in RUN_TOTALS}}
     newest = RunDirectory(run_dir).checkpoints()
     if newest:
         state_path = os.path.join(newest[0], "state.json")
@@ -109,8 +113,7 @@ def _progress(run_dir: str) -> dict:
             if st.get("t", -1.0) > out.get("t", -1.0):
                 totals = st.get("totals", {})
                 out = {"t": st["t"], "fluid_steps": st["fluid_steps"],
-                       "wall_s": totals.get("wall_s"), "segments": totals.get("segments"),
-                       "cpus": totals.get("cpus")}
+                       **{k: totals.get(k) for k in RUN_TOTALS}}
     return out
 
 

@@ -20,7 +20,7 @@ from ..analysis.stages import slope_with_error
 from .collect import FILES
 
 
-def _table(path: str) -> dict[str, np.ndarray]:
+def read_columns(path: str) -> dict[str, np.ndarray]:
     """A CSV file as float columns (non-numeric columns kept as strings)."""
     if not os.path.isfile(path):
         return {}
@@ -53,12 +53,12 @@ class Realisation:
     def load(cls, path: str) -> "Realisation":
         with open(os.path.join(path, "summary.json")) as fh:
             summary = json.load(fh)
-        return cls(path, summary, _table(os.path.join(path, "frames.csv")),
-                   _table(os.path.join(path, "transitions.csv")),
-                   _table(os.path.join(path, "big_growth.csv")),
-                   _table(os.path.join(path, "size_distribution.csv")),
-                   _table(os.path.join(path, "alignment.csv")),
-                   _table(os.path.join(path, "progress.csv")))
+        return cls(path, summary, read_columns(os.path.join(path, "frames.csv")),
+                   read_columns(os.path.join(path, "transitions.csv")),
+                   read_columns(os.path.join(path, "big_growth.csv")),
+                   read_columns(os.path.join(path, "size_distribution.csv")),
+                   read_columns(os.path.join(path, "alignment.csv")),
+                   read_columns(os.path.join(path, "progress.csv")))
 
     def wall_at(self, t: float) -> float:
         """Wall time (s) of the run when it reached ``t`` (from its progress lines; NaN

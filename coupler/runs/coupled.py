@@ -31,6 +31,7 @@ change the trajectory: a resumed run takes exactly the steps of the uninterrupte
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -55,7 +56,7 @@ from .stepping import CoupledSteps
 RUN_SUBDIRS = ("dumps", "checkpoints")
 
 
-
+@functools.lru_cache(maxsize=None)        # read once per process, not at every checkpoint
 def this_cpu() -> str:
     """This machine's CPU, as ``"<model name>, <n> cores"`` (Linux /proc/cpuinfo, else the
     platform's processor string)."""
@@ -68,6 +69,7 @@ def this_cpu() -> str:
     except OSError:
         pass
     return f"{model}, {os.cpu_count()} cores"
+
 
 class ParticleBlowUp(RuntimeError):
     """Particle velocities or positions became non-finite."""
