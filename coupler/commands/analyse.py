@@ -7,6 +7,8 @@ import os
 import sys
 import time as _time
 
+from . import on_rank_0
+
 #: Fluid statistics files looked for in a run directory when --eta is not given.
 FLUID_STATS_GLOB = "fluid*.csv"
 FLUID_SERIES_H5 = "fluid_stats.h5"      # written during a coupled run (the csv at its end)
@@ -56,7 +58,7 @@ def register(sub) -> None:
                         "particles.xmf + particles.h5 (ParaView); may be given twice")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=on_rank_0(run))
 
 
 def expand_paths(args_paths) -> list[str]:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 import sys
 
+from . import on_rank_0
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -26,7 +28,7 @@ def register(sub) -> None:
     p.add_argument("--label", action="append", default=[], metavar="NAME",
                    help="legend label of each case, in order (default: directory names)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.set_defaults(func=run)
+    p.set_defaults(func=on_rank_0(run))
 
 
 def run(args) -> int:

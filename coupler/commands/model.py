@@ -17,6 +17,8 @@ import sys
 
 import numpy as np
 
+from . import on_rank_0
+
 PAPER_A = {"a1": 8.0, "a2": 0.5, "a3": 1.0}          # present model, calibrated on Flo4
 PAPER_COMBINED = {"a1": 2.0, "a2": 0.5, "k1": 1.0}  # combined model, calibrated on Flo4
 
@@ -28,7 +30,7 @@ def register(sub) -> None:
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
     c = actions.add_parser("cases", help="list the paper's cases with derived model inputs")
-    c.set_defaults(func=run_cases)
+    c.set_defaults(func=on_rank_0(run_cases))
 
     pr = actions.add_parser("predict", help="D_f(t), n_f(t) of the present, combined and Zhao 2020 models",
                             description="Predict mean floc size and fractal dimension vs time for "
@@ -50,7 +52,7 @@ def register(sub) -> None:
     pr.add_argument("--frames", help="overlay simulation frames.csv (from coupler analyse)")
     pr.add_argument("--clip", action="store_true", help="cap n_f at 3 instead of failing")
     pr.add_argument("--out", default=".", help="output directory (default: .)")
-    pr.set_defaults(func=run_predict)
+    pr.set_defaults(func=on_rank_0(run_predict))
 
     ca = actions.add_parser("calibrate", help="fit k2, a1, a2, a3 to a run's frames.csv",
                             description="Fit n_f = (D_f/D_p)^k2 and the coefficients of the present "
@@ -64,7 +66,7 @@ def register(sub) -> None:
                     help="fractal-dimension column for the k2 fit (default n_f_mean)")
     ca.add_argument("--t0", type=float, default=0.0, help="time of particle release [T0] (subtracted)")
     ca.add_argument("--out", default=".", help="output directory (default: .)")
-    ca.set_defaults(func=run_calibrate)
+    ca.set_defaults(func=on_rank_0(run_calibrate))
 
     rf = actions.add_parser("refit-k2", help="refit the exponents of the k2(St, Co, G) law across runs",
                             description="RUNS.csv has one row per run: a column k2, or a column "
@@ -76,7 +78,7 @@ def register(sub) -> None:
                     help="least squares in k2 (default, as the paper's R^2) or in ln k2")
     rf.add_argument("--nf-column", default="n_f_mean", choices=("n_f_mean", "n_f_lar_mean"))
     rf.add_argument("--out", default=".", help="output directory for k2_refit.png (default: .)")
-    rf.set_defaults(func=run_refit)
+    rf.set_defaults(func=on_rank_0(run_refit))
 
     mg = actions.add_parser("maggi", help="appendix A conversion of Maggi (2007) data; the comparison of n_f models (paper appendix A)",
                             description="Convert (D_f_over_D_p, n_f_ori) rows of DATA.csv to the n_f = 1 "
@@ -94,7 +96,7 @@ def register(sub) -> None:
     mg.add_argument("--a3", type=float, nargs="+", default=[4e-6, 4e-5],
                     help="a3 of the n_f(D_f) relation per shear rate (paper: 4e-6 at 5/s, 4e-5 at 40/s)")
     mg.add_argument("--out", default=".", help="output directory (default: .)")
-    mg.set_defaults(func=run_maggi)
+    mg.set_defaults(func=on_rank_0(run_maggi))
 
 
 def _add_params(p) -> None:

@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 import sys
 
+from . import on_rank_0
+
 
 def register(sub) -> None:
     p = sub.add_parser("results", help="collect runs' compact statistics; regenerate the "
@@ -39,7 +41,7 @@ def register(sub) -> None:
                                     "as a campaign entry with seeds makes them; default: "
                                     "each run alone)")
     c.add_argument("--quiet", action="store_true", help="no progress bars")
-    c.set_defaults(func=collect)
+    c.set_defaults(func=on_rank_0(collect))
     r = actions.add_parser("report", help="regenerate docs/reproduction.md from the results",
                            description="Evaluate every claim of the paper on the results "
                                        "folder and rewrite the generated blocks of the "
@@ -49,7 +51,7 @@ def register(sub) -> None:
     r.add_argument("--doc", default=os.path.join("docs", "reproduction.md"),
                    help="the document to update (default docs/reproduction.md)")
     r.add_argument("--no-figures", action="store_true", help="tables only")
-    r.set_defaults(func=report)
+    r.set_defaults(func=on_rank_0(report))
     g = actions.add_parser("restage", help="re-derive each collected realisation's plateau "
                                            "verdict from its frames.csv",
                            description="After a change to the plateau rule "
@@ -60,7 +62,7 @@ def register(sub) -> None:
                                        "those runs again. Then run `coupler results report`.")
     g.add_argument("--results", default="results", metavar="DIR",
                    help="results folder (default ./results)")
-    g.set_defaults(func=restage)
+    g.set_defaults(func=on_rank_0(restage))
     k = actions.add_parser("campaign", help="run the campaign plan: resume or start each "
                                             "unfinished run, collect each finished one",
                            description="Take the runs of the plan in order: a finished run "

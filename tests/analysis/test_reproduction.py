@@ -404,6 +404,38 @@ def test_collect_a_coupled_run_and_report_it(tmp_path):
                  str(tmp_path / "results")]) == 2
 
 
+@pytest.mark.mpi
+def test_results_commands_under_mpirun_work_on_rank_0_alone(tmp_path, mpirun, child_env):
+    """Started under mpirun -np 2 (as the campaign is), collect (which analyses the run
+    first) and report write the results folder once, from rank 0: what a single process
+    writes, with no second writer of the analysis's HDF5 file, and their lines printed once."""
+    import subprocess
+    import sys
+    _tiny_case(tmp_path / "Flo9_tiny.toml", "Flo9_tiny", 4.0)
+    assert main(["run", "--quiet", str(tmp_path / "Flo9_tiny.toml"), "--out",
+                 str(tmp_path / "run")]) == 0
+    shutil.copy(os.path.join(REPO, "docs", "reproduction.md"), tmp_path / "doc.md")
+    for command in (["collect", str(tmp_path / "run"), "--results", str(tmp_path / "mpi")],
+                    ["report", "--results", str(tmp_path / "mpi"), "--doc",
+                     str(tmp_path / "doc.md"), "--no-figures"],
+                    ["collect", str(tmp_path / "nowhere"), "--results", str(tmp_path / "mpi")]):
+        proc = subprocess.run([mpirun, "-np", "2", sys.executable, "-m", "coupler", "results",
+                               *command], env=child_env, cwd=tmp_path, timeout=300,
+                              capture_output=True, text=True)
+        out = proc.stdout + proc.stderr
+        if command[1].endswith("nowhere"):
+            assert proc.returncode == 2 and out.count("nowhere") == 1, out
+        else:
+            assert proc.returncode == 0 and "Traceback" not in out, out
+            assert out.count("run/run (Flo9)" if command[0] == "collect" else "wrote ") == 1, out
+    assert main(["results", "collect", str(tmp_path / "run"), "--results",
+                 str(tmp_path / "serial"), "--quiet"]) == 0
+    for name in ("frames.csv", "size_distribution.csv", "transitions.csv"):
+        assert ((tmp_path / "mpi" / "run" / "run" / name).read_text()
+                == (tmp_path / "serial" / "run" / "run" / name).read_text())
+    assert "| run | campaign | Flo9 | 16^3" in (tmp_path / "doc.md").read_text()
+
+
 def test_the_reproduction_page_is_up_to_date_with_the_results_folder():
     """docs/reproduction.md is what `coupler results report` makes of results/."""
     doc = os.path.join(REPO, "docs", "reproduction.md")
