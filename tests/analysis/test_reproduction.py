@@ -702,9 +702,9 @@ def test_the_campaign_plan_of_the_repository_loads():
                                           "Flo9_48_nsub12_seed3", "Flo9_64_linear_seed1"]
     assert plan[3].role == "campaign" and plan[3].series == "Flo9_64_linear"
     # the shear-rate sweep: one placement of each case before the seed spread of any
-    assert [p.name for p in plan[6:9]] == ["Flo8_64_linear_seed1", "Flo7_64_linear_seed1",
-                                          "Flo6_64_linear_seed1"]
-    assert [p.series for p in plan[9:11]] == ["Flo8_64_linear", "Flo8_64_linear"]
+    assert [p.name for p in plan[6:9]] == ["Flo8_48_linear_seed1", "Flo7_48_linear_seed1",
+                                          "Flo6_48_linear_seed1"]
+    assert [p.series for p in plan[9:11]] == ["Flo8_48_linear", "Flo8_48_linear"]
     assert {p.role for p in plan} == {"campaign", "ladder"}
 
 
