@@ -148,6 +148,13 @@ MUTATIONS = (
              'return bool(self.summary["stage"].get("reached"))',
              ("tests/analysis/test_reproduction.py::"
               "test_a_plateau_value_is_judged_only_at_equilibrium",)),
+    Mutation("serial_command_on_every_rank", "a serial command started under mpirun runs on "
+             "every rank: two writers of one results folder and its analysis's HDF5 file",
+             "coupler/commands/__init__.py",
+             "            if comm.rank == 0:\n                status = action(args)",
+             "            status = action(args)",
+             ("tests/analysis/test_reproduction.py::"
+              "test_results_commands_under_mpirun_work_on_rank_0_alone",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",
