@@ -255,7 +255,9 @@ def sweep_figures(data: dict, everything: list[Realisation], fig_dir: str) -> li
     os.makedirs(fig_dir, exist_ok=True)
     written = []
     for sweep, cases in SWEEPS.items():
-        have = {c: [r.path for r in data[c]] for c in cases if data.get(c)}
+        # a sweep's cases may sit on different grids (the ladder's adequate rungs)
+        have = {c + (f", {g}^3" if (g := data[c][0].summary["rung"]["grid"]) else ""):
+                [r.path for r in data[c]] for c in cases if data.get(c)}
         if not have:
             continue
         slug = re.sub(r"[^a-z0-9]+", "_", sweep.lower()).strip("_")
