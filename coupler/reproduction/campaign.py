@@ -255,6 +255,8 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
 
     * the most advanced run of its series (a sibling seed) that went further;
     * else the most advanced run of its paper case on another rung that went further;
+    * else the most advanced run of any other case that went further (the first seed of
+      a case: flocs grow and slow every run down, which its own rate does not foresee);
     * else its own rate over its last quarter, carried on.
 
     A guide's record is scaled by the ratio of the two runs' wall hours across this run's
@@ -289,7 +291,8 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
             continue
         t, own = row["t"], paces[p.name][3]
         guide = (furthest(t, lambda name, series, case: series == p.series)
-                 or furthest(t, lambda name, series, case: case == paper_case_of(p.name)))
+                 or furthest(t, lambda name, series, case: case == paper_case_of(p.name))
+                 or furthest(t, lambda name, series, case: True))
         if guide is None:
             guide = p.name
         else:
