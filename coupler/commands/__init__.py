@@ -5,9 +5,10 @@ import functools
 
 
 def on_rank_0(action):
-    """``action`` on rank 0 alone where a serial command is started under mpirun (as beside
-    the campaign): its files have one writer (an HDF5 file is locked while open for writing)
-    and its lines are printed once. The other ranks wait and return rank 0's exit status."""
+    """``action`` on rank 0 alone where a serial command is started under mpirun (with the
+    same launch line as the campaign's, say): its files have one writer (an HDF5 file is
+    locked while open for writing) and its lines are printed once. The other ranks wait
+    and return rank 0's exit status."""
     @functools.wraps(action)
     def run_on_rank_0(args) -> int:
         from mpi4py import MPI
