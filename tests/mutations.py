@@ -148,6 +148,14 @@ MUTATIONS = (
              'return bool(self.summary["stage"].get("reached"))',
              ("tests/analysis/test_reproduction.py::"
               "test_a_plateau_value_is_judged_only_at_equilibrium",)),
+    Mutation("ladder_rungs_over_their_own_windows", "rungs at equilibrium averaged over "
+             "windows that start at their own onsets: a statistic still drifting in the "
+             "equilibrium stage differs by the windows' start, not by the rung",
+             "coupler/reproduction/ladder.py",
+             "window = (onset, short.t_end) if onset < short.t_end else None",
+             "window = None",
+             ("tests/analysis/test_reproduction.py::"
+              "test_rungs_at_equilibrium_are_compared_over_their_common_times",)),
     Mutation("serial_command_on_every_rank", "a serial command started under mpirun runs on "
              "every rank: two writers of one results folder and its analysis's HDF5 file",
              "coupler/commands/__init__.py",

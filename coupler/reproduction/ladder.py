@@ -3,7 +3,11 @@ faithful rung in the results, judged against the seed spread, with its cost.
 
 A rung is a set of model choices (grid, sampling, u_f in time, contacts, substeps:
 ``summary["rung"]``). Its realisations come from one series (a run, or a campaign entry's
-runs with one placement seed each), so they share a flow and a stage. A rung is
+runs with one placement seed each), so they share a flow and a stage. Rungs are compared
+over common times: where all their realisations are at equilibrium, from the latest onset
+t_eq among them to the end of the shorter run (the statistics still drift slowly in the
+equilibrium stage, so windows that start at different onsets would differ by their start
+alone); else over the shorter run's last third. A rung is
 **adequate** where every difference from the reference rung lies within twice the combined
 seed spread, 2 hypot(sd, sd_ref), and the comparison is **judged** only with at least
 three realisations per rung, all at equilibrium in finished runs (the plateau of a run
@@ -84,7 +88,8 @@ class RungComparison:
     series: str
     realisations: list
     reference: bool
-    window: str                  # "equilibrium", or "t = a-b" (the shorter run's last third)
+    at_equilibrium: bool         # every realisation of both rungs at equilibrium
+    window: str                  # the times compared, as a label
     stats: dict
     ref_stats: dict
     cost: Spread                 # wall hours per 1000 T0 and realisation (:func:`run_cost`)
@@ -99,7 +104,7 @@ class RungComparison:
     def judged(self) -> bool:
         """At least three realisations per rung, every one of both rungs at equilibrium (in
         a finished run: :attr:`coupler.reproduction.results.Realisation.reached`)."""
-        return (self.window == "equilibrium" and len(self.realisations) >= MIN_REALISATIONS
+        return (self.at_equilibrium and len(self.realisations) >= MIN_REALISATIONS
                 and len(self.reference_of) >= MIN_REALISATIONS)
 
     def difference(self, stat: str) -> float:
@@ -137,9 +142,10 @@ class RungComparison:
 
 def compare_rungs(realisations: list[Realisation]) -> dict[str, list[RungComparison]]:
     """Per case of :func:`ladder_rungs`: its reference rung first, then the others. Where
-    both rungs of a comparison are at equilibrium, each is averaged over its own equilibrium
-    window; else both over the window of the shorter run (the longer one's frames at those
-    times)."""
+    both rungs of a comparison are at equilibrium, both are averaged from the latest t_eq
+    among their realisations to the end of the shorter run (each over its own equilibrium
+    window where that leaves no time); else both over the window of the shorter run (the
+    longer one's frames at those times)."""
     out = {}
     for case, (ref_key, rungs) in ladder_rungs(realisations).items():
         ref = rungs[ref_key]
@@ -149,14 +155,18 @@ def compare_rungs(realisations: list[Realisation]) -> dict[str, list[RungCompari
             pair = ref + rs
             final = all(r.reached for r in pair)
             short = min(pair, key=lambda r: r.t_end)
+            window = short.window
+            if final:
+                onset = max(r.window[0] for r in pair)
+                window = (onset, short.t_end) if onset < short.t_end else None
+            label = ("equilibrium, each its own window" if window is None else
+                     ("equilibrium, " if final else "") + f"t = {window[0]:.0f}-{window[1]:.0f}")
 
             def means(group):
-                return {name: _window_mean(group, col, None if final else short.window)
-                        for name, col in LADDER_STATS}
+                return {name: _window_mean(group, col, window) for name, col in LADDER_STATS}
 
             rows.append(RungComparison(
-                case, rs[0].summary["rung"], rs[0].series, rs, key == ref_key,
-                "equilibrium" if final else f"t = {short.window[0]:.0f}-{short.window[1]:.0f}",
+                case, rs[0].summary["rung"], rs[0].series, rs, key == ref_key, final, label,
                 means(rs), means(ref), run_cost(rs, short.t_end),
                 run_cost(ref, short.t_end), ref))
         out[case] = rows

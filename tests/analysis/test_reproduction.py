@@ -249,6 +249,33 @@ def test_plan_takes_the_cheapest_judged_rung_whose_bound_meets_the_tolerance(
     assert (best.series if best else None) == chosen
 
 
+def test_rungs_at_equilibrium_are_compared_over_their_common_times(tmp_path):
+    """theta_big still rises inside the equilibrium stage (Flo9: +3.5% per 1000 T0), here
+    by 0.1 per 100 T0 alike in both rungs. The cheaper rung's plateau starts at t = 100, the
+    reference's at 200: over their own windows the cheaper one would average 0.05 (6.7%)
+    lower, a difference of the windows and not of the rungs. Both are averaged over
+    t = 200-300."""
+    from coupler.reproduction.ladder import compare_rungs
+    from coupler.reproduction.results import load_all
+    _two_rungs(tmp_path)
+    for path in tmp_path.glob("*/*/summary.json"):
+        summary = json.loads(path.read_text())
+        summary["stage"]["t_eq"] = 200.0 if summary["run"] == "ensemble" else 100.0
+        path.write_text(json.dumps(summary))
+        frames = path.parent / "frames.csv"
+        with open(frames) as fh:
+            rows = list(csv.reader(fh))
+        col = rows[0].index("theta_big")
+        for row in rows[1:]:
+            row[col] = str(0.5 + float(row[0]) / 1000.0)
+        _csv(frames, rows[0], rows[1:])
+    ref, held = compare_rungs(load_all(str(tmp_path)))["Flo9"]
+    assert held.at_equilibrium and held.judged and held.window == "equilibrium, t = 200-300"
+    assert held.ref_stats["theta_big"].mean == pytest.approx(0.75)
+    assert held.difference("theta_big") == pytest.approx(0.0, abs=1e-12)
+    assert held.verdict == "adequate"
+
+
 def test_a_rung_with_a_run_under_way_is_not_judged(tmp_path):
     """A run collected before its end may have a plateau that its continuation moves."""
     from coupler.reproduction.ladder import compare_rungs
