@@ -155,12 +155,14 @@ def compare_rungs(realisations: list[Realisation]) -> dict[str, list[RungCompari
             pair = ref + rs
             final = all(r.reached for r in pair)
             short = min(pair, key=lambda r: r.t_end)
-            window = short.window
             if final:
                 onset = max(r.window[0] for r in pair)
                 window = (onset, short.t_end) if onset < short.t_end else None
-            label = ("equilibrium, each its own window" if window is None else
-                     ("equilibrium, " if final else "") + f"t = {window[0]:.0f}-{window[1]:.0f}")
+                label = "equilibrium, " + (f"t = {onset:.0f}-{short.t_end:.0f}" if window
+                                           else "each its own window")
+            else:
+                window = short.window
+                label = f"t = {window[0]:.0f}-{window[1]:.0f}"
 
             def means(group):
                 return {name: _window_mean(group, col, window) for name, col in LADDER_STATS}

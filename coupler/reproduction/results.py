@@ -53,12 +53,9 @@ class Realisation:
     def load(cls, path: str) -> "Realisation":
         with open(os.path.join(path, "summary.json")) as fh:
             summary = json.load(fh)
-        return cls(path, summary, read_columns(os.path.join(path, "frames.csv")),
-                   read_columns(os.path.join(path, "transitions.csv")),
-                   read_columns(os.path.join(path, "big_growth.csv")),
-                   read_columns(os.path.join(path, "size_distribution.csv")),
-                   read_columns(os.path.join(path, "alignment.csv")),
-                   read_columns(os.path.join(path, "progress.csv")))
+        # the tables in the order of FILES, which is that of the fields above
+        return cls(path, summary, *(read_columns(os.path.join(path, f))
+                                    for f in FILES if f.endswith(".csv")))
 
     def wall_at(self, t: float) -> float:
         """Wall time (s) of the run when it reached ``t`` (from its progress lines; NaN
