@@ -163,6 +163,12 @@ MUTATIONS = (
              "            status = action(args)",
              ("tests/analysis/test_reproduction.py::"
               "test_results_commands_under_mpirun_work_on_rank_0_alone",)),
+    Mutation("one_seed_trend_without_spread", "a sweep case of one realisation taken as "
+             "having no seed spread: a trend between single seeds counts as resolved "
+             "however small the difference", "coupler/reproduction/rules.py",
+             "return s.sd if s.n > 1 else relative_sd * abs(s.mean)", "return s.sd",
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_case_of_one_seed_is_given_the_pooled_seed_spread",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

@@ -9,7 +9,8 @@ off a figure of one realisation) is reproduced when ours lies within the larger 
 the seed spread and 25% of x, partly within 50%, otherwise not. A trend across a sweep
 is reproduced when the case means are ordered as the paper says and neighbours differ by
 more than their combined spread, partly when ordered but within the spread, not when a
-pair is reversed by more than the spread.
+pair is reversed by more than the spread; a case of one realisation is given the relative
+seed spread pooled over the cases with several.
 """
 from __future__ import annotations
 
@@ -190,14 +191,29 @@ def condition(rs, stat, test: Callable[[float], bool], rule: str) -> Outcome:
     return _provisional(s, verdict, rule)
 
 
-def order_verdict(spreads: list[Spread], sign: int) -> str:
+def pooled_relative_sd(spreads: list[Spread]) -> float:
+    """The seed spread relative to the mean, pooled over the spreads of several
+    realisations: sqrt(sum (n - 1) (sd / mean)^2 / sum (n - 1)); NaN where none has
+    several."""
+    dof = np.array([s.n - 1 for s in spreads if s.n > 1 and s.mean], float)
+    rel = np.array([s.sd / s.mean for s in spreads if s.n > 1 and s.mean], float)
+    return float(np.sqrt(np.sum(dof * rel ** 2) / dof.sum())) if dof.size else float("nan")
+
+
+def order_verdict(spreads: list[Spread], sign: int, relative_sd: float = float("nan")) -> str:
     """Verdict on ``spreads`` that should rise (``sign`` +1) or fall (-1) in the order
     given: reproduced when every neighbouring pair differs that way by more than their
-    combined spread, not when a pair is reversed by more than it, else partly."""
+    combined spread, not when a pair is reversed by more than it, else partly. A case of
+    one realisation has no spread of its own: it is given ``relative_sd`` times its mean
+    (:func:`pooled_relative_sd` of the cases with several); where that is NaN, its pairs
+    are neither resolved nor reversed, so the verdict is at most partly."""
+    def sd(s: Spread) -> float:
+        return s.sd if s.n > 1 else relative_sd * abs(s.mean)
+
     ordered, resolved, reversed_ = True, True, False
     for a, b in zip(spreads, spreads[1:]):
         diff = sign * (b.mean - a.mean)
-        tol = np.hypot(a.sd, b.sd)
+        tol = np.hypot(sd(a), sd(b))     # NaN (no comparison holds) where unknown
         ordered &= diff > 0
         resolved &= diff > tol
         reversed_ |= diff < -tol
@@ -215,8 +231,12 @@ def trend(cases: list[str], param: str | None, stat, sign: int, label: str = "")
         if param is not None:
             have.sort(key=lambda c: PARAM[c][param])
         spreads = [spread([stat(r) for r in data[c]], data[c]) for c in have]
-        verdict = order_verdict(spreads, sign)
+        relative_sd = pooled_relative_sd([spread([stat(r) for r in rs], rs)
+                                          for rs in data.values()])
+        verdict = order_verdict(spreads, sign, relative_sd)
         ours = "; ".join(f"{c} {s}" for c, s in zip(have, spreads))
+        if any(s.n == 1 for s in spreads):
+            ours += "; " + _borrowed_spread(relative_sd)
         final = all(s.final for s in spreads)
         missing = [c for c in cases if c not in have]
         if not final or missing:
@@ -228,6 +248,13 @@ def trend(cases: list[str], param: str | None, stat, sign: int, label: str = "")
             return Outcome(ours, "pending", "; ".join(why) + f"; so far it would be '{verdict}'")
         return Outcome(ours, verdict, label)
     return evaluate
+
+
+def _borrowed_spread(relative_sd: float) -> str:
+    """What a case of one realisation is given for its seed spread (:func:`order_verdict`)."""
+    if np.isfinite(relative_sd):
+        return f"one-seed cases given the pooled seed spread, {100 * relative_sd:.2g}% of the mean"
+    return "seed spread unknown: no case has several realisations"
 
 
 def needs(cases: list[str], evaluate: Callable[[dict], Outcome]) -> Callable[[dict], Outcome]:
@@ -426,8 +453,12 @@ def transient_inversion(a: str, b: str):
                                     ("n_f_mean", +1, "n_f")):
             stat = transient_mean(column, t_end)
             s = [spread([stat(r) for r in data[c]], data[c]) for c in (a, b)]
-            verdicts.append(order_verdict(s, sign))
+            relative_sd = pooled_relative_sd([spread([stat(r) for r in rs], rs)
+                                              for rs in data.values()])
+            verdicts.append(order_verdict(s, sign, relative_sd))
             parts.append(f"{label} {a} {s[0]}, {b} {s[1]}")
+            if s[0].n == 1 or s[1].n == 1:
+                parts[-1] += f" ({_borrowed_spread(relative_sd)})"
         return Outcome("; ".join(parts), worst_verdict(verdicts),
                        f"means over the transient, t <= {t_end:.0f} (the earlier onset of "
                        f"equilibrium or end of run)")

@@ -134,6 +134,34 @@ def test_a_sweep_trend(tmp_path, sizes, verdict):
     assert outcome(tmp_path, "G_D_f").verdict == verdict
 
 
+@pytest.mark.parametrize("sizes,verdict", [
+    ((0.0110, 0.0120, 0.0130, 0.0140), "reproduced"),
+    # Flo6-8 of one seed each, 1e-5 apart: within the spread they borrow from Flo9's three
+    # seeds (2e-5 / 0.014 relative), so unresolved, though their own spread is nil
+    ((0.01100, 0.01101, 0.01102, 0.0140), "partly"),
+])
+def test_a_case_of_one_seed_is_given_the_pooled_seed_spread(tmp_path, sizes, verdict):
+    for case, d_f in zip(("Flo6", "Flo7", "Flo8"), sizes):
+        realisation(tmp_path, f"{case}_seeds", "seed1", case, d_f=d_f)
+    for i, jitter in enumerate((-1, 0, 1)):
+        realisation(tmp_path, "Flo9_seeds", f"seed{i}", "Flo9", d_f=sizes[3] + 2e-5 * jitter)
+    o = outcome(tmp_path, "G_D_f")
+    assert o.verdict == verdict
+    assert "one-seed cases given the pooled seed spread, 0.14% of the mean" in o.ours
+
+
+def test_a_sweep_of_one_seed_per_case_is_at_most_partly(tmp_path):
+    """No case has several realisations: the spread is unknown, so no order is resolved,
+    however far apart the cases lie, and none is reversed."""
+    for sizes, case_order in (((0.010, 0.011, 0.012, 0.013), "ordered"),
+                              ((0.013, 0.012, 0.011, 0.010), "reversed")):
+        for case, d_f in zip(("Flo6", "Flo7", "Flo8", "Flo9"), sizes):
+            realisation(tmp_path / case_order, f"{case}_seeds", "seed1", case, d_f=d_f)
+        o = outcome(tmp_path / case_order, "G_D_f")
+        assert o.verdict == "partly", case_order
+        assert "seed spread unknown" in o.ours
+
+
 def test_a_sweep_with_cases_missing_is_pending(tmp_path):
     for case in ("Flo6", "Flo9"):
         realisation(tmp_path, f"{case}_seeds", "seed1", case)

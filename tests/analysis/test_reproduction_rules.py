@@ -74,9 +74,11 @@ def test_flo5_without_a_plateau_is_judged_only_at_the_papers_time(tmp_path):
 
 @pytest.mark.parametrize("d_f4,verdict", [(0.014, "reproduced"), (0.010, "not")])
 def test_the_transient_inversion_of_flo4_and_flo5(tmp_path, d_f4, verdict):
-    # Flo4: more flocs (fewer particles each), looser (k2 0.1); Flo5: compact (k2 0.3)
-    realisation(tmp_path, "Flo4_s", "run", "Flo4", d_f=d_f4, n_f_eq=1500.0, k2=0.1)
-    realisation(tmp_path, "Flo5_s", "run", "Flo5", d_f=0.012, n_f_eq=1000.0, k2=0.3)
+    # Flo4: more flocs (fewer particles each), looser (k2 0.1); Flo5: compact (k2 0.3);
+    # two seeds each, alike, so that the seed spread is known (and nil)
+    for seed in ("seed1", "seed2"):
+        realisation(tmp_path, "Flo4_s", seed, "Flo4", d_f=d_f4, n_f_eq=1500.0, k2=0.1)
+        realisation(tmp_path, "Flo5_s", seed, "Flo5", d_f=0.012, n_f_eq=1000.0, k2=0.3)
     o = outcome(tmp_path, "Co_transient_inversion")
     assert o.verdict == verdict, o
     assert "t <= 100" in o.note                 # the onset of equilibrium ends the transient
@@ -87,9 +89,14 @@ def test_big_flocs_grow_for_less_time_in_flo14(tmp_path):
         realisation(tmp_path / "yes", "Flo9_s", f"seed{i}", "Flo9", growth=4.8)
         realisation(tmp_path / "yes", "Flo14_s", f"seed{i}", "Flo14", growth=2.0)
     assert outcome(tmp_path / "yes", "dt_big_gro_Flo14").verdict == "reproduced"
-    realisation(tmp_path / "no", "Flo9_s", "run", "Flo9", growth=2.0)
-    realisation(tmp_path / "no", "Flo14_s", "run", "Flo14", growth=4.8)
+    for i in range(2):
+        realisation(tmp_path / "no", "Flo9_s", f"seed{i}", "Flo9", growth=2.0)
+        realisation(tmp_path / "no", "Flo14_s", f"seed{i}", "Flo14", growth=4.8)
     assert outcome(tmp_path / "no", "dt_big_gro_Flo14").verdict == "not"
+    # one seed each: the spread is unknown, so the reversal is not resolved either
+    realisation(tmp_path / "one", "Flo9_s", "run", "Flo9", growth=2.0)
+    realisation(tmp_path / "one", "Flo14_s", "run", "Flo14", growth=4.8)
+    assert outcome(tmp_path / "one", "dt_big_gro_Flo14").verdict == "partly"
 
 
 # ---- section 5 ---------------------------------------------------------------------------------
