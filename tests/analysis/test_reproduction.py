@@ -767,10 +767,13 @@ def test_the_campaign_plan_of_the_repository_loads():
     assert [p.name for p in plan[:4]] == ["Flo9_48_nsub12_seed1", "Flo9_48_nsub12_seed2",
                                           "Flo9_48_nsub12_seed3", "Flo9_64_linear_seed1"]
     assert plan[3].role == "campaign" and plan[3].series == "Flo9_64_linear"
-    # the shear-rate sweep: one placement of each case before the seed spread of any
-    assert [p.name for p in plan[6:9]] == ["Flo8_48_linear_seed1", "Flo7_48_linear_seed1",
-                                          "Flo6_48_linear_seed1"]
-    assert [p.series for p in plan[9:11]] == ["Flo8_48_linear", "Flo8_48_linear"]
+    # one placement of every sweep case before the seed spread of any
+    first = [p.name for p in plan[6:18]]
+    assert first[:3] == ["Flo8_48_linear_seed1", "Flo7_48_linear_seed1",
+                         "Flo6_48_linear_seed1"]
+    assert all(name.endswith("_seed1") for name in first)
+    assert {name.split("_")[0] for name in first} == {f"Flo{i}" for i in range(1, 14)} - {"Flo9"}
+    assert [p.series for p in plan[18:20]] == ["Flo8_48_linear", "Flo8_48_linear"]
     assert {p.role for p in plan} == {"campaign", "ladder"}
 
 
