@@ -81,7 +81,7 @@ CLAIMS: list[Claim] = [
           "theta_ad != theta_br", ad_vs_br("Flo9")),
     Claim("single_floc_cycle", SIZE, "fig:typical_maintain_floc_evolution", "Flo10",
           "one floc of 7 particles compacts over t = 200-210 and is stretched near t = 240",
-          "anecdote", not_judged("not judged: an anecdote of one floc")),
+          "anecdote", not_judged("an anecdote of one floc")),
     Claim("G_t_eq", SIZE, "fig:Nplocal_t_varying_G", "Flo6-9",
           "the smaller G, the longer the transient", "t_eq falls with G",
           trend(G, "G", t_eq, -1)),

@@ -24,7 +24,7 @@ from .claims import evaluate_all
 from .collect import ROLES as ROLE_ORDER
 from .ladder import LADDER_STATS, compare_rungs
 from .results import Realisation, campaign_by_case, load_all, rung_key, spread
-from .rules import PARAM, SWEEPS, VERDICTS
+from .rules import NOT_JUDGED, PARAM, SWEEPS, VERDICTS
 
 BLOCKS = ("runs", "equilibrium", "constraint", "ladder", "models", "claims", "verdicts")
 
@@ -244,8 +244,10 @@ def claims_table(outcomes) -> str:
 
 def verdict_counts(outcomes) -> str:
     counts = {v: sum(o.verdict == v for _, o in outcomes) for v in VERDICTS}
+    never = sum(o.note.startswith(NOT_JUDGED) for _, o in outcomes)
     return (f"{len(outcomes)} findings: " + ", ".join(f"{n} {v}" for v, n in counts.items())
-            + ".")
+            + (f" ({never} of them for good: no statistic of ours judges them)" if never
+               else "") + ".")
 
 
 def sweep_figures(data: dict, everything: list[Realisation], fig_dir: str) -> list[str]:

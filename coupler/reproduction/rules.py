@@ -284,9 +284,13 @@ def guarded(evaluate: Callable[[dict], Outcome]) -> Callable[[dict], Outcome]:
     return wrapped
 
 
+NOT_JUDGED = "not judged: "
+
+
 def not_judged(reason: str) -> Callable[[dict], Outcome]:
-    """A finding no statistic of ours tests (an anecdote, an interpretation)."""
-    return lambda data: Outcome("-", "pending", reason)
+    """A finding no statistic of ours tests (an anecdote, an interpretation): pending for
+    good, its note ``NOT_JUDGED + reason``."""
+    return lambda data: Outcome("-", "pending", NOT_JUDGED + reason)
 
 
 @one_case

@@ -807,3 +807,15 @@ def test_the_equilibrium_table_gives_the_trend_left_in_the_window(tmp_path):
     assert rise == pytest.approx(0.03, rel=1e-6) and err == pytest.approx(0.0, abs=1e-9)
     assert r.frames_drift("N_f")[0] == pytest.approx(0.0, abs=1e-12)
     assert equilibrium_table([r]).splitlines()[2].endswith("| +0.0%, +0.0%, +3.0% |")
+
+
+def test_the_verdict_count_says_which_pending_findings_no_statistic_judges():
+    from coupler.reproduction.report import verdict_counts
+    from coupler.reproduction.rules import not_judged
+    outcomes = [(None, Outcome("1.0 (3)", "reproduced")),
+                (None, Outcome("-", "pending", "not run yet (Flo6)")),
+                (None, not_judged("an anecdote of one floc")({}))]
+    assert verdict_counts(outcomes) == ("3 findings: 1 reproduced, 0 partly, 0 not, 2 pending "
+                                        "(1 of them for good: no statistic of ours judges "
+                                        "them).")
+    assert verdict_counts(outcomes[:2]).endswith("1 pending.")
