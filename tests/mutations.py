@@ -169,6 +169,12 @@ MUTATIONS = (
              "return s.sd if s.n > 1 else relative_sd * abs(s.mean)", "return s.sd",
              ("tests/analysis/test_reproduction.py::"
               "test_a_case_of_one_seed_is_given_the_pooled_seed_spread",)),
+    Mutation("mean_error_of_independent_samples", "the error of a window mean taken as "
+             "that of independent samples: a slow wander of theta_ad - theta_br passes "
+             "for a significant difference", "coupler/fluid/averaging.py",
+             "min(1.0, 2.0 * tau / span)", "1.0 / ts.size",
+             ("tests/analysis/test_reproduction.py::"
+              "test_theta_ad_against_theta_br_counts_the_correlation_of_the_intervals",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

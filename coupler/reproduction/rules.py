@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from ..analysis.stages import slope_with_error
+from ..fluid.averaging import window_average
 from ..models.paper_cases import FLOCCULATION
 from .results import Realisation, Spread, spread
 
@@ -329,14 +330,15 @@ def ad_vs_br(rs) -> Outcome:
     """theta_ad differs from theta_br in the equilibrium stage."""
     diffs, sig = [], 0
     for r in rs:
-        m = r.in_window(r.transitions["t_start"])
-        d = r.transitions["theta_ad"][m] - r.transitions["theta_br"][m]
-        diffs.append(d.mean())
-        sig += abs(d.mean()) > 2.0 * d.std(ddof=1) / np.sqrt(max(d.size, 2))
+        tr = r.transitions
+        mean, err, _ = window_average(tr["t_start"], tr["theta_ad"] - tr["theta_br"], *r.window)
+        diffs.append(mean)
+        sig += abs(mean) > 2.0 * err
     s = spread(diffs, rs)
     verdict = share_verdict(sig, len(rs))
     return _provisional(s, verdict, "theta_ad - theta_br; significant when beyond 2 "
-                                    "standard errors of the interval mean")
+                                    "standard errors of the window mean (for correlated "
+                                    "intervals)")
 
 
 def psd_shape(cases: list[str]):

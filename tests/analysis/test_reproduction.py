@@ -819,3 +819,27 @@ def test_the_verdict_count_says_which_pending_findings_no_statistic_judges():
                                         "(1 of them for good: no statistic of ours judges "
                                         "them).")
     assert verdict_counts(outcomes[:2]).endswith("1 pending.")
+
+
+def test_theta_ad_against_theta_br_counts_the_correlation_of_the_intervals(tmp_path):
+    """theta_ad - theta_br wanders slowly (AR(1), lag-1 correlation 0.95 between the
+    Delta T = 3 intervals) about a mean of 0.0015: 5 plain standard errors, but under one
+    error of the window mean once the correlation is counted, so not significant. The
+    same mean with white intervals is."""
+    from test_analysis_stages_alignment import _ar1
+    rng = np.random.default_rng(5)   # the error of window_average itself: tests/fluid
+    for kind, rho in (("correlated", 0.95), ("white", 0.0)):
+        d = realisation(tmp_path / kind, "Flo9_s", "run", "Flo9", t_end=3000.0)
+        with open(d / "transitions.csv") as fh:
+            rows = list(csv.reader(fh))
+        header, rows = rows[0], rows[1:]
+        t = np.array([float(r[0]) for r in rows])
+        noise = _ar1(rng, t.size, rho, 0.01) if rho else 0.01 * rng.normal(size=t.size)
+        window = t >= 100.0                        # from t_eq, as the realisation has it
+        noise += 0.0015 - noise[window].mean()
+        ad, br = header.index("theta_ad"), header.index("theta_br")
+        for r, x in zip(rows, noise):
+            r[ad] = f"{float(r[br]) + x:.17g}"
+        _csv(d / "transitions.csv", header, rows)
+    assert outcome(tmp_path / "correlated", "theta_ad_ne_br").verdict == "not"
+    assert outcome(tmp_path / "white", "theta_ad_ne_br").verdict == "reproduced"
