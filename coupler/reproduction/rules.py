@@ -192,10 +192,11 @@ def condition(rs, stat, test: Callable[[float], bool], rule: str) -> Outcome:
     return _provisional(s, verdict, rule)
 
 
-def pooled_relative_sd(spreads: list[Spread]) -> float:
-    """The seed spread relative to the mean, pooled over the spreads of several
-    realisations: sqrt(sum (n - 1) (sd / mean)^2 / sum (n - 1)); NaN where none has
-    several."""
+def pooled_relative_sd(data: dict, stat) -> float:
+    """The seed spread of ``stat`` relative to its mean, pooled over the cases of ``data``
+    with several realisations: sqrt(sum (n - 1) (sd / mean)^2 / sum (n - 1)); NaN where
+    none has several."""
+    spreads = [spread([stat(r) for r in rs], rs) for rs in data.values()]
     dof = np.array([s.n - 1 for s in spreads if s.n > 1 and s.mean], float)
     rel = np.array([s.sd / s.mean for s in spreads if s.n > 1 and s.mean], float)
     return float(np.sqrt(np.sum(dof * rel ** 2) / dof.sum())) if dof.size else float("nan")
@@ -206,7 +207,7 @@ def order_verdict(spreads: list[Spread], sign: int, relative_sd: float = float("
     given: reproduced when every neighbouring pair differs that way by more than their
     combined spread, not when a pair is reversed by more than it, else partly. A case of
     one realisation has no spread of its own: it is given ``relative_sd`` times its mean
-    (:func:`pooled_relative_sd` of the cases with several); where that is NaN, its pairs
+    (:func:`pooled_relative_sd` over the cases with several); where that is NaN, its pairs
     are neither resolved nor reversed, so the verdict is at most partly."""
     def sd(s: Spread) -> float:
         return s.sd if s.n > 1 else relative_sd * abs(s.mean)
@@ -232,8 +233,7 @@ def trend(cases: list[str], param: str | None, stat, sign: int, label: str = "")
         if param is not None:
             have.sort(key=lambda c: PARAM[c][param])
         spreads = [spread([stat(r) for r in data[c]], data[c]) for c in have]
-        relative_sd = pooled_relative_sd([spread([stat(r) for r in rs], rs)
-                                          for rs in data.values()])
+        relative_sd = pooled_relative_sd(data, stat)
         verdict = order_verdict(spreads, sign, relative_sd)
         ours = "; ".join(f"{c} {s}" for c, s in zip(have, spreads))
         if any(s.n == 1 for s in spreads):
@@ -254,7 +254,8 @@ def trend(cases: list[str], param: str | None, stat, sign: int, label: str = "")
 def _borrowed_spread(relative_sd: float) -> str:
     """What a case of one realisation is given for its seed spread (:func:`order_verdict`)."""
     if np.isfinite(relative_sd):
-        return f"one-seed cases given the pooled seed spread, {100 * relative_sd:.2g}% of the mean"
+        return (f"one-seed cases given the pooled seed spread, {100 * relative_sd:.2g}% of "
+                f"the mean")
     return "seed spread unknown: no case has several realisations"
 
 
@@ -331,7 +332,8 @@ def ad_vs_br(rs) -> Outcome:
     diffs, sig = [], 0
     for r in rs:
         tr = r.transitions
-        mean, err, _ = window_average(tr["t_start"], tr["theta_ad"] - tr["theta_br"], *r.window)
+        mean, err, _ = window_average(tr["t_start"], tr["theta_ad"] - tr["theta_br"],
+                                      *r.window)
         diffs.append(mean)
         sig += abs(mean) > 2.0 * err
     s = spread(diffs, rs)
@@ -459,8 +461,7 @@ def transient_inversion(a: str, b: str):
                                     ("n_f_mean", +1, "n_f")):
             stat = transient_mean(column, t_end)
             s = [spread([stat(r) for r in data[c]], data[c]) for c in (a, b)]
-            relative_sd = pooled_relative_sd([spread([stat(r) for r in rs], rs)
-                                              for rs in data.values()])
+            relative_sd = pooled_relative_sd(data, stat)
             verdicts.append(order_verdict(s, sign, relative_sd))
             parts.append(f"{label} {a} {s[0]}, {b} {s[1]}")
             if s[0].n == 1 or s[1].n == 1:
