@@ -175,6 +175,15 @@ MUTATIONS = (
              "min(1.0, 2.0 * tau / span)", "1.0 / ts.size",
              ("tests/analysis/test_reproduction.py::"
               "test_theta_ad_against_theta_br_counts_the_correlation_of_the_intervals",)),
+    Mutation("part_way_over_a_further_collection", "a campaign stopped before a run's end "
+             "collects it part-way also where its results went further (an earlier start "
+             "on a lost machine): the statistics of a longer run are replaced by a shorter "
+             "one's", "coupler/reproduction/campaign.py",
+             "            if collected is None or collected < t - 1e-9:\n"
+             "                _collect(p, out,",
+             "            if True:\n                _collect(p, out,",
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_campaign_stopped_before_a_runs_end_collects_it_part_way",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

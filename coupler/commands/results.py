@@ -90,7 +90,8 @@ def register(sub) -> None:
                         "many are left (docs/reproduction.md); run nothing")
     k.add_argument("--hours", type=float, default=None, metavar="H",
                    help="stop after the first fluid step past H hours of wall time, with a "
-                        "checkpoint (a session's or job's time limit); start again to go on")
+                        "checkpoint (a session's or job's time limit), and collect the run "
+                        "part-way unless its results went further; start again to go on")
     k.add_argument("--quiet", action="store_true", help="no progress lines")
     k.set_defaults(func=campaign)
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])

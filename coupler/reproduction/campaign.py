@@ -21,7 +21,9 @@ older than it) and skipped (a run collected to its end counts as finished, also 
 run directory is gone), the first unfinished one is resumed (or started) in
 ``RUNS/<case file stem>`` and run to its end, collected, and the next one follows. Killed at
 any moment, it continues where it stopped when started again, so a long campaign is split
-into as many sessions as it takes. :func:`campaign_status` says where each run stands.
+into as many sessions as it takes. A run stopped before its end (a time limit) is
+collected part-way, so the results keep what a session got where the machine is not kept.
+:func:`campaign_status` says where each run stands.
 
 Several campaigns may work through one plan at once, for example one per core on a
 machine where a run gains little from a second rank: each holds a lock on the run it makes
@@ -37,6 +39,7 @@ import fcntl
 import glob
 import json
 import os
+import sys
 import tomllib
 from dataclasses import dataclass
 
@@ -317,7 +320,8 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
     """Run the plan (module docstring); returns True when every run is finished and
     collected. ``max_steps``: stop the current run after that many fluid steps; ``hours``:
     stop the campaign after the first fluid step past that wall time, with a checkpoint
-    (then the campaign is not finished). ``report``: called after each collection (for
+    (then the campaign is not finished). A run stopped before its end is collected
+    part-way where that gets further than its collected results. ``report``: called after each collection (for
     example to regenerate docs/reproduction.md). A run that another campaign process holds
     is passed over (then this one returns False)."""
     import time
@@ -341,7 +345,8 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
 def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
              max_steps: int | None, report, deadline: float | None) -> bool:
     """Make the run ``p`` (its lock held) to its end and collect it; False where it stopped
-    before its end (``max_steps``, the ``deadline``: wall-clock seconds since the epoch)."""
+    before its end (``max_steps``, the ``deadline``: wall-clock seconds since the epoch),
+    then collected part-way."""
     import time
 
     from ..runs.coupled import run_case
@@ -361,16 +366,42 @@ def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
                  max_hours=left, overrides=p.overrides())
         duration, t, finished, collected = _state(p, runs_dir, results_dir)
         if not finished:
+            # stopped before its end (a session's time limit): collect it part-way, so
+            # that the results keep what it got even where its directory does not survive
+            # the machine; never over a collection that went further (an earlier start)
+            if collected is None or collected < t - 1e-9:
+                _collect(p, out, runs_dir, results_dir, comm, quiet, report, part_way=True)
             return False
     if collected is None or collected < (t or 0.0) - 1e-9:
-        if comm.rank == 0:
-            with _locked(_lock_path(runs_dir, None), wait=True):
+        _collect(p, out, runs_dir, results_dir, comm, quiet, report)
+    return True
+
+
+def _collect(p: PlannedRun, out: str, runs_dir: str, results_dir: str, comm, quiet: bool,
+             report, part_way: bool = False) -> None:
+    """Collect the run directory ``out`` of ``p`` on rank 0 (collections take turns) and
+    call ``report``; the other ranks wait. ``part_way``: a run stopped before its end,
+    which may be too early to collect (no fluid statistics yet): then it says so and the
+    campaign stops cleanly."""
+    if comm.rank == 0:
+        if part_way and not quiet:
+            print(f"campaign: {p.name} stopped before its end; collecting it part-way",
+                  flush=True)
+        with _locked(_lock_path(runs_dir, None), wait=True):
+            try:
                 collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
                             series=p.series)
+            except (FileNotFoundError, ValueError) as err:
+                if not part_way:
+                    raise
+                # too early for its statistics (before the first fluid statistics, say):
+                # the stop stays clean, the run is collected at a later stop or its end
+                print(f"campaign: {p.name} not collected part-way: {err}", file=sys.stderr,
+                      flush=True)
+            else:
                 if report is not None:
                     report()
-        comm.Barrier()
-    return True
+    comm.Barrier()
 
 
 @contextlib.contextmanager

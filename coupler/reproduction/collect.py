@@ -141,11 +141,14 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
     """Write the compact files of one analysed realisation into ``dest``; returns its
     summary (also ``dest/summary.json``). ``series``: the runs it is pooled with (default:
     its own run, ``run_label``)."""
-    os.makedirs(dest, exist_ok=True)
-    for fname in ("frames.csv", "transitions.csv", "big_growth.csv"):
+    tables = ("frames.csv", "transitions.csv", "big_growth.csv")
+    for fname in tables:            # all there before anything is written
         src = os.path.join(analysis_dir, fname)
         if not os.path.isfile(src):
             raise FileNotFoundError(f"{src}: missing (was the run analysed with eta known?)")
+    os.makedirs(dest, exist_ok=True)
+    for fname in tables:
+        src = os.path.join(analysis_dir, fname)
         with open(src) as fh:
             write_text_atomic(os.path.join(dest, fname), fh.read())
     with h5py.File(os.path.join(analysis_dir, "analysis.h5"), "r") as h:

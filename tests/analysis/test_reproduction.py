@@ -521,7 +521,8 @@ def _tiny_plan(tmp_path, durations: dict, plan: str):
     return plan_path
 
 
-def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_path):
+def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_path,
+                                                                            capsys):
     from mpi4py import MPI
 
     from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
@@ -533,7 +534,10 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     world = MPI.COMM_WORLD
     assert not run_campaign(plan, runs, results, world, quiet=True, hours=1e-9)
     assert campaign_status(plan, runs, results)[0]["t"] is None   # spent before it began
+    # three steps: too early to collect (no fluid statistics yet), which the stop says
     assert not run_campaign(plan, runs, results, world, quiet=True, max_steps=3)
+    assert "not collected part-way" in capsys.readouterr().err
+    assert not (tmp_path / "results" / "Flo9_a").exists()      # nothing half-written
     first, second = campaign_status(plan, runs, results)
     assert 0 < first["t"] < 4.0 and not first["finished"] and first["collected"] is None
     assert second["t"] is None
@@ -545,6 +549,31 @@ def test_a_campaign_resumes_where_it_stopped_and_collects_each_finished_run(tmp_
     stamp = os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json")
     assert run_campaign(plan, runs, results, world, quiet=True)     # nothing left to do
     assert os.path.getmtime(tmp_path / "runs" / "Flo9_a" / "summary.json") == stamp
+
+
+def test_a_campaign_stopped_before_a_runs_end_collects_it_part_way(tmp_path):
+    """A session's end: the results keep what the run got, since its directory may not
+    survive the machine, but never replace a collection that went further."""
+    from mpi4py import MPI
+
+    from coupler.reproduction.campaign import campaign_status, load_plan, run_campaign
+    plan = load_plan(str(_tiny_plan(tmp_path, {"Flo9_a": 4.0},
+                                    '[[run]]\ncase = "cases/Flo9_a.toml"\n')))
+    runs, results = str(tmp_path / "runs"), str(tmp_path / "results")
+    reports = []
+    assert not run_campaign(plan, runs, results, MPI.COMM_WORLD, quiet=True,
+                            report=lambda: reports.append(1), max_steps=12)
+    (row,) = campaign_status(plan, runs, results)
+    assert 0 < row["t"] < 4.0 and not row["finished"]
+    assert row["collected"] == pytest.approx(row["t"], rel=1e-9) and reports == [1]
+    kept = tmp_path / "results" / "Flo9_a" / "run" / "summary.json"
+    assert not json.loads(kept.read_text())["finished"]
+    # an earlier start, collected further than this one gets: left as it is
+    kept.write_text(json.dumps({"t_reached": 3.9}))
+    assert not run_campaign(plan, runs, results, MPI.COMM_WORLD, quiet=True,
+                            report=lambda: reports.append(2), max_steps=2)
+    (row,) = campaign_status(plan, runs, results)
+    assert row["t"] < 3.9 and row["collected"] == 3.9 and reports == [1]
 
 
 def test_a_run_collected_to_its_end_is_not_made_again(tmp_path, capsys):
