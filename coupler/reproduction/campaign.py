@@ -321,9 +321,9 @@ def run_campaign(plan: list[PlannedRun], runs_dir: str, results_dir: str, comm,
     collected. ``max_steps``: stop the current run after that many fluid steps; ``hours``:
     stop the campaign after the first fluid step past that wall time, with a checkpoint
     (then the campaign is not finished). A run stopped before its end is collected
-    part-way where that gets further than its collected results. ``report``: called after each collection (for
-    example to regenerate docs/reproduction.md). A run that another campaign process holds
-    is passed over (then this one returns False)."""
+    part-way where that gets further than its collected results. ``report``: called after
+    each collection (for example to regenerate docs/reproduction.md). A run that another
+    campaign process holds is passed over (then this one returns False)."""
     import time
 
     deadline = (comm.bcast(time.time() + 3600.0 * hours if comm.rank == 0 else None)
@@ -391,7 +391,7 @@ def _collect(p: PlannedRun, out: str, runs_dir: str, results_dir: str, comm, qui
             try:
                 collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
                             series=p.series)
-            except (FileNotFoundError, ValueError) as err:
+            except (FileNotFoundError, ValueError, RuntimeError) as err:
                 if not part_way:
                     raise
                 # too early for its statistics (before the first fluid statistics, say):
