@@ -184,6 +184,13 @@ MUTATIONS = (
              "            if True:\n                _collect(p, out,",
              ("tests/analysis/test_reproduction.py::"
               "test_a_campaign_stopped_before_a_runs_end_collects_it_part_way",)),
+    Mutation("nested_serial_command_broadcasts", "a serial command that rank 0 calls on its "
+             "own (the analysis of a campaign's collection) broadcasts its status as if every "
+             "rank had called it: the other ranks take it for their next collective and go "
+             "out of step at the next run", "coupler/commands/__init__.py",
+             "if comm.size == 1 or _serial_depth:", "if comm.size == 1:",
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_campaign_under_mpirun_makes_its_runs_one_after_the_other_in_step",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

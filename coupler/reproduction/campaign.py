@@ -380,28 +380,40 @@ def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
 def _collect(p: PlannedRun, out: str, runs_dir: str, results_dir: str, comm, quiet: bool,
              report, part_way: bool = False) -> None:
     """Collect the run directory ``out`` of ``p`` on rank 0 (collections take turns) and
-    call ``report``; the other ranks wait. ``part_way``: a run stopped before its end,
-    which may be too early to collect (no fluid statistics yet): then it says so and the
-    campaign stops cleanly."""
+    call ``report``; every rank raises rank 0's error, so none waits for it. ``part_way``:
+    a run stopped before its end, which may be too early to collect (no fluid statistics
+    yet): then it says so and the campaign stops cleanly."""
+    from ..commands import serial_section
+    failure = None
     if comm.rank == 0:
-        if part_way and not quiet:
-            print(f"campaign: {p.name} stopped before its end; collecting it part-way",
-                  flush=True)
-        with _locked(_lock_path(runs_dir, None), wait=True):
-            try:
-                collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
-                            series=p.series)
-            except (FileNotFoundError, ValueError, RuntimeError) as err:
-                if not part_way:
-                    raise
-                # too early for its statistics (before the first fluid statistics, say):
-                # the stop stays clean, the run is collected at a later stop or its end
-                print(f"campaign: {p.name} not collected part-way: {err}", file=sys.stderr,
-                      flush=True)
-            else:
-                if report is not None:
-                    report()
-    comm.Barrier()
+        try:
+            with _locked(_lock_path(runs_dir, None), wait=True), serial_section():
+                _collect_here(p, out, results_dir, quiet, report, part_way)
+        except Exception as err:        # noqa: BLE001 -- raised on every rank below
+            failure = err
+    failure = comm.bcast(failure)
+    if failure is not None:
+        raise failure
+
+
+def _collect_here(p: PlannedRun, out: str, results_dir: str, quiet: bool, report,
+                  part_way: bool) -> None:
+    """The work of :func:`_collect`, in this process."""
+    if part_way and not quiet:
+        print(f"campaign: {p.name} stopped before its end; collecting it part-way",
+              flush=True)
+    try:
+        collect_run(out, results_dir, label=p.name, quiet=True, role=p.role,
+                    series=p.series)
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        if not part_way:
+            raise
+        # too early for its statistics: collected at a later stop or at its end
+        print(f"campaign: {p.name} not collected part-way: {err}", file=sys.stderr,
+              flush=True)
+        return
+    if report is not None:
+        report()
 
 
 @contextlib.contextmanager

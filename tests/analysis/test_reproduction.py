@@ -491,6 +491,67 @@ def test_results_commands_under_mpirun_work_on_rank_0_alone(tmp_path, mpirun, ch
     assert "| run | campaign | Flo9 | 16^3" in (tmp_path / "doc.md").read_text()
 
 
+CAMPAIGN_SCRIPT = """
+import sys
+from mpi4py import MPI
+from coupler.reproduction.campaign import load_plan, run_campaign
+
+def report():
+    raise ValueError("the report failed")
+
+try:
+    run_campaign(load_plan(sys.argv[1]), sys.argv[2], sys.argv[3], MPI.COMM_WORLD,
+                 quiet=True, max_steps=int(sys.argv[4]), report=report)
+except ValueError as err:
+    print(f"rank {MPI.COMM_WORLD.rank}: {err}", flush=True)
+"""
+
+
+def test_a_campaign_under_mpirun_stops_on_every_rank_whatever_its_collection_does(
+        tmp_path, mpirun, child_env):
+    """The collection runs on rank 0 alone: a part-way collection too early to make, and an
+    error in it, must not leave the other rank waiting for rank 0 (the run would hang)."""
+    import subprocess
+    import sys
+    plan = _tiny_plan(tmp_path, {"Flo9_a": 4.0}, '[[run]]\ncase = "cases/Flo9_a.toml"\n')
+    (tmp_path / "campaign_script.py").write_text(CAMPAIGN_SCRIPT)
+
+    def campaign(steps):
+        proc = subprocess.run([mpirun, "-np", "2", sys.executable, "campaign_script.py",
+                               str(plan), "runs", "results", str(steps)], env=child_env,
+                              cwd=tmp_path, timeout=300, capture_output=True, text=True)
+        assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+        return proc.stdout, proc.stderr
+    out, err = campaign(3)          # before the first fluid statistics: nothing to collect
+    assert err.count("not collected part-way") == 1 and "rank" not in out, out + err
+    out, err = campaign(12)         # collected part-way; then the report fails on rank 0
+    assert sorted(line for line in out.split("\n") if line.startswith("rank")) == [
+        "rank 0: the report failed", "rank 1: the report failed"], out + err
+    assert (tmp_path / "results" / "Flo9_a" / "run" / "summary.json").is_file()
+
+
+def test_a_campaign_under_mpirun_makes_its_runs_one_after_the_other_in_step(
+        tmp_path, mpirun, child_env):
+    """Between two runs rank 0 collects the first alone (its analysis included): the ranks
+    must come out of that in step and make the second run together, as one run."""
+    import subprocess
+    import sys
+    plan = _tiny_plan(tmp_path, {"Flo9_a": 2.0, "Flo4_b": 2.0},
+                      '[[run]]\ncase = "cases/Flo9_a.toml"\n'
+                      '[[run]]\ncase = "cases/Flo4_b.toml"\n')
+    proc = subprocess.run([mpirun, "-np", "2", sys.executable, "-m", "coupler", "results",
+                           "campaign", str(plan), "--runs", "runs", "--results", "results",
+                           "--no-report", "--quiet"], env=child_env, cwd=tmp_path,
+                          timeout=300, capture_output=True, text=True)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stdout + proc.stderr
+    assert "every run finished and collected" in proc.stdout
+    for name in ("Flo9_a", "Flo4_b"):
+        summary = json.loads((tmp_path / "runs" / name / "summary.json").read_text())
+        assert summary["ranks"] == 2 and summary["t_end"] == pytest.approx(2.0)
+        assert json.loads((tmp_path / "results" / name / "run" / "summary.json")
+                          .read_text())["finished"]
+
+
 def test_the_reproduction_page_is_up_to_date_with_the_results_folder():
     """docs/reproduction.md is what `coupler results report` makes of results/."""
     doc = os.path.join(REPO, "docs", "reproduction.md")
