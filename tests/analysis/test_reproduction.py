@@ -525,8 +525,8 @@ def test_a_campaign_under_mpirun_stops_on_every_rank_whatever_its_collection_doe
     out, err = campaign(3)          # before the first fluid statistics: nothing to collect
     assert err.count("not collected part-way") == 1 and "rank" not in out, out + err
     out, err = campaign(12)         # collected part-way; then the report fails on rank 0
-    assert sorted(line for line in out.split("\n") if line.startswith("rank")) == [
-        "rank 0: the report failed", "rank 1: the report failed"], out + err
+    # (the ranks' lines may run into each other in mpirun's merged output)
+    assert [out.count(f"rank {r}: the report failed") for r in (0, 1)] == [1, 1], out + err
     assert (tmp_path / "results" / "Flo9_a" / "run" / "summary.json").is_file()
 
 
