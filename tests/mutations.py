@@ -179,9 +179,9 @@ MUTATIONS = (
              "collects it part-way also where its results went further (an earlier start "
              "on a lost machine): the statistics of a longer run are replaced by a shorter "
              "one's", "coupler/reproduction/campaign.py",
-             "            if collected is None or collected < t - 1e-9:\n"
-             "                _collect(p, out,",
-             "            if True:\n                _collect(p, out,",
+             "    if collected is None or collected < (t or 0.0) - 1e-9:\n"
+             "        _collect(p, out,",
+             "    if True:\n        _collect(p, out,",
              ("tests/analysis/test_reproduction.py::"
               "test_a_campaign_stopped_before_a_runs_end_collects_it_part_way",)),
     Mutation("nested_serial_command_broadcasts", "a serial command that rank 0 calls on its "

@@ -365,16 +365,12 @@ def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
         run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
                  max_hours=left, overrides=p.overrides())
         duration, t, finished, collected = _state(p, runs_dir, results_dir)
-        if not finished:
-            # stopped before its end (a session's time limit): collect it part-way, so
-            # that the results keep what it got even where its directory does not survive
-            # the machine; never over a collection that went further (an earlier start)
-            if collected is None or collected < t - 1e-9:
-                _collect(p, out, runs_dir, results_dir, comm, quiet, report, part_way=True)
-            return False
+    # a run stopped before its end (a session's time limit) is collected part-way, so that
+    # the results keep what it got even where its directory does not survive the machine;
+    # never over a collection that went further (an earlier start)
     if collected is None or collected < (t or 0.0) - 1e-9:
-        _collect(p, out, runs_dir, results_dir, comm, quiet, report)
-    return True
+        _collect(p, out, runs_dir, results_dir, comm, quiet, report, part_way=not finished)
+    return finished
 
 
 def _collect(p: PlannedRun, out: str, runs_dir: str, results_dir: str, comm, quiet: bool,

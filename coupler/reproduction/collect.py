@@ -141,14 +141,13 @@ def collect_realisation(run_dir: str, analysis_dir: str, dest: str, paper_case: 
     """Write the compact files of one analysed realisation into ``dest``; returns its
     summary (also ``dest/summary.json``). ``series``: the runs it is pooled with (default:
     its own run, ``run_label``)."""
-    tables = ("frames.csv", "transitions.csv", "big_growth.csv")
-    for fname in tables:            # all there before anything is written
-        src = os.path.join(analysis_dir, fname)
+    tables = {fname: os.path.join(analysis_dir, fname)
+              for fname in ("frames.csv", "transitions.csv", "big_growth.csv")}
+    for src in tables.values():     # all there before anything is written
         if not os.path.isfile(src):
             raise FileNotFoundError(f"{src}: missing (was the run analysed with eta known?)")
     os.makedirs(dest, exist_ok=True)
-    for fname in tables:
-        src = os.path.join(analysis_dir, fname)
+    for fname, src in tables.items():
         with open(src) as fh:
             write_text_atomic(os.path.join(dest, fname), fh.read())
     with h5py.File(os.path.join(analysis_dir, "analysis.h5"), "r") as h:
