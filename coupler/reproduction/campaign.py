@@ -202,25 +202,43 @@ def _state(p: PlannedRun, runs_dir: str, results_dir: str):
     return duration, t, finished, collected
 
 
+def _cpus(summary_path: str) -> tuple:
+    """The CPUs a run's summary.json names (empty where the file or the entry is missing)."""
+    try:
+        with open(summary_path) as fh:
+            return tuple(json.load(fh).get("cpus") or ())
+    except (OSError, ValueError):
+        return ()
+
+
+def _grid(p: PlannedRun) -> int:
+    """The fluid grid (points per side) of a planned run's case."""
+    return load_case(p.case)["fluid"]["grid"]
+
+
 class _Pace:
     """The wall time a run took over particle time, from its progress lines: measured where
     it ran, extrapolated beyond at the rate of its last quarter (a run gets slower as its
     flocs grow: more contacts per step)."""
 
-    def __init__(self, rows):
+    def __init__(self, rows, cpus=()):
         self.t = [float(r[0]) for r in rows]
         self.wall_h = [float(r[2]) / 3600.0 for r in rows]
+        self.cpus = tuple(cpus)
 
     @classmethod
     def of_run(cls, name: str, runs_dir: str, results_dir: str) -> "_Pace":
         """From the progress lines of the run directory's coupler.log, else (a machine
-        without the directory) from the progress.csv that its collection kept."""
-        log = os.path.join(runs_dir, name, "coupler.log")
+        without the directory) from the progress.csv that its collection kept; with the
+        CPUs its summary.json names (none where it names none)."""
+        run_dir = os.path.join(runs_dir, name)
+        log = os.path.join(run_dir, "coupler.log")
         if os.path.isfile(log):
-            return cls(progress_table(log))
+            return cls(progress_table(log), _cpus(os.path.join(run_dir, "summary.json")))
         kept = sorted(glob.glob(os.path.join(results_dir, name, "*", "progress.csv")))
         p = read_columns(kept[0]) if kept else {}
-        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])) if p else [])
+        cpus = _cpus(os.path.join(os.path.dirname(kept[0]), "summary.json")) if kept else ()
+        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])) if p else [], cpus)
 
     @property
     def known(self) -> bool:
@@ -258,9 +276,16 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
 
     * the most advanced run of its series (a sibling seed) that went further;
     * else the most advanced run of its paper case on another rung that went further;
-    * else the most advanced run of any other case that went further (the first seed of
-      a case: flocs grow and slow every run down, which its own rate does not foresee);
+    * else the most advanced run of another case that went further (the first seed of a
+      case: flocs grow and slow every run down, which its own rate does not foresee),
+      one on the same grid where there is one (the fluid's share of the cost, largest
+      early in a run, differs between grids, so another grid's pace scales differently
+      later than where the scale was taken);
     * else its own rate over its last quarter, carried on.
+
+    "Most advanced" counts up to this run's end: of the runs that qualify alike and reach
+    it, one made on the CPU this run last ran on is taken, since the scale then holds only
+    the load beside it and not another CPU's speed.
 
     A guide's record is scaled by the ratio of the two runs' wall hours across this run's
     last quarter (:meth:`_Pace.speed_against`): another machine, another rung, or other
@@ -273,7 +298,7 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         reached = t if t is not None else collected
         pace = _Pace.of_run(p.name, runs_dir, results_dir) if reached is not None else None
         if pace is not None and pace.known:
-            paces[p.name] = (p.series, paper_case_of(p.name), reached, pace)
+            paces[p.name] = (p.series, paper_case_of(p.name), _grid(p), reached, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
                      # a run collected part-way elsewhere starts afresh here: no hours
@@ -285,22 +310,29 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     def furthest(beyond: float, keep) -> str | None:
         """The run past ``beyond`` that went furthest among those ``keep(name, series,
         case)`` accepts."""
-        found = [(g_t, name) for name, (series, case, g_t, _) in paces.items()
+        found = [(g_t, name) for name, (series, case, _, g_t, _) in paces.items()
                  if g_t > beyond and keep(name, series, case)]
         return max(found)[1] if found else None
+
+    def guide_of(p: PlannedRun, t: float, duration: float) -> str | None:
+        """The run whose record guides ``p``, now at ``t``: the ranking above, as one key."""
+        own = paces[p.name]
+        ranked = [((series == own[0], case == own[1], grid == own[2], min(g_t, duration),
+                    bool(own[4].cpus) and own[4].cpus[-1] in pace.cpus), name)
+                  for name, (series, case, grid, g_t, pace) in paces.items()
+                  if g_t > t and name != p.name]
+        return max(ranked)[1] if ranked else None
 
     for p, row in zip(plan, rows):          # runs under way; theirs guide those not started
         if row["finished"] or row["t"] is None or p.name not in paces:
             continue
-        t, own = row["t"], paces[p.name][3]
-        guide = (furthest(t, lambda name, series, case: series == p.series)
-                 or furthest(t, lambda name, series, case: case == paper_case_of(p.name))
-                 or furthest(t, lambda name, series, case: True))
+        t, own = row["t"], paces[p.name][-1]
+        guide = guide_of(p, t, row["duration"])
         if guide is None:
             guide = p.name
         else:
-            row["scale"] = own.speed_against(paces[guide][3])
-        pace = paces[guide][3]
+            row["scale"] = own.speed_against(paces[guide][-1])
+        pace = paces[guide][-1]
         row.update(guide=None if guide == p.name else guide,
                    left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t)))
     by_name = {row["name"]: row for row in rows}

@@ -719,11 +719,12 @@ def test_two_campaign_processes_share_a_plan(tmp_path, child_env):
         assert summary["t_reached"] == pytest.approx(t_end)
 
 
-def _fake_run(run_dir, t_end, wall_h_of_t, times):
+def _fake_run(run_dir, t_end, wall_h_of_t, times, cpus=None):
     """A run directory that reached ``t_end``, its coupler.log's progress lines at
-    ``times`` taking ``wall_h_of_t(t)`` wall hours."""
+    ``times`` taking ``wall_h_of_t(t)`` wall hours, made on ``cpus`` (None: unrecorded)."""
     run_dir.mkdir(parents=True)
-    (run_dir / "summary.json").write_text(json.dumps({"t_end": t_end, "fluid_steps": 1}))
+    (run_dir / "summary.json").write_text(json.dumps({"t_end": t_end, "fluid_steps": 1,
+                                                      "cpus": cpus}))
     lines = []
     for step, t in enumerate(times, 1):
         s = round(3600 * wall_h_of_t(t))
@@ -736,29 +737,34 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
                                                                               capsys):
     from coupler.reproduction.campaign import campaign_status, load_plan
     plan_path = _tiny_plan(tmp_path, {"Flo9_a": 100.0, "Flo4_b": 200.0, "Flo9_c": 100.0,
-                                      "Flo6_d": 100.0},
+                                      "Flo6_d": 100.0, "Flo5_e": 110.0},
                            '[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2, 3]\n'
                            '[[run]]\ncase = "cases/Flo4_b.toml"\n'
                            '[[run]]\ncase = "cases/Flo9_c.toml"\nseeds = [1, 2]\n'
-                           '[[run]]\ncase = "cases/Flo6_d.toml"\n')
+                           '[[run]]\ncase = "cases/Flo6_d.toml"\n'
+                           '[[run]]\ncase = "cases/Flo5_e.toml"\n')
+    other_grid = tmp_path / "cases" / "Flo5_e.toml"
+    other_grid.write_text(other_grid.read_text().replace("grid = 16", "grid = 24"))
     runs = tmp_path / "runs"
     # seed 1 finished, slowing down as it went (2 h in all, 0.56 h to t = 40), and was
     # collected on another machine (no run directory here: its progress.csv is read);
     # seed 2 ran slower to t = 40, 1.03 times seed 1 over its last quarter (t = 30-40);
     # Flo4_b alone at a steady 0.01 h per unit time to t = 120, ahead of every other run;
     # Flo9_c, on another rung of the same paper case, 1.5 times slower than Flo9_a, to
-    # t = 40; Flo6_d, the first run of its case, 2 times slower than Flo9_a, to t = 20
+    # t = 40; Flo6_d, the first run of its case, 2 times slower than Flo9_a, to t = 20,
+    # on CPU "A" as Flo4_b; Flo5_e finished at t = 110 on a 24^3 grid, also on "A"
     def slowing(t):
         return (t + t * t / 100) / 100
     kept = tmp_path / "results" / "Flo9_a_seed1" / "run"
     kept.mkdir(parents=True)
-    (kept / "summary.json").write_text(json.dumps({"t_reached": 100.0}))
+    (kept / "summary.json").write_text(json.dumps({"t_reached": 100.0, "cpus": ["B"]}))
     _csv(kept / "progress.csv", ["time", "fluid_step", "wall_s"],
          [[t, t, 3600 * slowing(t)] for t in range(10, 101, 10)])
     _fake_run(runs / "Flo9_a_seed2", 40.0, lambda t: 0.7 * t / 40, range(10, 41, 10))
-    _fake_run(runs / "Flo4_b", 120.0, lambda t: 0.01 * t, range(10, 121, 10))
+    _fake_run(runs / "Flo4_b", 120.0, lambda t: 0.01 * t, range(10, 121, 10), ["A"])
     _fake_run(runs / "Flo9_c_seed1", 40.0, lambda t: 1.5 * slowing(t), range(10, 41, 10))
-    _fake_run(runs / "Flo6_d", 20.0, lambda t: 2.0 * slowing(t), range(4, 21, 4))
+    _fake_run(runs / "Flo6_d", 20.0, lambda t: 2.0 * slowing(t), range(4, 21, 4), ["A"])
+    _fake_run(runs / "Flo5_e", 110.0, lambda t: 0.02 * t, range(10, 111, 10), ["A"])
     rows = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
                                                   str(tmp_path / "results"))}
     assert rows["Flo9_a_seed1"]["finished"] and rows["Flo9_a_seed1"]["left_h"] == 0.0
@@ -777,8 +783,9 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert rows["Flo9_c_seed1"]["guide"] == "Flo9_a_seed1"
     assert rows["Flo9_c_seed1"]["scale"] == pytest.approx(1.5, rel=1e-3)
     assert rows["Flo9_c_seed1"]["left_h"] == pytest.approx(1.5 * (2.0 - 0.56), abs=2e-3)
-    # the first run of its case: the furthest run of another case (Flo4_b, to t = 120, a
-    # steady pace, extrapolated beyond), scaled over Flo6_d's last quarter (t = 16-20)
+    # the first run of its case: a run of another case on its grid (not Flo5_e, on another
+    # grid, which beats both by its name) to its end: Flo4_b (to t = 120, a steady pace) on its CPU over Flo9_a_seed1
+    # (to t = 100, on another CPU), scaled over Flo6_d's last quarter (t = 16-20)
     scale = 2.0 * (slowing(20) - slowing(16)) / 0.04
     assert rows["Flo6_d"]["guide"] == "Flo4_b"
     assert rows["Flo6_d"]["scale"] == pytest.approx(scale, rel=2e-3)
@@ -798,7 +805,7 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert lines[4].endswith("about 2.16 h left (at the pace of Flo9_a_seed1 x 1.50)")
     assert lines[6].endswith("about 2.18 h left (at the pace of Flo4_b x 2.72)")
     # 1.48 + 2.00 + 0.80 + 2.16 + 3.00 + 2.18 h for the six runs still to go
-    assert lines[-1] == "left: 6 of 7 runs; about 11.6 h for the 6 with an estimate"
+    assert lines[-1] == "left: 6 of 8 runs; about 11.6 h for the 6 with an estimate"
 
 
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
