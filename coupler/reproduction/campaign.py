@@ -284,14 +284,16 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     * else its own rate over its last quarter, carried on.
 
     "Most advanced" counts up to this run's end: of the runs that qualify alike and reach
-    it, one made on the CPU this run last ran on is taken, since the scale then holds only
-    the load beside it and not another CPU's speed.
+    it, one made on the CPU this run last ran on (this machine's, in its first segment) is
+    taken, since the scale then holds only the load beside it and not another CPU's speed.
 
     A guide's record is scaled by the ratio of the two runs' wall hours across this run's
     last quarter (:meth:`_Pace.speed_against`): another machine, another rung, or other
     work beside it. A run's record is read from its directory, or from its collected
     results where the directory is gone. A run not started yet takes the whole estimated
     time of its series' most advanced run."""
+    from ..runs.coupled import this_cpu
+
     rows, paces = [], {}
     for p in plan:
         duration, t, finished, collected = _state(p, runs_dir, results_dir)
@@ -317,8 +319,9 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     def guide_of(p: PlannedRun, t: float, duration: float) -> str | None:
         """The run whose record guides ``p``, now at ``t``: the ranking above, as one key."""
         own = paces[p.name]
+        cpu = own[4].cpus[-1] if own[4].cpus else this_cpu()   # first segment: no summary
         ranked = [((series == own[0], case == own[1], grid == own[2], min(g_t, duration),
-                    bool(own[4].cpus) and own[4].cpus[-1] in pace.cpus), name)
+                    cpu in pace.cpus), name)
                   for name, (series, case, grid, g_t, pace) in paces.items()
                   if g_t > t and name != p.name]
         return max(ranked)[1] if ranked else None

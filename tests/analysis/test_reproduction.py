@@ -790,6 +790,16 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert rows["Flo6_d"]["guide"] == "Flo4_b"
     assert rows["Flo6_d"]["scale"] == pytest.approx(scale, rel=2e-3)
     assert rows["Flo6_d"]["left_h"] == pytest.approx(scale * 0.8, rel=2e-3)
+    # a run with no CPU recorded (in its first segment it has no summary yet) runs here
+    from coupler.runs.coupled import this_cpu
+    (runs / "Flo6_d" / "summary.json").write_text(json.dumps({"t_end": 20.0,
+                                                              "fluid_steps": 1}))
+    for name in ("Flo4_b", "Flo5_e"):
+        summary = runs / name / "summary.json"
+        summary.write_text(summary.read_text().replace('["A"]', json.dumps([this_cpu()])))
+    again = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
+                                                   str(tmp_path / "results"))}
+    assert again["Flo6_d"]["guide"] == "Flo4_b"
     # not started: the whole estimated time of the series' furthest run
     assert rows["Flo9_c_seed2"]["guide"] == "Flo9_c_seed1"
     assert rows["Flo9_c_seed2"]["left_h"] == pytest.approx(3.0, abs=2e-3)
