@@ -42,6 +42,7 @@ import os
 import sys
 import tomllib
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -266,6 +267,16 @@ class _Pace:
         return (self.wall_h[-1] - self.wall_h[k]) / theirs if theirs > 0 else 1.0
 
 
+class _Record(NamedTuple):
+    """What a run's record is matched on when it guides another run's estimate."""
+
+    series: str
+    case: str
+    grid: int
+    reached: float
+    pace: _Pace
+
+
 def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> list[dict]:
     """Per planned run: ``name, role, duration, t`` (None: not started), ``finished``,
     ``collected`` (time of the collected results, or None), ``wall_h`` (wall hours spent,
@@ -300,7 +311,7 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         reached = t if t is not None else collected
         pace = _Pace.of_run(p.name, runs_dir, results_dir) if reached is not None else None
         if pace is not None and pace.known:
-            paces[p.name] = (p.series, paper_case_of(p.name), _grid(p), reached, pace)
+            paces[p.name] = _Record(p.series, paper_case_of(p.name), _grid(p), reached, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
                      # a run collected part-way elsewhere starts afresh here: no hours
@@ -312,30 +323,29 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     def furthest(beyond: float, keep) -> str | None:
         """The run past ``beyond`` that went furthest among those ``keep(name, series,
         case)`` accepts."""
-        found = [(g_t, name) for name, (series, case, _, g_t, _) in paces.items()
-                 if g_t > beyond and keep(name, series, case)]
+        found = [(g.reached, name) for name, g in paces.items()
+                 if g.reached > beyond and keep(name, g.series, g.case)]
         return max(found)[1] if found else None
 
     def guide_of(p: PlannedRun, t: float, duration: float) -> str | None:
         """The run whose record guides ``p``, now at ``t``: the ranking above, as one key."""
         own = paces[p.name]
-        cpu = own[4].cpus[-1] if own[4].cpus else this_cpu()   # first segment: no summary
-        ranked = [((series == own[0], case == own[1], grid == own[2], min(g_t, duration),
-                    cpu in pace.cpus), name)
-                  for name, (series, case, grid, g_t, pace) in paces.items()
-                  if g_t > t and name != p.name]
+        cpu = own.pace.cpus[-1] if own.pace.cpus else this_cpu()  # first segment: no summary
+        ranked = [((g.series == own.series, g.case == own.case, g.grid == own.grid,
+                    min(g.reached, duration), cpu in g.pace.cpus), name)
+                  for name, g in paces.items() if g.reached > t and name != p.name]
         return max(ranked)[1] if ranked else None
 
     for p, row in zip(plan, rows):          # runs under way; theirs guide those not started
         if row["finished"] or row["t"] is None or p.name not in paces:
             continue
-        t, own = row["t"], paces[p.name][-1]
+        t, own = row["t"], paces[p.name].pace
         guide = guide_of(p, t, row["duration"])
         if guide is None:
             guide = p.name
         else:
-            row["scale"] = own.speed_against(paces[guide][-1])
-        pace = paces[guide][-1]
+            row["scale"] = own.speed_against(paces[guide].pace)
+        pace = paces[guide].pace
         row.update(guide=None if guide == p.name else guide,
                    left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t)))
     by_name = {row["name"]: row for row in rows}
