@@ -191,6 +191,13 @@ MUTATIONS = (
              "if comm.size == 1 or _serial_depth:", "if comm.size == 1:",
              ("tests/analysis/test_reproduction.py::"
               "test_a_campaign_under_mpirun_makes_its_runs_one_after_the_other_in_step",)),
+    Mutation("status_guide_on_another_grid", "`campaign --status` paces the first seed of a "
+             "case by the furthest run of any grid: early on, where the fluid's share of the "
+             "cost differs between grids, the scale it takes does not hold later",
+             "coupler/reproduction/campaign.py",
+             "g.grid == own.grid,", "True,",
+             ("tests/analysis/test_reproduction.py::"
+              "test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",
