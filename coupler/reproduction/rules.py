@@ -497,8 +497,9 @@ def growth_rate_rule(cases: list[str], param: str, judge):
     """A finding on the growth-rate curves of a sweep (fig:Df_speed_t_varying_G and _St):
     the cases at hand ordered by ``param``, the seeds' mean rate of their eq:fitting_Df
     fits on a grid ``t`` (T0) over the longest run, and ``judge(have, t, rates)``, which
-    returns our value, the verdict and a note; pending while a case is missing or a fit
-    failed."""
+    returns our value, the verdict and a note; pending while a case is missing, a fit
+    failed or a realisation has no plateau yet (its fit runs to the plateau's onset, which
+    moves while the run goes on)."""
     def evaluate(data):
         have = sorted((c for c in cases if data.get(c)), key=lambda c: PARAM[c][param])
         if len(have) < 2:
@@ -512,7 +513,7 @@ def growth_rate_rule(cases: list[str], param: str, judge):
         if missing:
             return Outcome(ours, "pending", f"not run yet: {', '.join(missing)}; so far "
                                             f"it would be '{verdict}'")
-        return Outcome(ours, verdict, note)
+        return at_equilibrium([data[c] for c in have], Outcome(ours, verdict, note))
     return evaluate
 
 

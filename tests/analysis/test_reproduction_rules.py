@@ -45,6 +45,16 @@ def test_a_growth_rate_finding_waits_for_the_whole_sweep(tmp_path):
     assert o.verdict == "pending" and "not run yet: Flo7, Flo8" in o.note
 
 
+def test_a_growth_rate_finding_waits_for_every_plateau(tmp_path):
+    """A run collected part-way has a provisional onset t_eq, the end of its fit."""
+    for k, case in enumerate(G_CASES):
+        realisation(tmp_path, f"{case}_s", "run", case, reached=case != "Flo6",
+                    fit=rate_fit(1e-4 * 1.2 ** k, -0.01 - k * np.log(1.2) / 5.0))
+    o = outcome(tmp_path, "G_rate_crossover")
+    assert o.verdict == "pending", o
+    assert "no plateau yet in some cases; so far it would be 'reproduced'" in o.note
+
+
 @pytest.mark.parametrize("fastest,overtaken_at,verdict", [
     ("Flo12", 30.0, "reproduced"),     # St = 0.77, the nearest to 1, then overtaken
     ("Flo12", 10.0, "partly"),         # overtaken before t = 20
