@@ -203,15 +203,6 @@ def _state(p: PlannedRun, runs_dir: str, results_dir: str):
     return duration, t, finished, collected
 
 
-def _cpus(summary_path: str) -> tuple:
-    """The CPUs a run's summary.json names (empty where the file or the entry is missing)."""
-    try:
-        with open(summary_path) as fh:
-            return tuple(json.load(fh).get("cpus") or ())
-    except (OSError, ValueError):
-        return ()
-
-
 def _grid(p: PlannedRun) -> int:
     """The fluid grid (points per side) of a planned run's case."""
     return load_case(p.case)["fluid"]["grid"]
@@ -231,15 +222,21 @@ class _Pace:
     def of_run(cls, name: str, runs_dir: str, results_dir: str) -> "_Pace":
         """From the progress lines of the run directory's coupler.log, else (a machine
         without the directory) from the progress.csv that its collection kept; with the
-        CPUs its summary.json names (none where it names none)."""
+        CPUs it recorded (its summary or newest checkpoint, else the collected summary)."""
         run_dir = os.path.join(runs_dir, name)
         log = os.path.join(run_dir, "coupler.log")
         if os.path.isfile(log):
-            return cls(progress_table(log), _cpus(os.path.join(run_dir, "summary.json")))
+            return cls(progress_table(log), _progress(run_dir).get("cpus") or ())
         kept = sorted(glob.glob(os.path.join(results_dir, name, "*", "progress.csv")))
-        p = read_columns(kept[0]) if kept else {}
-        cpus = _cpus(os.path.join(os.path.dirname(kept[0]), "summary.json")) if kept else ()
-        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])) if p else [], cpus)
+        if not kept:
+            return cls([])
+        p, summary = read_columns(kept[0]), os.path.join(os.path.dirname(kept[0]),
+                                                         "summary.json")
+        cpus = ()
+        if os.path.isfile(summary):         # written last: a killed collection may lack it
+            with open(summary) as fh:
+                cpus = json.load(fh).get("cpus") or ()
+        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])), cpus)
 
     @property
     def known(self) -> bool:
@@ -295,7 +292,7 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     * else its own rate over its last quarter, carried on.
 
     "Most advanced" counts up to this run's end: of the runs that qualify alike and reach
-    it, one made on the CPU this run last ran on (this machine's, in its first segment) is
+    it, one made on the CPU this run last ran on (this machine's, before it records one) is
     taken, since the scale then holds only the load beside it and not another CPU's speed.
 
     A guide's record is scaled by the ratio of the two runs' wall hours across this run's
@@ -330,7 +327,7 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     def guide_of(p: PlannedRun, t: float, duration: float) -> str | None:
         """The run whose record guides ``p``, now at ``t``: the ranking above, as one key."""
         own = paces[p.name]
-        cpu = own.pace.cpus[-1] if own.pace.cpus else this_cpu()  # first segment: no summary
+        cpu = own.pace.cpus[-1] if own.pace.cpus else this_cpu()  # none recorded yet
         ranked = [((g.series == own.series, g.case == own.case, g.grid == own.grid,
                     min(g.reached, duration), cpu in g.pace.cpus), name)
                   for name, g in paces.items() if g.reached > t and name != p.name]

@@ -784,13 +784,14 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert rows["Flo9_c_seed1"]["scale"] == pytest.approx(1.5, rel=1e-3)
     assert rows["Flo9_c_seed1"]["left_h"] == pytest.approx(1.5 * (2.0 - 0.56), abs=2e-3)
     # the first run of its case: a run of another case on its grid (not Flo5_e, on another
-    # grid, which beats both by its name) to its end: Flo4_b (to t = 120, a steady pace) on its CPU over Flo9_a_seed1
-    # (to t = 100, on another CPU), scaled over Flo6_d's last quarter (t = 16-20)
+    # grid, which beats both by its name) to its end: Flo4_b (to t = 120, a steady pace)
+    # on its CPU over Flo9_a_seed1 (to t = 100, on another CPU), scaled over Flo6_d's last
+    # quarter (t = 16-20)
     scale = 2.0 * (slowing(20) - slowing(16)) / 0.04
     assert rows["Flo6_d"]["guide"] == "Flo4_b"
     assert rows["Flo6_d"]["scale"] == pytest.approx(scale, rel=2e-3)
     assert rows["Flo6_d"]["left_h"] == pytest.approx(scale * 0.8, rel=2e-3)
-    # a run with no CPU recorded (in its first segment it has no summary yet) runs here
+    # a run with no CPU recorded (before its first checkpoint) runs here
     from coupler.runs.coupled import this_cpu
     (runs / "Flo6_d" / "summary.json").write_text(json.dumps({"t_end": 20.0,
                                                               "fluid_steps": 1}))
