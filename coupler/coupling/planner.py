@@ -5,7 +5,8 @@ cheapest rung of the fidelity ladder that meets an error tolerance.
 * Fluid estimate: from a ``[coupling] fluid_checkpoint`` (exact), else from the paper's
   table 2 when (Re, D_s) is one of its rows, else from the Eswaran & Pope (1988) dissipation
   estimate with ``k = 1.6 (epsilon / k_0)^(2/3)`` (calibrated on Tur5 and Tur8, +-20%). The
-  fluid step is ``dt = min(dt_max, CFL h / (4 u_rms))`` (u_max ~ 4 u_rms in the paper's turbulence).
+  fluid step is ``dt = min(dt_max, CFL h / (7 u_rms))``: the solver's CFL speed is the grid
+  maximum of |u|+|v|+|w|, which the runs measure at about 7 times the table's u_rms.
 * Cost: a short calibration on this machine -- a few fluid steps on the case's grid, 50
   LAMMPS steps of N dilute particles, one sampling call -- combined as
   ``cost per unit time = (t_fluid + t_sampling + n_sub t_lammps) / dt``.
@@ -26,6 +27,11 @@ from . import preflight
 LADDER_CSV = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
                           "scenes", "fidelity_ladder.csv")
 K_FROM_EPSILON = 1.6        # k = C (epsilon/k_0)^(2/3); C = 1.37 (Tur5) .. 2.0 (Tur8)
+# max(|u|+|v|+|w|) over the grid, the speed in the solver's CFL number, per u_rms of the
+# fluid estimate: 6.8-7.6 in the Flo6-8 runs at 48^3 (their fluid_stats.csv, mean of
+# CFL h / dt against table 2's u_rms) and at most 7.5 for Flo9 at 64^3. A Gaussian field
+# gives about sqrt(3) sqrt(2 ln(8 N_independent)), 7-8 for 10^3-10^4 independent points.
+CFL_SPEED_PER_U_RMS = 7.0
 
 
 def fluid_estimate(case, comm=None) -> dict:
@@ -66,7 +72,8 @@ def fluid_estimate(case, comm=None) -> dict:
             u_rms = math.sqrt(2.0 / 3.0 * K_FROM_EPSILON * (eps / (2 * math.pi)) ** (2.0 / 3.0))
             eta = (1.0 / (re**3 * eps)) ** 0.25
             source = "Eswaran-Pope estimate (+-20%); run `coupler turbulence` for exact numbers"
-    dt = min(fl["dt_max"], fl["cfl"] * h / (4.0 * u_rms)) if fl["dt_fixed"] is None else fl["dt_fixed"]
+    dt = (min(fl["dt_max"], fl["cfl"] * h / (CFL_SPEED_PER_U_RMS * u_rms))
+          if fl["dt_fixed"] is None else fl["dt_fixed"])
     return {"u_rms": u_rms, "eta": eta, "epsilon": eps, "dt": dt, "re": re, "grid": n,
             "source": source}
 

@@ -13,7 +13,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def test_paper_case_estimate_uses_table_2():
     est = planner.fluid_estimate(load_case(os.path.join(REPO, "cases", "Flo9.toml")))
     assert est["u_rms"] == 0.022 and est["eta"] == 0.018
-    assert est["dt"] == pytest.approx(0.5 / 128 / (4 * 0.022))
+    assert est["dt"] == pytest.approx(0.5 / 128 / (7 * 0.022))
 
 
 def test_eswaran_pope_estimate_is_close_to_table_2(tmp_path):
@@ -35,7 +35,7 @@ def test_plan_refuses_explicit_lubrication_at_flo9(tmp_path, capsys):
     path.write_text(text)
     assert main(["plan", str(path), "--no-calibrate"]) == 2
     out = capsys.readouterr().out
-    assert "gamma_lub dt_p/m_eff = 10.47 violates <= 0.7289 (explicit lubrication" in out
+    assert "gamma_lub dt_p/m_eff = 5.982 violates <= 0.7289 (explicit lubrication" in out
 
 
 def test_plan_accepts_the_paper_case(capsys):
