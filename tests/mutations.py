@@ -198,6 +198,13 @@ MUTATIONS = (
              "g.grid == own.grid,", "True,",
              ("tests/analysis/test_reproduction.py::"
               "test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace",)),
+    Mutation("plan_cfl_speed_4_u_rms", "`coupler plan` takes the solver's CFL speed "
+             "max(|u|+|v|+|w|) as 4 u_rms: its fluid step is 1.5-1.75 times the one the run "
+             "takes, so its substeps, stiffness numbers and costs are those of another run",
+             "coupler/coupling/planner.py",
+             "CFL_SPEED_PER_U_RMS = 7.0", "CFL_SPEED_PER_U_RMS = 4.0",
+             ("tests/coupling/test_coupled_plan.py::"
+              "test_fluid_step_estimate_is_the_step_the_solver_takes",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

@@ -16,6 +16,30 @@ def test_paper_case_estimate_uses_table_2():
     assert est["dt"] == pytest.approx(0.5 / 128 / (7 * 0.022))
 
 
+def test_fluid_step_estimate_is_the_step_the_solver_takes(tmp_path):
+    """The plan's fluid step CFL h / (7 u_rms), from a checkpoint of forced turbulence
+    (Tur2's Re and D_s on 32^3, spun up to t = 15 from a random field), against the step
+    the solver then takes. Its CFL speed max(|u|+|v|+|w|) is 5.9-6.9 u_rms over t = 15-20
+    here (6.3 on average in the Flo6-8 runs at 48^3), so the estimate lies within 25% of
+    it, on the safe side; the old u_max = 4 u_rms overestimated the step by 50-70%."""
+    from mpi4py import MPI
+
+    from coupler.fluid import TurbulenceSolver
+    fluid = TurbulenceSolver(32, 2000.0, 5.5e4, comm=MPI.COMM_SELF, init="random",
+                             init_urms=0.05, seed=2, effort="FFTW_ESTIMATE")
+    while fluid.time < 15.0:
+        fluid.step()
+    checkpoint = str(tmp_path / "fluid.h5")
+    fluid.save_checkpoint(checkpoint)
+    case = load_case(os.path.join(REPO, "cases", "Flo6_48_linear.toml"))
+    case["fluid"]["grid"], case["fluid"]["seed"] = 32, 2
+    case["coupling"]["fluid_checkpoint"] = checkpoint
+    est = planner.fluid_estimate(case, comm=MPI.COMM_SELF)
+    fluid.step()
+    assert fluid.cfl == pytest.approx(0.5) and fluid.dt < case["fluid"]["dt_max"]
+    assert 0.75 * fluid.dt <= est["dt"] <= fluid.dt
+
+
 def test_eswaran_pope_estimate_is_close_to_table_2(tmp_path):
     """A case whose (Re, D_s) is not a paper row: the E-P estimate, checked here on Tur6's
     parameters slightly perturbed, lands within 25% of the table's u_rms and eta."""
