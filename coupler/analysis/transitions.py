@@ -11,6 +11,11 @@ Fractions are over the ``N_f`` flocs at ``t``: ``theta_id + theta_ad + theta_br 
 (eq:PDF flocs 3). The big versions count only flocs with ``D_f > eta`` at ``t``, still over
 all ``N_f``, so that they add up to ``theta_big`` (section 4.6).
 
+A single particle that stays single keeps its D_f and so counts as id,gro. Where most flocs
+are single particles (strong turbulence), theta_id,gro then says little about stretching;
+``theta_id_gro_np2`` and ``theta_id_shr_np2`` count only the flocs of ``N_p >= 2`` at ``t``
+(still over all ``N_f``), the ones that can change shape.
+
 Singletons can only be id or ad. Atoms are matched by LAMMPS id (the reader sorts by id).
 """
 from __future__ import annotations
@@ -31,7 +36,8 @@ CLASS_NAMES = ("id_gro", "id_shr", "ad", "br")
 #: Columns of ``FlocTransitions.results.table`` (and transitions.csv), in order.
 TRANSITION_COLUMNS = ("t_start", "t_end", "N_f_start", "theta_id", "theta_ad", "theta_br",
                       "theta_id_gro", "theta_id_shr", "theta_big", "theta_big_id",
-                      "theta_big_ad", "theta_big_br", "theta_big_id_gro", "theta_big_id_shr")
+                      "theta_big_ad", "theta_big_br", "theta_big_id_gro", "theta_big_id_shr",
+                      "theta_id_gro_np2", "theta_id_shr_np2")
 
 #: Relative tolerance under which a change of D_f counts as "stays constant" (id,gro): far
 #: above float64 round-off of unwrapped coordinates (1e-14 D_f), far below any deformation.
@@ -69,14 +75,23 @@ def classify(labels_a: np.ndarray, labels_b: np.ndarray, d_f_a: np.ndarray,
     return codes, dest
 
 
-def fractions(codes: np.ndarray, big: np.ndarray | None = None) -> dict:
+def fractions(codes: np.ndarray, big: np.ndarray | None = None,
+              n_p: np.ndarray | None = None) -> dict:
     """theta_* of eq:PDF flocs 1-3 from the codes of :func:`classify`; with ``big`` (bool per
-    floc, D_f > eta at the start) also the theta_big_* of section 4.6 (over all flocs)."""
+    floc, D_f > eta at the start) also the theta_big_* of section 4.6 (over all flocs); with
+    ``n_p`` (particles per floc at the start) also ``theta_id_gro_np2`` and
+    ``theta_id_shr_np2``, the id,gro and id,shr flocs of two or more particles (over all
+    flocs)."""
     n = codes.size
     count = np.bincount(codes, minlength=4) / n
     out = {"theta_id_gro": count[ID_GRO], "theta_id_shr": count[ID_SHR],
            "theta_ad": count[AD], "theta_br": count[BR],
            "theta_id": count[ID_GRO] + count[ID_SHR]}
+    if n_p is None:
+        out["theta_id_gro_np2"] = out["theta_id_shr_np2"] = np.nan
+    else:
+        cm = np.bincount(codes[np.asarray(n_p) >= 2], minlength=4) / n
+        out.update(theta_id_gro_np2=cm[ID_GRO], theta_id_shr_np2=cm[ID_SHR])
     if big is None:
         for k in ("theta_big", "theta_big_id", "theta_big_ad", "theta_big_br",
                   "theta_big_id_gro", "theta_big_id_shr"):
@@ -131,7 +146,7 @@ class FlocTransitions(AnalysisBase):
             if abs(t_a - target) <= self.time_tol:
                 codes, _ = classify(labels_a, flocs.labels, d_f_a, flocs.d_f)
                 big = d_f_a > self.eta if self.eta is not None else None
-                row = fractions(codes, big)
+                row = fractions(codes, big, np.bincount(labels_a, minlength=d_f_a.size))
                 row.update(t_start=t_a, t_end=t, N_f_start=d_f_a.size)
                 self._rows.append(row)
         self._buffer.append((t, flocs.labels, flocs.d_f))

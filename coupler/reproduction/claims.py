@@ -20,7 +20,8 @@ from .model_rules import (a1_robustness, calibrated, k2_differs, k2_law_refit, k
 from .rules import (SWEEPS, Outcome, ad_vs_br, alignment, approx, big_growth_mean, co_rise,
                     condition, gro_over_shr, guarded, n_f_eq, needs,
                     no_plateau_by, not_judged, over_eta, plateau, psd_shape, rate_crossover,
-                    rise_and_fall, size_decay, still_changing_slowly, stokes_rate, t_eq,
+                    rise_and_fall, shape_change_balance, size_decay,
+                    still_changing_slowly, stokes_rate, t_eq,
                     transient_inversion, transitions_mean, trend, window_mean)
 
 
@@ -155,7 +156,7 @@ CLAIMS: list[Claim] = [
     Claim("stretch_then_break", DEF, "eq:PDF flocs 3", "Flo6",
           "compact-to-elongated changes are much more common than the reverse, so elongated "
           "flocs must eventually break: turbulence stretches flocs before it breaks them",
-          "interpretation", not_judged("an interpretation of gro_much_larger_shr")),
+          "theta_id,gro >> theta_id,shr for flocs of N_p >= 2", shape_change_balance("Flo6")),
     Claim("gro_shr_G", DEF, "fig:theta_mai_gro_varing_G", "Flo6-9",
           "larger G raises theta_id,gro and lowers theta_id,shr", "theta_id,gro grows with G",
           trend(G, "G", transitions_mean("theta_id_gro"), +1)),

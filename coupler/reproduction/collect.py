@@ -261,6 +261,9 @@ def _stale(analysis_dir: str, run_dir: str) -> bool:
     with open(os.path.join(analysis_dir, "big_growth.csv")) as fh:
         if "growth_censored" not in fh.readline():     # written before growth was recorded
             return True
+    with open(os.path.join(analysis_dir, "transitions.csv")) as fh:
+        if "theta_id_gro_np2" not in fh.readline():    # written before the split by N_p
+            return True
     with h5py.File(h5, "r") as h:
         cached = dict(h["stage"].attrs)
     if not _same(cached, stage_of_frames(os.path.join(analysis_dir, "frames.csv")), STAGE_KEYS):

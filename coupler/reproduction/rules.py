@@ -416,6 +416,30 @@ def gro_over_shr(cases: list[str]):
     return evaluate
 
 
+def shape_change_balance(case: str):
+    """Stretching against compaction among the flocs that can change shape: theta_id,gro /
+    theta_id,shr over flocs of two or more particles (``theta_id_gro_np2`` over
+    ``theta_id_shr_np2``). The paper reads a ratio much larger than 1 as flocs being
+    stretched until they break; at least 3 (as for `gro_over_shr`) is reproduced, at
+    least 1.5 partly, below that stretching and compaction nearly balance: not."""
+    def evaluate(data):
+        rs = data.get(case)
+        if not rs:
+            return _pending_run([case])
+        have = [r for r in rs if "theta_id_gro_np2" in r.transitions]
+        if not have:
+            return Outcome("-", "pending", f"{case}'s results were collected before the "
+                                           "split by N_p; collect its runs again")
+        def ratio(suffix):
+            return spread([r.transitions_mean("theta_id_gro" + suffix)
+                           / r.transitions_mean("theta_id_shr" + suffix) for r in have], have)
+        s = ratio("_np2")
+        verdict = "reproduced" if s.mean >= 3 else ("partly" if s.mean >= 1.5 else "not")
+        return _provisional(s, verdict, "ratio theta_id,gro / theta_id,shr over the flocs "
+                                        f"of N_p >= 2 in {case} (over all flocs {ratio('')})")
+    return evaluate
+
+
 @one_case
 def no_plateau_by(rs, t_paper: float) -> Outcome:
     """N_f has not levelled off by ``t_paper`` (T0): not where every realisation reaches

@@ -84,4 +84,7 @@ def test_invariants_on_the_lammps_scene(scene):
     np.testing.assert_allclose(tr["theta_id"] + tr["theta_ad"] + tr["theta_br"], 1.0)
     np.testing.assert_allclose(tr["theta_big_br"] + tr["theta_big_id_gro"] + tr["theta_big_id_shr"]
                                + tr["theta_big_ad"], tr["theta_big"], atol=1e-12)
+    # single particles never shrink: every id,shr floc has two or more particles
+    np.testing.assert_array_equal(tr["theta_id_shr_np2"], tr["theta_id_shr"])
+    assert np.all(tr["theta_id_gro_np2"] <= tr["theta_id_gro"])
     assert res.alignment is not None and res.alignment.counts.sum() > 0

@@ -34,7 +34,10 @@ def test_one_floc_breaks_into_three_two_of_which_merge():
     codes, dest = classify(la, lb, d_f_a, d_f_b)
     assert codes.tolist() == [BR, AD, AD, ID_GRO, ID_SHR]   # singleton: D_f constant -> gro
     assert dest.tolist() == [-1, 1, 2, 3, 4]
-    th = fractions(codes, big=d_f_a > 3 * D)
+    th = fractions(codes, big=d_f_a > 3 * D, n_p=np.bincount(la))
+    assert th["theta_id_gro"] == th["theta_id_shr"] == pytest.approx(1 / 5)
+    assert th["theta_id_gro_np2"] == 0.0               # D's id,gro is a single particle's
+    assert th["theta_id_shr_np2"] == pytest.approx(1 / 5)
     assert th["theta_br"] == pytest.approx(1 / 5)      # one break-up ...
     assert th["theta_ad"] == pytest.approx(2 / 5)      # ... but two additions (paper 4.2)
     assert th["theta_id"] == pytest.approx(2 / 5)
@@ -69,15 +72,23 @@ def test_fraction_identities_on_random_frames():
     rng = np.random.default_rng(5)
     for _ in range(20):
         n = 300
-        la = rng.integers(0, 80, n)
-        lb = np.where(rng.random(n) < 0.3, rng.integers(0, 80, n), la)
+        la = rng.integers(0, 150, n)
+        lb = np.where(rng.random(n) < 0.3, rng.integers(0, 150, n), la)
         la = np.unique(la, return_inverse=True)[1]
         lb = np.unique(lb, return_inverse=True)[1]
         d_f_a = rng.random(la.max() + 1)
         d_f_b = rng.random(lb.max() + 1)
+        n_p = np.bincount(la)
+        d_f_a[n_p == 1] = 0.1               # a single particle's D_f is its diameter
+        d_f_b[np.bincount(lb) == 1] = 0.1
         codes, _ = classify(la, lb, d_f_a, d_f_b)
-        th = fractions(codes, big=d_f_a > 0.5)
+        th = fractions(codes, big=d_f_a > 0.5, n_p=n_p)
         assert th["theta_id"] + th["theta_ad"] + th["theta_br"] == pytest.approx(1, abs=1e-12)
+        # a single particle that stays single is id,gro, never id,shr
+        stays_single = np.count_nonzero((n_p == 1) & (codes == ID_GRO)) / n_p.size
+        assert th["theta_id_gro"] - th["theta_id_gro_np2"] == pytest.approx(stays_single)
+        assert th["theta_id_shr_np2"] == th["theta_id_shr"]
+        assert stays_single > 0
         assert th["theta_id"] == pytest.approx(th["theta_id_gro"] + th["theta_id_shr"])
         assert (th["theta_big_br"] + th["theta_big_id_gro"] + th["theta_big_id_shr"]
                 + th["theta_big_ad"]) == pytest.approx(th["theta_big"], abs=1e-12)

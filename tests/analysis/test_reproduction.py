@@ -32,11 +32,13 @@ def _csv(path, header, rows):
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
                 interp="linear", series=None, k2=0.1, growth=4.8, fit=None, wall_rate=2.0,
-                members=3, finished=True):
+                members=3, finished=True, np2=None):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``, and n_f = (D_f/D_p)^k2; theta_big is ``theta_big`` from then on; big flocs
     grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0; its run
-    of ``members`` realisations takes ``wall_rate`` wall seconds per T0."""
+    of ``members`` realisations takes ``wall_rate`` wall seconds per T0; ``np2``: the
+    (theta_id_gro, theta_id_shr) of its flocs of two or more particles, where its analysis
+    splits them out."""
     rng = rng or np.random.default_rng(0)
     d = results / run / name
     d.mkdir(parents=True)
@@ -55,9 +57,10 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
     ts = np.arange(0.0, t_end - 3, 3.0)
     _csv(d / "transitions.csv", ["t_start", "t_end", "theta_id", "theta_ad", "theta_br",
                                  "theta_id_gro", "theta_id_shr", "theta_big_id_shr",
-                                 "theta_big_br", "theta_big_id_gro"],
+                                 "theta_big_br", "theta_big_id_gro"]
+         + (["theta_id_gro_np2", "theta_id_shr_np2"] if np2 else []),
          [[a, a + 3, 0.9, 0.05 + 0.001 * rng.standard_normal(), 0.03, 0.8, 0.1, 0.1, 0.018,
-           0.16] for a in ts])
+           0.16] + (list(np2) if np2 else []) for a in ts])
     _csv(d / "big_growth.csv", ["start", "end", "duration", "reason", "censored", "growth",
                                 "growth_censored"],
          [[a, a + 9.0, 9.0, "small", 0, growth, 0] for a in ts[::5]])
@@ -96,6 +99,24 @@ def test_about_x_is_reproduced_within_a_quarter_or_two_seed_spreads():
     assert approx_verdict(Spread(0.31, 0.0, 3, True), 0.2) == "not"
     assert approx_verdict(Spread(0.29, 0.05, 3, True), 0.2) == "reproduced"   # 2 sd = 0.1
     assert approx_verdict(Spread(float("nan"), 0.0, 0, True), 0.2) == "pending"
+
+
+def test_stretching_is_judged_on_the_flocs_that_can_change_shape(tmp_path):
+    """theta_id,gro / theta_id,shr is 8 over all flocs in these synthetic runs (single
+    particles that stay single count as gro). Over flocs of N_p >= 2 the finding stands
+    only where that ratio is large too; results without the split wait for a new
+    collection."""
+    realisation(tmp_path / "old", "Flo6_48", "seed1", "Flo6")
+    o = outcome(tmp_path / "old", "stretch_then_break")
+    assert o.verdict == "pending" and "collect its runs again" in o.note
+    assert outcome(tmp_path / "old", "gro_much_larger_shr").verdict == "reproduced"
+    for ratio, verdict in ((1.02, "not"), (2.0, "partly"), (4.0, "reproduced")):
+        res = tmp_path / f"r{ratio}"
+        realisation(res, "Flo6_48", "seed1", "Flo6", np2=(0.05 * ratio, 0.05))
+        o = outcome(res, "stretch_then_break")
+        assert o.verdict == verdict and o.ours.startswith(f"{ratio:g} (1)")
+        assert "over all flocs 8 (1)" in o.note
+        assert outcome(res, "gro_much_larger_shr").verdict == "reproduced"
 
 
 def test_a_plateau_value_is_judged_only_at_equilibrium(tmp_path):
