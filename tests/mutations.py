@@ -205,6 +205,12 @@ MUTATIONS = (
              "CFL_SPEED_PER_U_RMS = 7.0", "CFL_SPEED_PER_U_RMS = 4.0",
              ("tests/coupling/test_coupled_plan.py::"
               "test_fluid_step_estimate_is_the_step_the_solver_takes",)),
+    Mutation("stretching_over_single_particles", "the paper's reading of theta_id,gro >> "
+             "theta_id,shr (flocs stretched until they break) judged over all flocs, whose "
+             "single particles that stay single count as growing",
+             "coupler/reproduction/rules.py", 's = ratio("_np2")', 's = ratio("")',
+             ("tests/analysis/test_reproduction.py::"
+              "test_stretching_is_judged_on_the_flocs_that_can_change_shape",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",
