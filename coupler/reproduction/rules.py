@@ -430,6 +430,7 @@ def shape_change_balance(case: str):
         if not have:
             return Outcome("-", "pending", f"{case}'s results were collected before the "
                                            "split by N_p; collect its runs again")
+
         def ratio(suffix):
             return spread([r.transitions_mean("theta_id_gro" + suffix)
                            / r.transitions_mean("theta_id_shr" + suffix) for r in have], have)
