@@ -159,8 +159,9 @@ MUTATIONS = (
     Mutation("serial_command_on_every_rank", "a serial command started under mpirun runs on "
              "every rank: two writers of one results folder and its analysis's HDF5 file",
              "coupler/commands/__init__.py",
-             "            if comm.rank == 0:\n                status = action(args)",
-             "            status = action(args)",
+             "            if comm.rank == 0:\n                with serial_section():\n"
+             "                    status = action(args)",
+             "            with serial_section():\n                status = action(args)",
              ("tests/analysis/test_reproduction.py::"
               "test_results_commands_under_mpirun_work_on_rank_0_alone",)),
     Mutation("one_seed_trend_without_spread", "a sweep case of one realisation taken as "
