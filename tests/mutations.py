@@ -212,6 +212,13 @@ MUTATIONS = (
              "coupler/reproduction/rules.py", 's = ratio("_np2")', 's = ratio("")',
              ("tests/analysis/test_reproduction.py::"
               "test_stretching_is_judged_on_the_flocs_that_can_change_shape",)),
+    Mutation("psd_shape_without_peak", "the equilibrium size distribution's shape judged on "
+             "its exponential decay alone: a distribution that peaks above the smallest bin "
+             "passes for the paper's", "coupler/reproduction/rules.py",
+             "good += sum(peak and r2 >= 0.9 for _, r2, peak in rates)",
+             "good += sum(r2 >= 0.9 for _, r2, peak in rates)",
+             ("tests/analysis/test_reproduction.py::"
+              "test_the_size_distribution_shape_needs_its_peak_in_the_smallest_bin",)),
     Mutation("ladder_bound_without_seed_spread", "a rung's error bound taken as its "
              "difference alone: `coupler plan --tolerance` proposes a rung whose seeds admit "
              "a larger error than the tolerance", "coupler/reproduction/ladder.py",

@@ -356,7 +356,8 @@ def psd_shape(cases: list[str]):
             good += sum(peak and r2 >= 0.9 for _, r2, peak in rates)
             final &= all(r.reached for r in data[c])
             parts.append(f"{c}: decay {spread([x[0] for x in rates], data[c])} per D_p, "
-                         f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}")
+                         f"R^2 {min(x[1] for x in rates):.2f}-{max(x[1] for x in rates):.2f}, "
+                         f"peak in the first bin in {sum(x[2] for x in rates)} of {len(rates)}")
         verdict = share_verdict(good, total)
         if len(have) < len(cases) or not final:
             why = "not all cases run" if len(have) < len(cases) else "no plateau yet"

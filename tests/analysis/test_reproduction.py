@@ -32,13 +32,14 @@ def _csv(path, header, rows):
 def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012,
                 t_end=300.0, n_f_eq=1000.0, rung_grid=64, role="campaign", rng=None,
                 interp="linear", series=None, k2=0.1, growth=4.8, fit=None, wall_rate=2.0,
-                members=3, finished=True, np2=None):
+                members=3, finished=True, np2=None, psd_peak_bin=0):
     """A synthetic realisation: N_f falls to n_f_eq by t = 100 and stays; mean D_f rises to
     ``d_f``, and n_f = (D_f/D_p)^k2; theta_big is ``theta_big`` from then on; big flocs
     grow for ``growth``; ``fit``: the eq:fitting_Df fit's entries; 1 frame per T0; its run
     of ``members`` realisations takes ``wall_rate`` wall seconds per T0; ``np2``: the
     (theta_id_gro, theta_id_shr) of its flocs of two or more particles, where its analysis
-    splits them out."""
+    splits them out; its size distribution decays at 1.5 per D_p from the bin
+    ``psd_peak_bin``, where it peaks, and is 0.9 times the peak below it."""
     rng = rng or np.random.default_rng(0)
     d = results / run / name
     d.mkdir(parents=True)
@@ -65,7 +66,8 @@ def realisation(results, run, name, case, reached=True, theta_big=0.2, d_f=0.012
                                 "growth_censored"],
          [[a, a + 9.0, 9.0, "small", 0, growth, 0] for a in ts[::5]])
     edges = 1.0 + 0.7 * np.arange(8)
-    pdf = np.exp(-1.5 * (edges[:-1] - 1.0))
+    pdf = np.exp(-1.5 * (edges[:-1] - edges[psd_peak_bin]))
+    pdf[:psd_peak_bin] = 0.9
     _csv(d / "size_distribution.csv", ["Df_over_Dp_lo", "Df_over_Dp_hi", "count", "pdf"],
          [[edges[i], edges[i + 1], 100, pdf[i]] for i in range(7)])
     _csv(d / "progress.csv", ["time", "fluid_step", "wall_s"],
@@ -117,6 +119,21 @@ def test_stretching_is_judged_on_the_flocs_that_can_change_shape(tmp_path):
         assert o.verdict == verdict and o.ours.startswith(f"{ratio:g} (1)")
         assert "over all flocs 8 (1)" in o.note
         assert outcome(res, "gro_much_larger_shr").verdict == "reproduced"
+
+
+def test_the_size_distribution_shape_needs_its_peak_in_the_smallest_bin(tmp_path):
+    """Exponential decay with its peak in the smallest bin in every case of the shear-rate
+    sweep: reproduced. Where two cases peak further up, as our Flo8 and Flo9 do: partly."""
+    for case in ("Flo6", "Flo7", "Flo8", "Flo9"):
+        realisation(tmp_path / "first", case, "seed1", case)
+        realisation(tmp_path / "later", case, "seed1", case,
+                    psd_peak_bin=1 if case in ("Flo8", "Flo9") else 0)
+    o = outcome(tmp_path / "first", "psd_shape")
+    assert o.verdict == "reproduced"
+    assert "Flo6: decay 1.5 (1) per D_p, R^2 1.00-1.00, peak in the first bin in 1 of 1" in o.ours
+    o = outcome(tmp_path / "later", "psd_shape")   # an exponential still (R^2 >= 0.9)
+    assert o.verdict == "partly" and "Flo9: decay" in o.ours and "R^2 0.9" in o.ours
+    assert o.ours.endswith("peak in the first bin in 0 of 1")
 
 
 def test_a_plateau_value_is_judged_only_at_equilibrium(tmp_path):
