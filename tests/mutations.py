@@ -209,7 +209,9 @@ MUTATIONS = (
     Mutation("stretching_over_single_particles", "the paper's reading of theta_id,gro >> "
              "theta_id,shr (flocs stretched until they break) judged over all flocs, whose "
              "single particles that stay single count as growing",
-             "coupler/reproduction/rules.py", 's = ratio("_np2")', 's = ratio("")',
+             "coupler/reproduction/rules.py",
+             's = spread([gro_shr_ratio(r, "_np2") for r in have], have)',
+             's = spread([gro_shr_ratio(r) for r in have], have)',
              ("tests/analysis/test_reproduction.py::"
               "test_stretching_is_judged_on_the_flocs_that_can_change_shape",)),
     Mutation("psd_shape_without_peak", "the equilibrium size distribution's shape judged on "

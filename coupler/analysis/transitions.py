@@ -142,14 +142,14 @@ class FlocTransitions(AnalysisBase):
             self._buffer.popleft()
         if self._buffer:
             k = int(np.argmin([abs(e[0] - target) for e in self._buffer]))
-            t_a, labels_a, d_f_a = self._buffer[k]
+            t_a, labels_a, d_f_a, n_p_a = self._buffer[k]
             if abs(t_a - target) <= self.time_tol:
                 codes, _ = classify(labels_a, flocs.labels, d_f_a, flocs.d_f)
                 big = d_f_a > self.eta if self.eta is not None else None
-                row = fractions(codes, big, np.bincount(labels_a, minlength=d_f_a.size))
+                row = fractions(codes, big, n_p_a)
                 row.update(t_start=t_a, t_end=t, N_f_start=d_f_a.size)
                 self._rows.append(row)
-        self._buffer.append((t, flocs.labels, flocs.d_f))
+        self._buffer.append((t, flocs.labels, flocs.d_f, flocs.n_p))
 
     def _conclude(self):
         tab = {c: np.array([r[c] for r in self._rows], dtype=float) for c in TRANSITION_COLUMNS}

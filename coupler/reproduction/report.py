@@ -132,7 +132,7 @@ def equilibrium_table(realisations: list[Realisation]) -> str:
 def constraint_table(realisations: list[Realisation]) -> str:
     """The paper's section-4.6 statistics (Flo9) per run and role, over each run's window,
     with the paper's values in the first row."""
-    from .rules import big_growth_mean, big_whole_mean
+    from .rules import big_growth_mean, big_whole_mean, gro_shr_ratio
     cols = [("mean D_f/eta", "< 1", lambda r: r.frames_mean("D_f_mean") / r.eta),
             ("theta_big", "~0.2", lambda r: r.frames_mean("theta_big")),
             ("theta_big,id,shr", "~0.1", lambda r: r.transitions_mean("theta_big_id_shr")),
@@ -143,7 +143,7 @@ def constraint_table(realisations: list[Realisation]) -> str:
             ("mean Delta t_big,gro (growing)", "~4.8", big_growth_mean),
             ("mean time big and whole", "-", big_whole_mean),
             ("theta_id,gro / theta_id,shr", ">> 1",
-             lambda r: r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr"))]
+             gro_shr_ratio)]
     lines = ["| run (role) | contacts | window | " + " | ".join(c for c, _, _ in cols) + " |",
              "|---|---|---|" + "---|" * len(cols),
              "| the paper | soft | equilibrium | " + " | ".join(p for _, p, _ in cols) + " |"]

@@ -399,6 +399,12 @@ def co_rise(rs) -> Outcome:
                    f"correlation of mean D_f and mean n_f over the run, {rs[0].case}")
 
 
+def gro_shr_ratio(r: Realisation, among: str = "") -> float:
+    """theta_id,gro / theta_id,shr over the window; ``among="_np2"``: over the flocs of two
+    or more particles only (the transitions' ``theta_id_*_np2`` columns)."""
+    return r.transitions_mean("theta_id_gro" + among) / r.transitions_mean("theta_id_shr" + among)
+
+
 def gro_over_shr(cases: list[str]):
     """theta_id,gro much larger than theta_id,shr (ratio at least 3)."""
     def evaluate(data):
@@ -407,8 +413,7 @@ def gro_over_shr(cases: list[str]):
             return _pending_run(cases)
         c = have[0]
         rs = data[c]
-        s = spread([r.transitions_mean("theta_id_gro") / r.transitions_mean("theta_id_shr")
-                    for r in rs], rs)
+        s = spread([gro_shr_ratio(r) for r in rs], rs)
         verdict = "reproduced" if s.mean >= 3 else ("partly" if s.mean > 1 else "not")
         out = _provisional(s, verdict, f"ratio theta_id,gro / theta_id,shr in {c} (single "
                                        "particles that stay single count as gro, as the "
@@ -431,14 +436,11 @@ def shape_change_balance(case: str):
         if not have:
             return Outcome("-", "pending", f"{case}'s results were collected before the "
                                            "split by N_p; collect its runs again")
-
-        def ratio(suffix):
-            return spread([r.transitions_mean("theta_id_gro" + suffix)
-                           / r.transitions_mean("theta_id_shr" + suffix) for r in have], have)
-        s = ratio("_np2")
+        s = spread([gro_shr_ratio(r, "_np2") for r in have], have)
         verdict = "reproduced" if s.mean >= 3 else ("partly" if s.mean >= 1.5 else "not")
+        everything = spread([gro_shr_ratio(r) for r in have], have)
         return _provisional(s, verdict, "ratio theta_id,gro / theta_id,shr over the flocs "
-                                        f"of N_p >= 2 in {case} (over all flocs {ratio('')})")
+                                        f"of N_p >= 2 in {case} (over all flocs {everything})")
     return evaluate
 
 
