@@ -90,11 +90,13 @@ def test_input_error_names_the_problem():
             "                 'create_box 1 b', 'pair_style floc mu 1e-3 tc 0.01 colour red'])\n"
             "print('not reached')\n")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
-                         timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, timeout=120)
+    # read as bytes: about one error in five, LIGGGHTS 3.8's Error::all adds a "tip of the
+    # day" line printed from a string it has already freed, so the output need not be UTF-8
+    stdout, stderr = (o.decode(errors="replace") for o in (out.stdout, out.stderr))
     assert out.returncode != 0
-    assert "not reached" not in out.stdout
-    assert "Pair style floc: unknown keyword 'colour'" in out.stdout + out.stderr
+    assert "not reached" not in stdout
+    assert "Pair style floc: unknown keyword 'colour'" in stdout + stderr
 
 
 def launcher():
