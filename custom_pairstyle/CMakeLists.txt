@@ -36,14 +36,6 @@ target_compile_definitions(flocplugin PRIVATE FLOC_LAMMPS_VERSION="${LAMMPS_VERS
 # are the same. -fopenmp-simd: the '#pragma omp simd' reductions of the resistance solve
 # vectorise (no OpenMP runtime is used)
 target_compile_options(flocplugin PRIVATE -O3 -fopenmp-simd -Wall -Wextra -Wno-unused-parameter)
-# FLOC_NATIVE=ON compiles for the build machine's CPU (-march=native: AVX2/AVX-512, FMA):
-# 7-10% less wall time per coupled Flo9 step (docs/pair_floc.md, "Cost"). Results then
-# differ at round-off (fused multiply-adds, wider simd reductions), and the plugin runs
-# only on CPUs with the build machine's instruction set, so it is off by default.
-option(FLOC_NATIVE "compile the plugin for the build machine's CPU (-march=native)" OFF)
-if(FLOC_NATIVE)
-  target_compile_options(flocplugin PRIVATE -march=native)
-endif()
 # LAMMPS resolves the plugin's references into liblammps when it dlopen()s it; linking
 # against the same soname (liblammps.so.0) makes that explicit and lets the dynamic loader
 # reuse the copy that is already loaded.
@@ -91,4 +83,17 @@ if(FLOC_LIGGGHTS AND LIGGGHTS_INCLUDE_DIR AND LIGGGHTS_LIBRARY AND OPENMPI_INCLU
   endif()
 else()
   message(STATUS "LIGGGHTS headers not found: pair floc is built for LAMMPS only")
+endif()
+
+# FLOC_NATIVE=ON compiles for the build machine's CPU (-march=native: AVX2/AVX-512, FMA):
+# 7-10% less wall time per coupled Flo9 step (docs/pair_floc.md, "Cost"). Results then
+# differ at round-off (fused multiply-adds, wider simd reductions), and the plugin runs
+# only on CPUs with the build machine's instruction set, so it is off by default. Both
+# engines' builds get it, so that they stay bit-identical to each other.
+option(FLOC_NATIVE "compile the plugin for the build machine's CPU (-march=native)" OFF)
+if(FLOC_NATIVE)
+  target_compile_options(flocplugin PRIVATE -march=native)
+  if(TARGET floc_liggghts)
+    target_compile_options(floc_liggghts PRIVATE -march=native)
+  endif()
 endif()
