@@ -172,7 +172,11 @@ def campaign(args) -> int:
             wall = ("" if row["wall_h"] is None else f"; {row['wall_h']:.2f} h spent")
             if row["left_h"] is not None and not row["finished"]:
                 wall += f"; about {row['left_h']:.2f} h left"
-                if row["guide"] is not None:
+                if row["again"] is not None:        # made afresh: its collected record
+                    wall += f" (its collected record to t = {row['again']:.6g}, then"
+                    wall += (" its own rate)" if row["guide"] is None else
+                             f" the pace of {row['guide']} x {row['scale']:.2f})")
+                elif row["guide"] is not None:
                     wall += (f" (at the pace of {row['guide']}"
                              + (f" x {row['scale']:.2f})" if row["scale"] != 1.0 else ")"))
             print(f"{row['name']:<28} {row['role']:<9} {where} (to t = {row['duration']:g});"

@@ -192,20 +192,16 @@ def held_elsewhere(runs_dir: str, name: str) -> bool:
 
 
 def _state(p: PlannedRun, runs_dir: str, results_dir: str):
-    """``duration, t, finished, collected`` of a planned run: its case's duration, the
+    """``duration, t, finished, collected, grid`` of a planned run: its case's duration, the
     particle time its directory reached (None: not started), whether it is finished (also
-    where it is collected to its end and its run directory is gone) and the time its
-    results were collected at (None: never)."""
-    duration = load_case(p.case)["coupling"]["duration"]
+    where it is collected to its end and its run directory is gone), the time its results
+    were collected at (None: never) and its case's fluid grid (points per side)."""
+    case = load_case(p.case)
+    duration = case["coupling"]["duration"]
     t = _where(os.path.join(runs_dir, p.name))
     collected = _collected_time(results_dir, p.name)
     finished = any(x is not None and x >= duration * (1 - 1e-9) for x in (t, collected))
-    return duration, t, finished, collected
-
-
-def _grid(p: PlannedRun) -> int:
-    """The fluid grid (points per side) of a planned run's case."""
-    return load_case(p.case)["fluid"]["grid"]
+    return duration, t, finished, collected, case["fluid"]["grid"]
 
 
 class _Pace:
@@ -278,8 +274,9 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     """Per planned run: ``name, role, duration, t`` (None: not started), ``finished``,
     ``collected`` (time of the collected results, or None), ``wall_h`` (wall hours spent,
     None when unknown), ``left_h``: wall hours still needed (None when there is nothing to
-    go by), and ``guide``, ``scale``: the run whose record gave ``left_h`` and the factor
-    applied to it. The pace changes over a run (flocs grow), so the record of a run that
+    go by), ``guide``, ``scale``: the run whose record gave ``left_h`` and the factor
+    applied to it, and ``again``: for a run to be made afresh, the time up to which its own
+    collected record gave ``left_h`` (else None). The pace changes over a run (flocs grow), so the record of a run that
     went further beats a run's own rate. A run under way follows
 
     * the most advanced run of its series (a sibling seed) that went further;
@@ -298,23 +295,26 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     A guide's record is scaled by the ratio of the two runs' wall hours across this run's
     last quarter (:meth:`_Pace.speed_against`): another machine, another rung, or other
     work beside it. A run's record is read from its directory, or from its collected
-    results where the directory is gone. A run not started yet takes the whole estimated
-    time of its series' most advanced run."""
+    results where the directory is gone. A run not started here but collected part-way
+    elsewhere starts afresh: its collected record up to where it got, then the record that
+    would guide it there. Another run not started yet takes the whole estimated time of
+    its series' most advanced run."""
     from ..runs.coupled import this_cpu
 
     rows, paces = [], {}
     for p in plan:
-        duration, t, finished, collected = _state(p, runs_dir, results_dir)
+        duration, t, finished, collected, grid = _state(p, runs_dir, results_dir)
         reached = t if t is not None else collected
         pace = _Pace.of_run(p.name, runs_dir, results_dir) if reached is not None else None
         if pace is not None and pace.known:
-            paces[p.name] = _Record(p.series, paper_case_of(p.name), _grid(p), reached, pace)
+            paces[p.name] = _Record(p.series, paper_case_of(p.name), grid, reached, pace)
         rows.append({"name": p.name, "role": p.role, "duration": duration, "t": t,
                      "finished": finished, "collected": collected,
                      # a run collected part-way elsewhere starts afresh here: no hours
                      "wall_h": pace.wall_h[-1] if pace is not None and pace.known
                      and (finished or t is not None) else None,
                      "left_h": 0.0 if finished else None, "guide": None, "scale": 1.0,
+                     "again": None,
                      "busy": held_elsewhere(runs_dir, p.name)})
 
     def furthest(beyond: float, keep) -> str | None:
@@ -334,24 +334,29 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
         return max(ranked)[1] if ranked else None
 
     for p, row in zip(plan, rows):          # runs under way; theirs guide those not started
-        if row["finished"] or row["t"] is None or p.name not in paces:
+        if row["finished"] or p.name not in paces:
             continue
-        t, own = row["t"], paces[p.name].pace
+        # not started here but collected part-way elsewhere: it starts afresh, and its
+        # collected record (same case and seed) is its estimate to where it got
+        again = row["t"] is None
+        t, own = paces[p.name].reached if again else row["t"], paces[p.name].pace
         guide = guide_of(p, t, row["duration"])
         if guide is None:
             guide = p.name
         else:
             row["scale"] = own.speed_against(paces[guide].pace)
         pace = paces[guide].pace
-        row.update(guide=None if guide == p.name else guide,
-                   left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t)))
+        row.update(guide=None if guide == p.name else guide, again=t if again else None,
+                   left_h=row["scale"] * (pace.at(row["duration"]) - pace.at(t))
+                   + (own.at(t) if again else 0.0))
     by_name = {row["name"]: row for row in rows}
-    for p, row in zip(plan, rows):         # not started (here: collected part-way elsewhere)
-        if not row["finished"] and row["t"] is None:
+    for p, row in zip(plan, rows):          # not started, without a record of its own
+        if not row["finished"] and row["t"] is None and row["left_h"] is None:
             sibling = furthest(-1.0, lambda name, series, case: series == p.series
                                and name != p.name)
             if sibling is not None and by_name[sibling]["left_h"] is not None:
-                row.update(guide=sibling, left_h=by_name[sibling]["wall_h"]
+                # wall_h None: the sibling is made afresh too, and left_h is its whole time
+                row.update(guide=sibling, left_h=(by_name[sibling]["wall_h"] or 0.0)
                            + by_name[sibling]["left_h"])
     return rows
 
@@ -393,7 +398,7 @@ def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
 
     from ..runs.coupled import run_case
     out = os.path.join(runs_dir, p.name)
-    duration, t, finished, collected = _state(p, runs_dir, results_dir)   # as of now, held
+    duration, t, finished, collected, _ = _state(p, runs_dir, results_dir)  # now, held
     if not finished:
         left = None
         if deadline is not None:
@@ -406,7 +411,7 @@ def _advance(p: PlannedRun, runs_dir: str, results_dir: str, comm, quiet: bool,
                   + f" to t = {duration:g}", flush=True)
         run_case(p.case, out, comm, resume=True, quiet=quiet, max_steps=max_steps,
                  max_hours=left, overrides=p.overrides())
-        duration, t, finished, collected = _state(p, runs_dir, results_dir)
+        duration, t, finished, collected, _ = _state(p, runs_dir, results_dir)
     # a run stopped before its end (a session's time limit) is collected part-way, so that
     # the results keep what it got even where its directory does not survive the machine;
     # never over a collection that went further (an earlier start)

@@ -857,6 +857,43 @@ def test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace(t
     assert lines[-1] == "left: 6 of 8 runs; about 11.6 h for the 6 with an estimate"
 
 
+def test_a_run_collected_part_way_elsewhere_is_estimated_from_its_own_record(tmp_path,
+                                                                             capsys):
+    """Its run directory is gone (a bare machine), so it is made afresh: its collected
+    record gives the hours to where it got, the record of a run that went further the rest,
+    and a sibling not started yet takes that whole estimate."""
+    from coupler.reproduction.campaign import campaign_status, load_plan
+    plan_path = _tiny_plan(tmp_path, {"Flo9_a": 100.0, "Flo4_c": 100.0},
+                           '[[run]]\ncase = "cases/Flo9_a.toml"\nseeds = [1, 2]\n'
+                           '[[run]]\ncase = "cases/Flo4_c.toml"\n')
+    # seed 1 collected to t = 40 at 0.02 h per unit time; Flo4_c, another case on its grid,
+    # finished at 0.01 h per unit time: twice as fast over seed 1's last quarter
+    kept = tmp_path / "results" / "Flo9_a_seed1" / "run"
+    kept.mkdir(parents=True)
+    (kept / "summary.json").write_text(json.dumps({"t_reached": 40.0, "cpus": ["B"]}))
+    _csv(kept / "progress.csv", ["time", "fluid_step", "wall_s"],
+         [[t, t, 3600 * 0.02 * t] for t in range(10, 41, 10)])
+    runs = tmp_path / "runs"
+    _fake_run(runs / "Flo4_c", 100.0, lambda t: 0.01 * t, range(10, 101, 10), ["B"])
+    rows = {r["name"]: r for r in campaign_status(load_plan(str(plan_path)), str(runs),
+                                                  str(tmp_path / "results"))}
+    first = rows["Flo9_a_seed1"]
+    assert first["t"] is None and first["collected"] == 40.0 and first["wall_h"] is None
+    assert (first["again"], first["guide"]) == (40.0, "Flo4_c")
+    # 0.8 h to t = 40 as collected, then 2 x Flo4_c's 0.6 h from t = 40 to 100
+    assert first["scale"] == pytest.approx(2.0, rel=1e-3)
+    assert first["left_h"] == pytest.approx(0.8 + 2.0 * 0.6, abs=2e-3)
+    assert rows["Flo9_a_seed2"]["guide"] == "Flo9_a_seed1"
+    assert rows["Flo9_a_seed2"]["left_h"] == pytest.approx(first["left_h"], rel=1e-9)
+    assert main(["results", "campaign", str(plan_path), "--runs", str(runs), "--results",
+                 str(tmp_path / "results"), "--status"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith("not started (to t = 100); collected at t = 40; about 2.00 h "
+                             "left (its collected record to t = 40, then the pace of Flo4_c "
+                             "x 2.00)")
+    assert lines[1].endswith("about 2.00 h left (at the pace of Flo9_a_seed1)")
+
+
 def test_a_campaign_entry_with_seeds_makes_one_run_per_seed(tmp_path):
     from mpi4py import MPI
 
