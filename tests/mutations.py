@@ -199,6 +199,13 @@ MUTATIONS = (
              "g.grid == own.grid,", "True,",
              ("tests/analysis/test_reproduction.py::"
               "test_the_campaign_status_estimates_the_wall_time_left_from_the_series_pace",)),
+    Mutation("status_restart_without_its_record", "`campaign --status` forgets, for a run "
+             "collected part-way whose directory is gone, the hours its own record took to "
+             "where it got: the run is made afresh, and its estimate is short by them",
+             "coupler/reproduction/campaign.py",
+             "+ (own.at(t) if again else 0.0))", ")",
+             ("tests/analysis/test_reproduction.py::"
+              "test_a_run_collected_part_way_elsewhere_is_estimated_from_its_own_record",)),
     Mutation("plan_cfl_speed_4_u_rms", "`coupler plan` takes the solver's CFL speed "
              "max(|u|+|v|+|w|) as 4 u_rms: its fluid step is 1.5-1.75 times the one the run "
              "takes, so its substeps, stiffness numbers and costs are those of another run",
