@@ -78,6 +78,7 @@ def run(args) -> int:
         print("  (the LAMMPS step is timed on the dilute particles of the start: once flocs "
               "form, the implicit lubrication solve makes it up to ~30x dearer; "
               "docs/coupled_runs.md, \"Cost\")")
+    print(_measured(args.results, case["case"]["name"]))
     if args.tolerance is not None:
         ladder = planner.read_ladder()
         scene = planner.scene_for(case)
@@ -99,6 +100,26 @@ def run(args) -> int:
                       f"{float(best['err_n_f_lar']):.3f}")
         print(_equilibrium_rung(args.results, scene, args.tolerance))
     return 2 if refused else 0
+
+
+def _measured(results: str, name: str) -> str:
+    """The lines on what the collected runs of this case cost (``series`` ``name`` in the
+    results folder), for the calibration's dilute-particle estimate to be read against."""
+    from ..coupling import planner
+
+    runs = planner.measured_runs(results, name) if os.path.isdir(results) else []
+    if not runs:
+        return f"measured ({results}/): no collected run of {name}"
+    lines = [f"measured ({results}/): {len(runs)} collected run(s) of {name}, wall time:"]
+    for r in runs:
+        where = (f"to its end t = {r['t_reached']:g}" if r["finished"]
+                 else f"to t = {r['t_reached']:g} of {r['duration']:g}")
+        spent = (f"{r['segments']} segment(s)" if r["segments"] is not None
+                 else "its last segment only")
+        extra = f", {r['members']} members in one fluid" if r["members"] > 1 else ""
+        lines.append(f"  {r['run']}: {r['wall_h']:.2f} h {where} ({spent}; "
+                     f"{', '.join(r['cpus']) or 'CPU not recorded'}{extra})")
+    return "\n".join(lines)
 
 
 def _equilibrium_rung(results: str, scene: str, tolerance: float) -> str:

@@ -67,6 +67,40 @@ def test_plan_accepts_the_paper_case(capsys):
     assert "tau_p/dt_p" in capsys.readouterr().out
 
 
+def test_plan_reports_what_the_collected_runs_of_the_case_cost(tmp_path, capsys):
+    """The calibration times the dilute start only: the plan also says what each collected
+    run of the case took (its series, or an ensemble run of its name), once per run."""
+    import json
+    results = tmp_path / "results"
+
+    def summary(folder, realisation, **kw):
+        (results / folder / realisation).mkdir(parents=True)
+        (results / folder / realisation / "summary.json").write_text(json.dumps(kw))
+    summary("Flo9_a_seed1", "run", run="Flo9_a_seed1", series="Flo9_a", t_reached=4000.0,
+            duration=4000.0, finished=True, wall_s=5400.0, segments=3, cpus=["CPU X"])
+    summary("Flo9_a_seed2", "run", run="Flo9_a_seed2", series="Flo9_a", t_reached=1200.0,
+            duration=4000.0, finished=False, wall_s=1800.0, segments=1, cpus=[])
+    for k in (1, 2):                   # an ensemble: one run, two realisations
+        summary("Flo9_a", f"seed{k}", run="Flo9_a", t_reached=300.0, duration=4000.0,
+                finished=False, wall_s=3600.0, members_in_run=2)
+    summary("Flo9_b", "run", run="Flo9_b", series="Flo9_b", wall_s=1.0)   # another case
+    (results / "Flo9_a_seed2" / "half").mkdir()
+    (results / "Flo9_a_seed2" / "half" / "summary.json").write_text('{"run": ')  # cut off
+    case = tmp_path / "Flo9_a.toml"
+    case.write_text(open(os.path.join(REPO, "cases", "Flo9.toml")).read().replace(
+        'name = "Flo9"', 'name = "Flo9_a"', 1))
+    assert main(["plan", str(case), "--no-calibrate", "--results", str(results)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    i = out.index(f"measured ({results}/): 3 collected run(s) of Flo9_a, wall time:")
+    assert out[i + 1:i + 4] == [
+        "  Flo9_a: 1.00 h to t = 300 of 4000 (its last segment only; CPU not recorded, "
+        "2 members in one fluid)",
+        "  Flo9_a_seed1: 1.50 h to its end t = 4000 (3 segment(s); CPU X)",
+        "  Flo9_a_seed2: 0.50 h to t = 1200 of 4000 (1 segment(s); CPU not recorded)"]
+    assert main(["plan", str(case), "--no-calibrate", "--results", str(tmp_path)]) == 0
+    assert f"measured ({tmp_path}/): no collected run of Flo9_a" in capsys.readouterr().out
+
+
 def test_cheapest_rung_choice():
     ladder = [
         {"scene": "Flo9", "rung": "faithful", "settings": "", "status": "ok", "cost_ratio": "1",
