@@ -64,20 +64,29 @@ def run(args) -> int:
         grid = est["grid"]
         grids = sorted({grid, 32, 64} if case.get("fluid") else {grid})
         print(f"calibrating this machine (grids {grids}, {p['N']} particles) ...", flush=True)
-        costs = planner.calibrate_costs(case, grids)
+        g = preflight.shear_rate(est["re"], est["eta"])
+        costs = planner.calibrate_costs(case, grids, mu=1.0 / est["re"],
+                                        dt_p=est["dt"] / plan_c.n_sub, v_rel=g * p["D_p"])
         method = c["sampling"] if c["sampling"] != "auto" else (
             "volume" if p["D_p"] * grid >= 1 else "trilinear")
         members = len(case["ensemble"]["members"]) if "ensemble" in case else 1
-        cpt = planner.cost_per_time(costs, grid, method, plan_c.n_sub, est["dt"], members)
-        print(f"  fluid step {costs['fluid'][grid] * 1e3:.1f} ms, LAMMPS step "
-              f"{costs['lammps_step'] * 1e3:.2f} ms, sampling "
-              f"{costs['sampling'].get((grid, method), 0.0) * 1e3:.1f} ms")
-        print(f"  estimated cost: {cpt:.3g} s per unit time, {cpt * c['duration'] / 3600:.3g} h "
-              f"for duration {c['duration']:g} (+ spin-up), 1 rank"
+        cpt, cpt_flocs = (planner.cost_per_time(costs, grid, method, plan_c.n_sub, est["dt"],
+                                                members, particles)
+                          for particles in ("lammps_step", "lammps_step_flocs"))
+        print(f"  fluid step {costs['fluid'][grid] * 1e3:.1f} ms, sampling "
+              f"{costs['sampling'].get((grid, method), 0.0) * 1e3:.1f} ms, LAMMPS step "
+              f"{costs['lammps_step'] * 1e3:.2f} ms dilute, "
+              f"{costs['lammps_step_flocs'] * 1e3:.2f} ms in flocs of "
+              f"{planner.FLOC_CALIBRATION_SIZE} ({costs['lubricated_pairs_flocs']} lubricated "
+              f"pairs)")
+        hours = c["duration"] / 3600
+        print(f"  estimated cost: {cpt:.3g} s per unit time dilute, {cpt_flocs:.3g} in flocs: "
+              f"{cpt * hours:.3g} to {cpt_flocs * hours:.3g} h for duration "
+              f"{c['duration']:g} (+ spin-up), 1 rank"
               + (f", {members} ensemble members in one fluid" if members > 1 else ""))
-        print("  (the LAMMPS step is timed on the dilute particles of the start: once flocs "
-              "form, the implicit lubrication solve makes it up to ~30x dearer; "
-              "docs/coupled_runs.md, \"Cost\")")
+        print("  (a run starts dilute and slows as its flocs form; one whose flocs stay "
+              "small, or that forms few, stays near the first figure: docs/coupled_runs.md, "
+              "\"Cost\")")
     print(_measured(args.results, case["case"]["name"]))
     if args.tolerance is not None:
         ladder = planner.read_ladder()

@@ -8,8 +8,9 @@ cheapest rung of the fidelity ladder that meets an error tolerance.
   fluid step is ``dt = min(dt_max, CFL h / (7 u_rms))``: the solver's CFL speed is the grid
   maximum of |u|+|v|+|w|, which the runs measure at about 7 times the table's u_rms.
 * Cost: a short calibration on this machine -- a few fluid steps on the case's grid, 50
-  LAMMPS steps of N dilute particles, one sampling call -- combined as
-  ``cost per unit time = (t_fluid + t_sampling + n_sub t_lammps) / dt``.
+  LAMMPS steps of the N particles, dilute and in flocs, one sampling call -- combined as
+  ``cost per unit time = (t_fluid + t_sampling + n_sub t_lammps) / dt``: the dilute start
+  and the flocculated bound of a run's cost.
 * Ladder: the errors of each rung against the most faithful one, measured by
   ``benchmarks/fidelity.py`` and shipped as ``coupler/scenes/fidelity_ladder.csv``.
 """
@@ -33,6 +34,12 @@ K_FROM_EPSILON = 1.6        # k = C (epsilon/k_0)^(2/3); C = 1.37 (Tur5) .. 2.0 
 # CFL h / dt against table 2's u_rms) and at most 7.5 for Flo9 at 64^3. A Gaussian field
 # gives about sqrt(3) sqrt(2 ln(8 N_independent)), 7-8 for 10^3-10^4 independent points.
 CFL_SPEED_PER_U_RMS = 7.0
+# The flocculated particles of the cost calibration: flocs of 8, about the mean N_p at
+# equilibrium of Flo8 (10,000 / 1,428 flocs = 7.0) and Flo9 (9.2), bonded at the roughness
+# zeta_min, where cohesion holds touching spheres and the lubrication resistance is largest.
+# The implicit solve's iterations, not the floc size, set the cost: flocs of 32-300 took
+# the same time per step within the noise, a gap of 0.01 D_p instead half of it.
+FLOC_CALIBRATION_SIZE = 8
 
 
 def fluid_estimate(case, comm=None) -> dict:
@@ -79,15 +86,21 @@ def fluid_estimate(case, comm=None) -> dict:
             "source": source}
 
 
-def calibrate_costs(case, grids, comm=None) -> dict:
-    """Measured seconds per fluid step on each grid, per LAMMPS step of the case's N
-    particles, and per sampling call (volume and trilinear), on this machine."""
+def calibrate_costs(case, grids, mu: float, dt_p: float, v_rel: float, comm=None) -> dict:
+    """Measured seconds per fluid step on each grid (``fluid``), per sampling call (volume
+    and trilinear, ``sampling``) and per LAMMPS step of the case's N particles, on this
+    machine: ``lammps_step`` for the dilute particles of the start, ``lammps_step_flocs``
+    for the same particles in random flocs of :data:`FLOC_CALIBRATION_SIZE` bonded at the
+    roughness ``zmin`` (``lubricated_pairs_flocs`` pairs in the implicit lubrication
+    solve), each particle moving relative to its floc at a random velocity of rms ``v_rel``
+    per component (L0/T0; the shear across a particle, G D_p). Both at fluid viscosity
+    ``mu`` (1/Re) and particle step ``dt_p`` (T0)."""
     from mpi4py import MPI
 
     from ..fluid import TurbulenceSolver
-    from ..particles.floc_system import FlocPairStyle, build_spheres
+    from ..particles.floc_system import FlocPairStyle, build_spheres, resistance_diagnostics
     from ..particles.lammps_instance import new_lammps
-    from ..particles.placement import place_particles
+    from ..particles.placement import floc_positions, place_particles
     from .sampling import SlabSampler
 
     comm = comm or MPI.COMM_WORLD
@@ -116,28 +129,39 @@ def calibrate_costs(case, grids, comm=None) -> dict:
             s.prepare(x, p["D_p"])
             s.sample(u)
             out["sampling"][(n, method)] = time.perf_counter() - t0
-    d = np.full(p["N"], p["D_p"])
-    pos = place_particles(d, min_gap=p["hco"] * p["D_p"], seed=0)
-    lmp = new_lammps(comm=comm)
-    pair = FlocPairStyle(mu=1e-4, tc=0.5, co=p["Co"])
-    build_spheres(lmp, pos, p["D_p"], p["rho_s"], pair, 0.003,
-                  v=0.02 * np.random.default_rng(1).standard_normal(pos.shape),
-                  skin=0.5 * p["D_p"], processors=f"{comm.size} 1 1")
-    lmp.command("run 10")
-    t0 = time.perf_counter()
-    lmp.command("run 50 pre no post no")
-    out["lammps_step"] = (time.perf_counter() - t0) / 50
-    lmp.close()
+    n = p["N"]
+    dilute = place_particles(np.full(n, p["D_p"]), min_gap=p["hco"] * p["D_p"], seed=0)
+    flocs = floc_positions(n, p["D_p"], FLOC_CALIBRATION_SIZE, p["zmin"] * p["D_p"], seed=0)
+    rng = np.random.default_rng(1)
+    # dilute: 0.02 (about u_rms) per component; in flocs: one such velocity per floc and
+    # the shear's v_rel per particle
+    v_floc = (np.repeat(0.02 * rng.standard_normal((-(-n // FLOC_CALIBRATION_SIZE), 3)),
+                        FLOC_CALIBRATION_SIZE, axis=0)[:n]
+              + v_rel * rng.standard_normal((n, 3)))
+    pair = FlocPairStyle(mu=mu, tc=0.5, co=p["Co"])
+    for key, pos, v in (("lammps_step", dilute, 0.02 * rng.standard_normal((n, 3))),
+                        ("lammps_step_flocs", flocs, v_floc)):
+        lmp = new_lammps(comm=comm)
+        build_spheres(lmp, pos, p["D_p"], p["rho_s"], pair, dt_p, v=v,
+                      skin=0.5 * p["D_p"], processors=f"{comm.size} 1 1")
+        lmp.command("run 10")
+        t0 = time.perf_counter()
+        lmp.command("run 50 pre no post no")
+        out[key] = (time.perf_counter() - t0) / 50
+        if key == "lammps_step_flocs":
+            out["lubricated_pairs_flocs"] = int(resistance_diagnostics(lmp)["lubricated_pairs"])
+        lmp.close()
     return out
 
 
 def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
-                  members: int = 1) -> float:
+                  members: int = 1, particles: str = "lammps_step") -> float:
     """Wall seconds per unit simulated time of a configuration: the fluid step once, and
     per member (an ensemble's ``members``) one sampling (held or linear u_f alike: the
-    linear start value is carried by the atoms) and ``n_sub`` LAMMPS steps."""
+    linear start value is carried by the atoms) and ``n_sub`` LAMMPS steps, of the dilute
+    particles (``particles = "lammps_step"``) or in flocs (``"lammps_step_flocs"``)."""
     sampling = costs["sampling"].get((grid, method), costs["sampling"].get((grid, "trilinear"), 0.0))
-    per_step = costs["fluid"][grid] + members * (sampling + n_sub * costs["lammps_step"])
+    per_step = costs["fluid"][grid] + members * (sampling + n_sub * costs[particles])
     return per_step / dt
 
 

@@ -138,6 +138,41 @@ def place_particles(diameters, min_gap: float | None = None, seed: int = 0,
     return pos
 
 
+def floc_positions(n: int, d_p: float, per_floc: int, gap: float, seed: int = 0,
+                   box: float = 1.0) -> np.ndarray:
+    """Positions of ``n`` equal spheres of diameter ``d_p`` (L0) grouped into random flocs of
+    ``per_floc`` (the last one smaller when ``per_floc`` does not divide ``n``), for timing
+    the particle step once flocs have formed (`coupler plan`).
+
+    Each floc grows by random attachment: a new sphere is put at surface gap ``gap`` (L0)
+    from a random member, in a random direction, and kept where it is no closer than that
+    to any other member, so every floc is a connected tree of bonds at ``gap`` with a few
+    more near pairs. The flocs are then placed without overlap by :func:`place_particles`
+    (each in a bounding sphere, ``h_co`` apart). Returns (n, 3) positions in
+    ``[0, box)^3``, floc by floc."""
+    if n < 1 or per_floc < 1:
+        raise ValueError(f"n = {n} and per_floc = {per_floc} must be >= 1")
+    if not (np.isfinite(gap) and gap >= 0):
+        raise ValueError(f"gap = {gap!r} must be a finite number >= 0 (L0)")
+    rng = np.random.default_rng(seed)
+    bond = float(check_diameters(d_p)[0]) + gap      # centre distance of a bond
+    sizes = [per_floc] * (n // per_floc) + ([n % per_floc] if n % per_floc else [])
+    flocs = []
+    for size in sizes:
+        members = [np.zeros(3)]
+        while len(members) < size:
+            u = rng.standard_normal(3)
+            cand = members[rng.integers(len(members))] + bond * u / np.linalg.norm(u)
+            if np.min(np.linalg.norm(np.array(members) - cand, axis=1)) >= bond * (1 - 1e-12):
+                members.append(cand)
+        x = np.array(members)
+        flocs.append(x - x.mean(axis=0))
+    reach = max(float(np.max(np.linalg.norm(x, axis=1))) for x in flocs) + 0.5 * d_p
+    centres = place_particles(np.full(len(flocs), 2 * reach), min_gap=H_CO_OVER_DP * d_p,
+                              seed=seed, box=box)
+    return np.mod(np.concatenate([c + x for c, x in zip(centres, flocs)]), box)
+
+
 def _periodic_distance(a: np.ndarray, b: np.ndarray, box: float) -> np.ndarray:
     """Minimum-image distances between rows of ``a`` and ``b``."""
     dx = a - b

@@ -101,6 +101,25 @@ def test_plan_reports_what_the_collected_runs_of_the_case_cost(tmp_path, capsys)
     assert f"measured ({tmp_path}/): no collected run of Flo9_a" in capsys.readouterr().out
 
 
+def test_the_calibration_times_the_particles_dilute_and_in_bonded_flocs(tmp_path):
+    """The flocculated timing has every bond of its flocs of 8 in the lubrication solve
+    (7 per floc), and the cost takes the timing asked for. (What the timings are is for
+    benchmarks.)"""
+    text = open(os.path.join(REPO, "cases", "Flo9.toml")).read()
+    text = text.replace("N = 10000", "N = 400", 1).replace("grid = 128", "grid = 16", 1)
+    path = tmp_path / "small.toml"
+    path.write_text(text)
+    case = load_case(str(path))
+    costs = planner.calibrate_costs(case, [16], mu=1 / 5000, dt_p=0.003, v_rel=0.005)
+    assert set(costs) == {"fluid", "sampling", "lammps_step", "lammps_step_flocs",
+                          "lubricated_pairs_flocs"}
+    assert costs["lubricated_pairs_flocs"] >= 400 // 8 * 7
+    assert costs["lammps_step"] > 0 and costs["lammps_step_flocs"] > 0
+    fast = planner.cost_per_time(costs, 16, "trilinear", 10, 0.05)
+    assert planner.cost_per_time(dict(costs, lammps_step_flocs=costs["lammps_step"]), 16,
+                                 "trilinear", 10, 0.05, particles="lammps_step_flocs") == fast
+
+
 def test_cheapest_rung_choice():
     ladder = [
         {"scene": "Flo9", "rung": "faithful", "settings": "", "status": "ok", "cost_ratio": "1",

@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from coupler.particles.placement import count_for_volume_fraction, min_surface_gap, \
-    place_particles, volume_fraction, write_lammps_data
+from coupler.config import constants
+
+from coupler.particles.placement import count_for_volume_fraction, floc_positions, \
+    min_surface_gap, place_particles, volume_fraction, write_lammps_data
 
 
 def _brute_force_min_gap(pos, d):
@@ -64,6 +66,27 @@ def test_bad_inputs_and_impossible_packings_are_refused():
     d = np.full(count_for_volume_fraction(0.33, 0.1), 0.1)
     with pytest.raises(RuntimeError, match="too dense for random placement"):
         place_particles(d, min_gap=0.0, seed=1, max_proposals=3 * d.size)
+
+
+def test_flocs_for_the_cost_calibration_are_connected_trees_apart_from_each_other():
+    """floc_positions: flocs of 6 (and one of 2) whose members are bonded at the gap, no
+    two spheres closer than that, and flocs no closer than h_co to each other."""
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+    d_p, gap = 0.05, 0.0015 * 0.05
+    pos = floc_positions(32, d_p, 6, gap, seed=4)
+    assert pos.shape == (32, 3) and np.all((pos >= 0) & (pos < 1))
+    assert _brute_force_min_gap(pos, np.full(32, d_p)) >= gap * (1 - 1e-9)
+    labels = np.repeat(np.arange(6), 6)[:32]
+    tree = cKDTree(pos, boxsize=1.0)
+    bonds = tree.sparse_distance_matrix(tree, (d_p + gap) * (1 + 1e-9), output_type="coo_matrix")
+    n, comp = connected_components(bonds, directed=False)
+    assert n == 6 and all(len(set(comp[labels == k])) == 1 for k in range(6))
+    apart = tree.sparse_distance_matrix(tree, d_p * (1 + constants.H_CO), output_type="ndarray")
+    assert np.all(labels[apart["i"]] == labels[apart["j"]])       # no pair across flocs
+    assert np.array_equal(pos, floc_positions(32, d_p, 6, gap, seed=4))
+    with pytest.raises(ValueError, match="per_floc = 0 must be >= 1"):
+        floc_positions(10, d_p, 0, gap)
 
 
 def test_lammps_reads_the_data_file(tmp_path):
