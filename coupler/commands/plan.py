@@ -113,7 +113,7 @@ def run(args) -> int:
 
 def _measured(results: str, name: str) -> str:
     """The lines on what the collected runs of this case cost (``series`` ``name`` in the
-    results folder), for the calibration's dilute-particle estimate to be read against."""
+    results folder), for the calibration's estimates to be read against."""
     from ..coupling import planner
 
     runs = planner.measured_runs(results, name) if os.path.isdir(results) else []

@@ -38,7 +38,7 @@ CFL_SPEED_PER_U_RMS = 7.0
 # equilibrium of Flo8 (10,000 / 1,428 flocs = 7.0) and Flo9 (9.2), bonded at the roughness
 # zeta_min, where cohesion holds touching spheres and the lubrication resistance is largest.
 # The implicit solve's iterations, not the floc size, set the cost: flocs of 32-300 took
-# the same time per step within the noise, a gap of 0.01 D_p instead half of it.
+# the same time per step within the noise; bonds at 0.01 D_p instead took half of it.
 FLOC_CALIBRATION_SIZE = 8
 
 
@@ -217,8 +217,7 @@ def measured_runs(results_dir: str, case_name: str) -> list[dict]:
     run, docs/reproduction.md): per run ``run, t_reached, duration, finished, wall_h``
     (all ``segments``; where that is None, a run made before the run layer counted them,
     the last segment's only), ``cpus`` and ``members``, in the order of their names; []
-    when there are none. What a run of the case really cost, flocs and all, where the calibration
-    only times the dilute start."""
+    when there are none. What a run of the case really cost, its flocs as they came."""
     import json
 
     found = {}

@@ -276,8 +276,9 @@ def campaign_status(plan: list[PlannedRun], runs_dir: str, results_dir: str) -> 
     None when unknown), ``left_h``: wall hours still needed (None when there is nothing to
     go by), ``guide``, ``scale``: the run whose record gave ``left_h`` and the factor
     applied to it, and ``again``: for a run to be made afresh, the time up to which its own
-    collected record gave ``left_h`` (else None). The pace changes over a run (flocs grow), so the record of a run that
-    went further beats a run's own rate. A run under way follows
+    collected record gave ``left_h`` (else None). The pace changes over a run (flocs
+    grow), so the record of a run that went further beats a run's own rate. A run under
+    way follows
 
     * the most advanced run of its series (a sibling seed) that went further;
     * else the most advanced run of its paper case on another rung that went further;
