@@ -206,6 +206,14 @@ MUTATIONS = (
              "+ (own.at(t) if again else 0.0))", ")",
              ("tests/analysis/test_reproduction.py::"
               "test_a_run_collected_part_way_elsewhere_is_estimated_from_its_own_record",)),
+    Mutation("k2_of_a_run_without_flocs", "k_2 and the section-5 models "
+             "are fitted to a run whose mean D_f never leaves D_p (Flo1: n_f = 1 for flocs "
+             "of one or two particles): its undetermined k_2 of about 0 enters the k_2 law's "
+             "refit and eq:fitting_nf counts it as a miss",
+             "coupler/reproduction/model_rules.py",
+             "if not largest > FLOCCED:", "if False:",
+             ("tests/analysis/test_reproduction_rules.py::"
+              "test_a_case_with_hardly_any_flocs_has_no_k2_and_no_n_f_to_match",)),
     Mutation("plan_cfl_speed_4_u_rms", "`coupler plan` takes the solver's CFL speed "
              "max(|u|+|v|+|w|) as 4 u_rms: its fluid step is 1.5-1.75 times the one the run "
              "takes, so its substeps, stiffness numbers and costs are those of another run",

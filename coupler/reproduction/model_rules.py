@@ -23,14 +23,23 @@ from .rules import (PARAM, Outcome, _pending_run, _provisional, approx_verdict,
 #: "maximum deviation" of eq:fitting_nf (a true maximum would be set by single frames).
 DEVIATION_QUANTILE = 0.95
 #: eq:fitting_nf is judged where flocs exist: frames with mean D_f above this many D_p.
+#: A run none of whose frames gets there has no k_2 and no model calibration.
 FLOCCED = 1.2
 
 
 def model_frames(r: Realisation) -> dict:
     """The frames columns the models are calibrated on, ``D_f`` clipped at ``D_p`` (the
-    rounding of single spheres in the recorded diameters)."""
+    rounding of single spheres in the recorded diameters). Raises ValueError where no
+    frame's mean D_f exceeds :data:`FLOCCED` D_p: flocs of one or two particles have
+    n_f = 1 (sec. 4.3), so with hardly any larger flocs n_f stays 1 and D_f near D_p, and
+    neither k_2 nor the models' growth coefficients are determined (Flo1: mean D_f at most
+    1.009 D_p, mean n_f at most 1.0001)."""
     frames = {k: r.frames[k] for k in ("time", "N_p_mean", "D_f_mean", "n_f_mean")}
     frames["D_f_mean"] = np.maximum(frames["D_f_mean"], r.d_p)
+    largest = float(np.nanmax(frames["D_f_mean"])) / r.d_p
+    if not largest > FLOCCED:
+        raise ValueError(f"mean D_f at most {largest:.4g} D_p (needs > {FLOCCED:g}): too few "
+                         f"flocs of three or more particles to fit")
     return frames
 
 
@@ -55,7 +64,11 @@ def k2_power_law(cases: list[str]):
             return _pending_run(cases)
         parts, good, total = [], 0, 0
         for c in have:
-            fits = [k2_fit(r) for r in data[c]]
+            try:
+                fits = [k2_fit(r) for r in data[c]]
+            except ValueError as err:      # no flocs to speak of: any k_2 fits
+                parts.append(f"{c}: k_2 undetermined ({err})")
+                continue
             total += len(fits)
             good += sum(f.r_squared >= 0.9 for f in fits)
             law = float(k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]))
@@ -157,7 +170,7 @@ def k2_law_refit(cases: list[str], law: str, paper_r2: float):
             try:
                 k2.append(float(np.mean([case_k2(r) for r in data[c]])))
                 have.append(c)
-            except ValueError as err:      # no flocs: no k_2 (the paper's Flo1 has one)
+            except ValueError as err:      # too few flocs: no k_2 (the paper's Flo1 has one)
                 left_out.append(f"{c} ({err})")
         params = [paper_case(c) for c in have]
         try:
@@ -189,12 +202,11 @@ def k2_law_refit(cases: list[str], law: str, paper_r2: float):
 
 def nf_deviation(r: Realisation, a3: float = 1.0) -> float:
     """The :data:`DEVIATION_QUANTILE` quantile over the run's flocced frames (mean D_f
-    above :data:`FLOCCED` D_p) of |n_f(eq:fitting_nf) / n_f - 1|."""
+    above :data:`FLOCCED` D_p) of |n_f(eq:fitting_nf) / n_f - 1|; ValueError where it has
+    none (:func:`model_frames`)."""
     f, p = model_frames(r), paper_case(r.case)
     d = f["D_f_mean"] / r.d_p
     m = (d > FLOCCED) & np.isfinite(f["n_f_mean"])
-    if not m.any():
-        return float("nan")
     model = new_relation_nf(d[m], p.St_char, p.Co_char, a3)
     return float(np.quantile(np.abs(model / f["n_f_mean"][m] - 1.0), DEVIATION_QUANTILE))
 
@@ -207,10 +219,18 @@ def nf_relation_within(cases: list[str], tol: float = 0.3):
         have = [c for c in cases if data.get(c)]
         if not have:
             return _pending_run(cases)
-        devs = {c: spread([nf_deviation(r) for r in data[c]], data[c]) for c in have}
+        devs, unfloc = {}, []
+        for c in have:
+            try:
+                devs[c] = spread([nf_deviation(r) for r in data[c]], data[c])
+            except ValueError:             # no flocs: eq:fitting_nf has nothing to match
+                unfloc.append(c)
+        ours = "; ".join([f"{c} {s}" for c, s in devs.items()]
+                         + [f"{c} no flocs (mean D_f <= {FLOCCED:g} D_p)" for c in unfloc])
+        if not devs:
+            return Outcome(ours, "pending", "no case with flocs to match yet")
         hits = sum(s.mean <= tol for s in devs.values())
-        verdict = "reproduced" if hits == len(have) else "not" if hits == 0 else "partly"
-        ours = "; ".join(f"{c} {s}" for c, s in devs.items())
+        verdict = "reproduced" if hits == len(devs) else "not" if hits == 0 else "partly"
         missing = [c for c in cases if c not in have]
         if missing:
             return Outcome(ours, "pending", f"{len(have)} of {len(cases)} cases run; so far "

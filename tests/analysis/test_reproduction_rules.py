@@ -173,12 +173,13 @@ def test_one_constant_k2_for_flo4_and_flo5(tmp_path, k2_5, verdict):
     assert "n_f = 2 at D_f/D_p Flo4 1024 (1)" in o.ours      # 2^(1/k2), k2 = 0.1
 
 
-def all_cases(results, k2_of, flocless=()):
+def all_cases(results, k2_of, flocless=(), d_f_flocless=D_P):
     """One realisation per paper case whose n_f = (D_f/D_p)^k2 with k2 = ``k2_of(case)``;
-    in the cases ``flocless`` every particle stays single."""
+    in the cases ``flocless`` the mean D_f rises only to ``d_f_flocless`` (default: every
+    particle stays single)."""
     for case in FLOCCULATION:
         realisation(results, f"{case}_s", "run", case, t_end=150.0,
-                    d_f=D_P if case in flocless else 0.02, k2=float(k2_of(case)))
+                    d_f=d_f_flocless if case in flocless else 0.02, k2=float(k2_of(case)))
 
 
 def test_the_k2_law_refitted_on_data_that_follow_it(tmp_path):
@@ -187,7 +188,23 @@ def test_the_k2_law_refitted_on_data_that_follow_it(tmp_path):
     o = outcome(tmp_path, "k2_law")
     assert o.verdict == "reproduced", o
     assert "G -1.5" in o.ours and "R^2 1.00 (14 cases)" in o.ours
-    assert "left out: Flo1 (no frame with D_f > D_p" in o.note
+    assert "left out: Flo1 (mean D_f at most 1 D_p (needs > 1.2)" in o.note
+
+
+def test_a_case_with_hardly_any_flocs_has_no_k2_and_no_n_f_to_match(tmp_path):
+    """Flo1's weak cohesion: mean D_f at most 1.1 D_p, n_f near 1 whatever k_2 (flocs of
+    one or two particles have n_f = 1). Its k_2 is left out of the power-law verdict and
+    the refit, and eq:fitting_nf is not judged on it (not counted as a miss)."""
+    all_cases(tmp_path, lambda c: k2_from_st_co_g(PARAM[c]["St"], PARAM[c]["Co"], PARAM[c]["G"]),
+              flocless=("Flo1",), d_f_flocless=1.1 * D_P)
+    o = outcome(tmp_path, "k2_law")
+    assert o.verdict == "reproduced" and "R^2 1.00 (14 cases)" in o.ours, o
+    assert "left out: Flo1 (mean D_f at most 1.1 D_p (needs > 1.2)" in o.note
+    o = outcome(tmp_path, "k2_power_law")
+    assert o.ours.startswith("Flo1: k_2 undetermined (mean D_f at most 1.1 D_p"), o
+    assert o.verdict == "reproduced", o          # the 14 cases with flocs all fit
+    o = outcome(tmp_path, "a3")
+    assert "Flo1 no flocs (mean D_f <= 1.2 D_p)" in o.ours and o.verdict != "pending", o
 
 
 def test_the_characteristic_law_and_a3_on_data_that_follow_them(tmp_path):
