@@ -133,7 +133,7 @@ class RungComparison:
         if not self.judged:
             under_way = not all(r.summary["finished"]
                                 for r in self.realisations + self.reference_of)
-            return ("pending (a run is still under way)" if under_way else
+            return ("pending (a run has not reached its end)" if under_way else
                     f"pending (fewer than {MIN_REALISATIONS} realisations per rung at "
                     f"equilibrium)")
         ok = all(abs(self.difference(s)) <= self.allowed(s) for s, _ in LADDER_STATS)

@@ -351,7 +351,7 @@ def test_a_rung_with_a_run_under_way_is_not_judged(tmp_path):
                 role="ladder", series="held", members=1, finished=False)
     held = compare_rungs(load_all(str(tmp_path)))["Flo9"][1]
     assert len(held.realisations) == 4 and held.window != "equilibrium"
-    assert held.verdict == "pending (a run is still under way)"
+    assert held.verdict == "pending (a run has not reached its end)"
     assert not any(r.reached for r in held.realisations if not r.summary["finished"])
 
 
