@@ -1,6 +1,7 @@
 """``coupler plan CASE.toml``: stability numbers, cost and the cheapest adequate fidelity."""
 from __future__ import annotations
 
+import contextlib
 import os
 
 
@@ -28,6 +29,16 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Under mpirun every rank calibrates (the fluid and LAMMPS on all of them, as the run
+    will be), and rank 0 alone prints."""
+    from mpi4py import MPI
+    if MPI.COMM_WORLD.rank == 0:
+        return _plan(args, MPI.COMM_WORLD.size)
+    with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
+        return _plan(args, MPI.COMM_WORLD.size)
+
+
+def _plan(args, ranks: int) -> int:
     from ..config import CaseError, load_case
     from ..coupling import planner, preflight
 
@@ -82,7 +93,7 @@ def run(args) -> int:
         hours = c["duration"] / 3600
         print(f"  estimated cost: {cpt:.3g} s per unit time dilute, {cpt_flocs:.3g} in flocs: "
               f"{cpt * hours:.3g} to {cpt_flocs * hours:.3g} h for duration "
-              f"{c['duration']:g} (+ spin-up), 1 rank"
+              f"{c['duration']:g} (+ spin-up), {ranks} rank{'s' if ranks > 1 else ''}"
               + (f", {members} ensemble members in one fluid" if members > 1 else ""))
         print("  (a run starts dilute and slows as its flocs form; one whose flocs stay "
               "small, or that forms few, stays near the first figure: docs/coupled_runs.md, "

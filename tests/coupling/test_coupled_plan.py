@@ -120,6 +120,21 @@ def test_the_calibration_times_the_particles_dilute_and_in_bonded_flocs(tmp_path
                                  "trilinear", 10, 0.05, particles="lammps_step_flocs") == fast
 
 
+@pytest.mark.mpi
+def test_plan_under_mpirun_calibrates_on_both_ranks_and_prints_once(tmp_path, mpirun,
+                                                                    child_env):
+    import subprocess
+    import sys
+    text = open(os.path.join(REPO, "cases", "Flo9.toml")).read()
+    path = tmp_path / "small.toml"
+    path.write_text(text.replace("N = 10000", "N = 400", 1).replace("grid = 128", "grid = 16", 1))
+    out = subprocess.run([mpirun, "-np", "2", sys.executable, "-m", "coupler", "plan",
+                          str(path), "--results", str(tmp_path)], capture_output=True,
+                         text=True, env=child_env, timeout=600, check=True).stdout
+    assert out.count("estimated cost:") == 1 and out.count("case Flo9") == 1, out
+    assert "(+ spin-up), 2 ranks" in out
+
+
 def test_cheapest_rung_choice():
     ladder = [
         {"scene": "Flo9", "rung": "faithful", "settings": "", "status": "ok", "cost_ratio": "1",
