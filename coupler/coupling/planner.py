@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import glob
+import json
 import math
 import os
 import time
@@ -218,8 +219,6 @@ def measured_runs(results_dir: str, case_name: str) -> list[dict]:
     (all ``segments``; where that is None, a run made before the run layer counted them,
     the last segment's only), ``cpus`` and ``members``, in the order of their names; []
     when there are none. What a run of the case really cost, its flocs as they came."""
-    import json
-
     found = {}
     for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
         try:
