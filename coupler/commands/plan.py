@@ -125,9 +125,9 @@ def _plan(args, ranks: int) -> int:
 def _measured(results: str, name: str) -> str:
     """The lines on what the collected runs of this case cost (``series`` ``name`` in the
     results folder), for the calibration's estimates to be read against."""
-    from ..coupling import planner
+    from ..reproduction.results import measured_runs
 
-    runs = planner.measured_runs(results, name) if os.path.isdir(results) else []
+    runs = measured_runs(results, name) if os.path.isdir(results) else []
     if not runs:
         return f"measured ({results}/): no collected run of {name}"
     lines = [f"measured ({results}/): {len(runs)} collected run(s) of {name}, wall time:"]

@@ -17,8 +17,6 @@ cheapest rung of the fidelity ladder that meets an error tolerance.
 from __future__ import annotations
 
 import csv
-import glob
-import json
 import math
 import os
 import time
@@ -210,30 +208,6 @@ def byte_size(nbytes: float) -> str:
         if nbytes < 1000 or unit == "TB":
             return f"{nbytes:.3g} {unit}"
         nbytes /= 1000
-
-
-def measured_runs(results_dir: str, case_name: str) -> list[dict]:
-    """The collected runs of the case named ``case_name`` in a campaign's results folder
-    (the runs of its ``series``, or the run of that name: an ensemble's members are one
-    run, docs/reproduction.md): per run ``run, t_reached, duration, finished, wall_h``
-    (all ``segments``; where that is None, a run made before the run layer counted them,
-    the last segment's only), ``cpus`` and ``members``, in the order of their names; []
-    when there are none. What a run of the case really cost, its flocs as they came."""
-    found = {}
-    for path in sorted(glob.glob(os.path.join(results_dir, "*", "*", "summary.json"))):
-        try:
-            with open(path) as fh:
-                s = json.load(fh)
-        except (OSError, ValueError):
-            continue                   # a collection under way writes summary.json last
-        run = s.get("run") or os.path.basename(os.path.dirname(os.path.dirname(path)))
-        if (s.get("series") or run) != case_name or s.get("wall_s") is None or run in found:
-            continue
-        found[run] = {"run": run, "t_reached": s.get("t_reached"),
-                      "duration": s.get("duration"), "finished": bool(s.get("finished")),
-                      "wall_h": s["wall_s"] / 3600.0, "cpus": s.get("cpus") or [],
-                      "members": s.get("members_in_run", 1), "segments": s.get("segments")}
-    return list(found.values())
 
 
 def read_ladder(path: str = LADDER_CSV) -> list[dict]:

@@ -37,7 +37,6 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import glob
-import json
 import os
 import sys
 import tomllib
@@ -48,7 +47,7 @@ import numpy as np
 
 from ..config import CaseError, load_case
 from .collect import ROLES, _progress, collect_run, paper_case_of, progress_table
-from .results import read_columns
+from .results import collected_summaries, read_columns
 
 
 @dataclass(frozen=True)
@@ -132,15 +131,7 @@ def _seeds(path: str, i: int, entry: dict, case: str) -> list[int | None]:
 
 def _collected_time(results_dir: str, name: str) -> float | None:
     """The time the run's results were collected at (the least over its realisations)."""
-    times = []
-    base = os.path.join(results_dir, name)
-    if not os.path.isdir(base):
-        return None
-    for real in sorted(os.listdir(base)):
-        path = os.path.join(base, real, "summary.json")
-        if os.path.isfile(path):
-            with open(path) as fh:
-                times.append(float(json.load(fh)["t_reached"]))
+    times = [float(s["t_reached"]) for _, s in collected_summaries(results_dir, name)]
     return min(times) if times else None
 
 
@@ -226,13 +217,9 @@ class _Pace:
         kept = sorted(glob.glob(os.path.join(results_dir, name, "*", "progress.csv")))
         if not kept:
             return cls([])
-        p, summary = read_columns(kept[0]), os.path.join(os.path.dirname(kept[0]),
-                                                         "summary.json")
-        cpus = ()
-        if os.path.isfile(summary):         # written last: a killed collection may lack it
-            with open(summary) as fh:
-                cpus = json.load(fh).get("cpus") or ()
-        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])), cpus)
+        p, directory = read_columns(kept[0]), os.path.dirname(kept[0])
+        summary = dict(collected_summaries(results_dir, name)).get(directory, {})
+        return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])), summary.get("cpus") or ())
 
     @property
     def known(self) -> bool:

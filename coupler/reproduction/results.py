@@ -186,6 +186,39 @@ def spread(values, realisations) -> Spread:
                   final)
 
 
+def collected_summaries(results_dir: str, run: str = "*") -> list[tuple[str, dict]]:
+    """``(realisation directory, its summary)`` for every realisation of ``run`` (default:
+    of every run) under ``results_dir``, in the order of their paths. A summary that cannot
+    be read is left out: a collection under way writes summary.json last."""
+    out = []
+    for path in sorted(glob.glob(os.path.join(results_dir, run, "*", "summary.json"))):
+        try:
+            with open(path) as fh:
+                out.append((os.path.dirname(path), json.load(fh)))
+        except (OSError, ValueError):
+            continue
+    return out
+
+
+def measured_runs(results_dir: str, case_name: str) -> list[dict]:
+    """The collected runs of the case named ``case_name`` in a campaign's results folder
+    (the runs of its ``series``, or the run of that name: an ensemble's members are one
+    run, docs/reproduction.md): per run ``run, t_reached, duration, finished, wall_h``
+    (all ``segments``; where that is None, a run made before the run layer counted them,
+    the last segment's only), ``cpus`` and ``members``, in the order of their names; []
+    when there are none. What a run of the case really cost, its flocs as they came."""
+    found = {}
+    for directory, s in collected_summaries(results_dir):
+        run = s.get("run") or os.path.basename(os.path.dirname(directory))
+        if (s.get("series") or run) != case_name or s.get("wall_s") is None or run in found:
+            continue
+        found[run] = {"run": run, "t_reached": s.get("t_reached"),
+                      "duration": s.get("duration"), "finished": bool(s.get("finished")),
+                      "wall_h": s["wall_s"] / 3600.0, "cpus": s.get("cpus") or [],
+                      "members": s.get("members_in_run", 1), "segments": s.get("segments")}
+    return list(found.values())
+
+
 def load_all(results_dir: str) -> list[Realisation]:
     """Every realisation under ``results_dir`` (``<run>/<realisation>/summary.json``)."""
     out = []
