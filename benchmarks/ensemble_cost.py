@@ -13,10 +13,10 @@ the step loop (set-up excluded), and the ratios against one member in one thread
     .venv/bin/python benchmarks/ensemble_cost.py [--grids 64 128] [--members 4] [--steps 10]
 
 With ``--from-run RUN`` it times the three threadings on a real ensemble instead: each
-resumes a copy of RUN's newest checkpoint (dumps and analysis left behind) for ``--steps`` fluid steps,
-so the members are as dense as that run is by then; ``--n-sub`` continues them with
-another number of particle steps per fluid step, ``--threadings`` picks the threadings,
-and under ``mpirun -np P`` every rank runs the same copies.
+resumes a copy of RUN's newest checkpoint (dumps and analysis left behind) for
+``--steps`` fluid steps, so the members are as dense as that run is by then; ``--n-sub``
+continues them with another number of particle steps per fluid step, ``--threadings``
+picks the threadings, and under ``mpirun -np P`` every rank runs the same copies.
 
     .venv/bin/python benchmarks/ensemble_cost.py --from-run runs/Flo9_64_seeds --steps 40
     .venv/bin/mpirun -np 2 .venv/bin/python benchmarks/ensemble_cost.py \
@@ -133,7 +133,8 @@ def time_run(run_dir: str, steps: int, threadings, n_sub: int | None = None) -> 
             copy = os.path.join(tmp, label)
             path = os.path.join(tmp, label + ".toml")
             if comm.rank == 0:
-                shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("dumps", "analysis"))
+                shutil.copytree(run_dir, copy,
+                                ignore=shutil.ignore_patterns("dumps", "analysis"))
                 if n_sub:
                     _set_substeps(copy, n_sub)
                 with open(_states(copy)[0]) as fh:
