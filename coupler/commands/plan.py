@@ -98,7 +98,7 @@ def _plan(args, ranks: int) -> int:
         print("  (a run starts dilute and slows as its flocs form; one whose flocs stay "
               "small, or that forms few, stays near the first figure: docs/coupled_runs.md, "
               "\"Cost\")")
-    print(_measured(args.results, case["case"]["name"]))
+    print(_measured(args.results, case["case"]["name"], c["duration"]))
     if args.tolerance is not None:
         ladder = planner.read_ladder()
         scene = planner.scene_for(case)
@@ -122,9 +122,10 @@ def _plan(args, ranks: int) -> int:
     return 2 if refused else 0
 
 
-def _measured(results: str, name: str) -> str:
+def _measured(results: str, name: str, duration: float) -> str:
     """The lines on what the collected runs of this case cost (``series`` ``name`` in the
-    results folder), for the calibration's estimates to be read against."""
+    results folder), for the calibration's estimates to be read against; ``duration``: the
+    case's now (T0), which a run finished at a shorter one has yet to reach."""
     from ..reproduction.results import measured_runs
 
     runs = measured_runs(results, name) if os.path.isdir(results) else []
@@ -132,8 +133,13 @@ def _measured(results: str, name: str) -> str:
         return f"measured ({results}/): no collected run of {name}"
     lines = [f"measured ({results}/): {len(runs)} collected run(s) of {name}, wall time:"]
     for r in runs:
-        where = (f"to its end t = {r['t_reached']:g}" if r["finished"]
-                 else f"to t = {r['t_reached']:g} of {r['duration']:g}")
+        if not r["finished"]:
+            where = f"to t = {r['t_reached']:g} of {r['duration']:g}"
+        elif r["duration"] < duration - 1e-9:
+            where = (f"to t = {r['t_reached']:g}, its end then (the case now runs to "
+                     f"{duration:g})")
+        else:
+            where = f"to its end t = {r['t_reached']:g}"
         spent = (f"{r['segments']} segment(s)" if r["segments"] is not None
                  else "its last segment only")
         extra = f", {r['members']} members in one fluid" if r["members"] > 1 else ""

@@ -83,6 +83,8 @@ def test_plan_reports_what_the_collected_runs_of_the_case_cost(tmp_path, capsys)
     for k in (1, 2):                   # an ensemble: one run, two realisations
         summary("Flo9_a", f"seed{k}", run="Flo9_a", t_reached=300.0, duration=4000.0,
                 finished=False, wall_s=3600.0, members_in_run=2)
+    summary("Flo9_a_seed3", "run", run="Flo9_a_seed3", series="Flo9_a", t_reached=500.0,
+            duration=500.0, finished=True, wall_s=900.0, segments=1, cpus=[])  # case longer now
     summary("Flo9_b", "run", run="Flo9_b", series="Flo9_b", wall_s=1.0)   # another case
     (results / "Flo9_a_seed2" / "half").mkdir()
     (results / "Flo9_a_seed2" / "half" / "summary.json").write_text('{"run": ')  # cut off
@@ -91,12 +93,14 @@ def test_plan_reports_what_the_collected_runs_of_the_case_cost(tmp_path, capsys)
         'name = "Flo9"', 'name = "Flo9_a"', 1))
     assert main(["plan", str(case), "--no-calibrate", "--results", str(results)]) == 0
     out = capsys.readouterr().out.splitlines()
-    i = out.index(f"measured ({results}/): 3 collected run(s) of Flo9_a, wall time:")
-    assert out[i + 1:i + 4] == [
+    i = out.index(f"measured ({results}/): 4 collected run(s) of Flo9_a, wall time:")
+    assert out[i + 1:i + 5] == [
         "  Flo9_a: 1.00 h to t = 300 of 4000 (its last segment only; CPU not recorded, "
         "2 members in one fluid)",
         "  Flo9_a_seed1: 1.50 h to its end t = 4000 (3 segment(s); CPU X)",
-        "  Flo9_a_seed2: 0.50 h to t = 1200 of 4000 (1 segment(s); CPU not recorded)"]
+        "  Flo9_a_seed2: 0.50 h to t = 1200 of 4000 (1 segment(s); CPU not recorded)",
+        "  Flo9_a_seed3: 0.25 h to t = 500, its end then (the case now runs to 1000) "
+        "(1 segment(s); CPU not recorded)"]
     assert main(["plan", str(case), "--no-calibrate", "--results", str(tmp_path)]) == 0
     assert f"measured ({tmp_path}/): no collected run of Flo9_a" in capsys.readouterr().out
 
