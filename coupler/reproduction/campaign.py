@@ -47,7 +47,7 @@ import numpy as np
 
 from ..config import CaseError, load_case
 from .collect import ROLES, _progress, collect_run, paper_case_of, progress_table
-from .results import collected_summaries, read_columns
+from .results import collected_summaries, collected_summary, read_columns
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ class _Pace:
         if not kept:
             return cls([])
         p, directory = read_columns(kept[0]), os.path.dirname(kept[0])
-        summary = dict(collected_summaries(results_dir, name)).get(directory, {})
+        summary = collected_summary(directory) or {}
         return cls(list(zip(p["time"], p["fluid_step"], p["wall_s"])), summary.get("cpus") or ())
 
     @property

@@ -186,18 +186,23 @@ def spread(values, realisations) -> Spread:
                   final)
 
 
+def collected_summary(directory: str) -> dict | None:
+    """The summary.json of a collected realisation, or None where it cannot be read: a
+    collection under way writes it last."""
+    try:
+        with open(os.path.join(directory, "summary.json")) as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
 def collected_summaries(results_dir: str, run: str = "*") -> list[tuple[str, dict]]:
     """``(realisation directory, its summary)`` for every realisation of ``run`` (default:
-    of every run) under ``results_dir``, in the order of their paths. A summary that cannot
-    be read is left out: a collection under way writes summary.json last."""
-    out = []
-    for path in sorted(glob.glob(os.path.join(results_dir, run, "*", "summary.json"))):
-        try:
-            with open(path) as fh:
-                out.append((os.path.dirname(path), json.load(fh)))
-        except (OSError, ValueError):
-            continue
-    return out
+    of every run) under ``results_dir`` whose summary can be read, in the order of their
+    paths."""
+    found = (os.path.dirname(p) for p in
+             sorted(glob.glob(os.path.join(results_dir, run, "*", "summary.json"))))
+    return [(d, s) for d in found if (s := collected_summary(d)) is not None]
 
 
 def measured_runs(results_dir: str, case_name: str) -> list[dict]:
