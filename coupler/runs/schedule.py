@@ -22,4 +22,9 @@ def next_after(t: float, every: float) -> float:
     is 0 (the output is off)."""
     if every <= 0:
         return math.inf
-    return (math.floor(t / every + TIME_TOL) + 1) * every
+    # the multiple that counts as reached at t (within the tolerance of `reached`) is
+    # behind, not next: t = 1701.9999999990 after 34,040 steps of 0.05 has reached 1702
+    k = math.floor(t / every) + 1
+    while reached(t, k * every):
+        k += 1
+    return k * every
