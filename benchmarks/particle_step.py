@@ -29,7 +29,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, REPO)
 
 from coupler.config import load_case  # noqa: E402
-from coupler.coupling import planner, preflight  # noqa: E402
+from coupler.coupling import planner  # noqa: E402
 from coupler.particles.drag_system import DragParticles  # noqa: E402
 from coupler.particles.floc_system import FlocPairStyle, resistance_diagnostics  # noqa: E402
 from coupler.particles.lammps_instance import new_lammps  # noqa: E402
@@ -78,11 +78,9 @@ def main() -> None:
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     real = time_checkpoint(args.run, args.steps, comm)
-    case, p = real["case"], real["case"]["particles"]
+    case = real["case"]
     est = planner.fluid_estimate(case)
-    g = preflight.shear_rate(est["re"], est["eta"])
-    plan = planner.calibrate_costs(case, [est["grid"]], mu=1.0 / est["re"], dt_p=real["dt_p"],
-                                   v_rel=g * p["D_p"], comm=comm)
+    plan = planner.calibrate_case(case, est, [est["grid"]], dt_p=real["dt_p"], comm=comm)
     if comm.rank == 0:
         print(f"{args.run} ({comm.size} rank(s)), ms per particle step:")
         print(f"  its checkpoint at t = {real['t']:g}: {real['ms']:.2f} ms "

@@ -75,9 +75,7 @@ def _plan(args, ranks: int) -> int:
         grid = est["grid"]
         grids = sorted({grid, 32, 64} if case.get("fluid") else {grid})
         print(f"calibrating this machine (grids {grids}, {p['N']} particles) ...", flush=True)
-        g = preflight.shear_rate(est["re"], est["eta"])
-        costs = planner.calibrate_costs(case, grids, mu=1.0 / est["re"],
-                                        dt_p=est["dt"] / plan_c.n_sub, v_rel=g * p["D_p"])
+        costs = planner.calibrate_case(case, est, grids, dt_p=est["dt"] / plan_c.n_sub)
         method = c["sampling"] if c["sampling"] != "auto" else (
             "volume" if p["D_p"] * grid >= 1 else "trilinear")
         members = len(case["ensemble"]["members"]) if "ensemble" in case else 1

@@ -153,6 +153,15 @@ def calibrate_costs(case, grids, mu: float, dt_p: float, v_rel: float, comm=None
     return out
 
 
+def calibrate_case(case, est: dict, grids, dt_p: float, comm=None) -> dict:
+    """:func:`calibrate_costs` in the case's own flow: viscosity 1/Re and the relative
+    velocity G D_p of the shear across a particle, from ``est`` (:func:`fluid_estimate`);
+    particle step ``dt_p`` (T0)."""
+    g = preflight.shear_rate(est["re"], est["eta"])
+    return calibrate_costs(case, grids, mu=1.0 / est["re"], dt_p=dt_p,
+                           v_rel=g * case["particles"]["D_p"], comm=comm)
+
+
 def cost_per_time(costs: dict, grid: int, method: str, n_sub: int, dt: float,
                   members: int = 1, particles: str = "lammps_step") -> float:
     """Wall seconds per unit simulated time of a configuration: the fluid step once, and
