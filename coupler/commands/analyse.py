@@ -188,9 +188,16 @@ def analyse_one(paths, run_dir, out, args) -> int:
     if eta is None:
         print("eta unknown (no --eta, no fluid statistics next to the dumps): theta_big, "
               "the big-floc transitions, Delta t_big,gro and the alignment are skipped")
+    spacing = float(np.median(np.diff(times))) if times.size > 1 else 0.0
+    close = np.flatnonzero(np.diff(times) < 0.5 * spacing)
+    if close.size:
+        print(f"warning: {close.size} frame(s) follow the one before by less than half the "
+              f"median dump interval {spacing:g} (t = {times[close[0] + 1]:g} .. "
+              f"{times[close[-1] + 1]:g}): outputs written twice; every statistic over "
+              "frames counts those times twice (delete the extra dumps to analyse the run "
+              "on its regular times)")
     t0 = _time.perf_counter()
     try:
-        spacing = float(np.median(np.diff(times))) if times.size > 1 else 0.0
         analysis = FlocAnalysis(universe, hco=args.hco, eta=eta, dT=args.dT,
                                 gradient=args.gradient,
                                 time_tol=0.5 * args.stride * spacing if args.stride > 1 else None)

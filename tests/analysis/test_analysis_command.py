@@ -120,6 +120,21 @@ def test_analyse_without_eta_gives_the_floc_counts(tmp_path, capsys):
     assert not (tmp_path / "o" / "flocs.csv").exists()             # opt-in (in analysis.h5)
 
 
+def test_frames_written_twice_are_named(tmp_path, capsys):
+    # a frame 0.05 after each of t = 2 and 3 (dumps due every 1 written twice)
+    times = [0.0, 1.0, 2.0, 2.05, 3.0, 3.05, 4.0, 5.0]
+    x = np.full((3, 3), 0.5) + np.eye(3) * 0.1
+    write_dump(tmp_path / "a.lammpstrj", [{"positions": x, "time": t} for t in times])
+    assert main(["analyse", str(tmp_path / "a.lammpstrj"), "--out", str(tmp_path / "o"),
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "2 frame(s) follow the one before" in out and "t = 2.05 .. 3.05" in out
+    write_dump(tmp_path / "b.lammpstrj", [{"positions": x, "time": t} for t in range(6)])
+    assert main(["analyse", str(tmp_path / "b.lammpstrj"), "--out", str(tmp_path / "p"),
+                 "--quiet"]) == 0
+    assert "written twice" not in capsys.readouterr().out
+
+
 def test_dumps_inside_a_run_directory_find_its_eta(run_dir, capsys):
     """A dump file (or a glob of them) given by path inside a run directory: eta from the
     run's fluid_stats.csv, outputs in the run's analysis/."""
