@@ -188,8 +188,9 @@ def analyse_one(paths, run_dir, out, args) -> int:
     if eta is None:
         print("eta unknown (no --eta, no fluid statistics next to the dumps): theta_big, "
               "the big-floc transitions, Delta t_big,gro and the alignment are skipped")
-    spacing = float(np.median(np.diff(times))) if times.size > 1 else 0.0
-    close = np.flatnonzero(np.diff(times) < 0.5 * spacing)
+    gaps = np.diff(times)
+    spacing = float(np.median(gaps)) if gaps.size else 0.0
+    close = np.flatnonzero(gaps < 0.5 * spacing)
     if close.size:
         print(f"warning: {close.size} frame(s) follow the one before by less than half the "
               f"median dump interval {spacing:g} (t = {times[close[0] + 1]:g} .. "
